@@ -1,0 +1,197 @@
+"""The meaning of the manager's sentences: frozen dataclasses built by the parser.
+
+This module is the contract between the parse stage (``assistant.parse``) and
+the stages after it (``assistant.facts``, ``assistant.session``).  Every clause
+carries the span of the words it was built from, so that a fact made from a
+sentence can always be traced back to the manager's own words.
+
+Identifiers are plain ``int`` (vertiport 3 is ``3``, UATM 1 is ``1``); whether
+they exist in the scenario is checked later, against the scenario.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Union
+
+
+@dataclass(frozen=True)
+class Span:
+    """Character offsets ``[start, end)`` of some words in the sentence."""
+
+    start: int
+    end: int
+
+    def of(self, text: str) -> str:
+        """The words this span covers in ``text``."""
+        return text[self.start : self.end]
+
+
+@dataclass(frozen=True)
+class UatmRef:
+    """An addressee or subject that is a UATM: ``UATM 1``."""
+
+    id: int
+
+
+@dataclass(frozen=True)
+class AgentRef:
+    """An addressee or subject that is an agent: ``Agent 3``."""
+
+    id: int
+
+
+Addressee = Union[UatmRef, AgentRef]
+
+
+# --- Statements -------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Identify:
+    """``This is the manager of vp3.``: the speaker says who they are."""
+
+    vp: int
+    span: Span
+
+
+# --- Questions ---------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class AskCovered:
+    """``Which agents [heading to vpG] are [not] covered by UATM n?``"""
+
+    uatm: int
+    negated: bool
+    heading_to: int | None
+    span: Span
+
+
+@dataclass(frozen=True)
+class AskWhere:
+    """``Where is agent 3?``"""
+
+    agent: int
+    span: Span
+
+
+@dataclass(frozen=True)
+class AskRoute:
+    """``What is the route of agent 3?``"""
+
+    agent: int
+    span: Span
+
+
+# --- Reports and orders (addressed to a UATM or an agent) --------------------
+
+
+@dataclass(frozen=True)
+class ReportCongested:
+    """``the corridor from vp2 to vp3 is congested``: closes the corridor and
+    reroutes every agent whose remaining route uses it."""
+
+    frm: int
+    to: int
+    span: Span
+
+
+@dataclass(frozen=True)
+class DetourVia:
+    """``detour all agents heading to vp3 via vp7``."""
+
+    target: int
+    via: int
+    span: Span
+
+
+@dataclass(frozen=True)
+class DetourRoute:
+    """``detour all agents heading to vp3 via vp1, vp2, vp7, vp3``: a full route
+    (two or more vertiports)."""
+
+    target: int
+    route: tuple[int, ...]
+    span: Span
+
+
+@dataclass(frozen=True)
+class ChangeRoute:
+    """``change your route to vp1, vp2, vp7, vp3`` (addressed to one agent)."""
+
+    route: tuple[int, ...]
+    span: Span
+
+
+# --- Explanations (answered by assistant.explain) ----------------------------
+
+
+@dataclass(frozen=True)
+class WhyRerouted:
+    """``Why was agent 3 [not] rerouted?``"""
+
+    agent: int
+    negated: bool
+    detail: bool
+    span: Span
+
+
+@dataclass(frozen=True)
+class WhyCovered:
+    """``Why is agent 3 [not] covered by UATM 1?``"""
+
+    agent: int
+    uatm: int
+    negated: bool
+    detail: bool
+    span: Span
+
+
+@dataclass(frozen=True)
+class WhyRelayed:
+    """``Why did UATM 2 relay the new route to agent 3?``"""
+
+    uatm: int
+    agent: int
+    detail: bool
+    span: Span
+
+
+@dataclass(frozen=True)
+class WhyReached:
+    """``Why did UATM 1 [not] reach agent 10?``"""
+
+    uatm: int
+    agent: int
+    negated: bool
+    detail: bool
+    span: Span
+
+
+@dataclass(frozen=True)
+class WhyLast:
+    """``Why?`` right after an answer: explain the last answer."""
+
+    detail: bool
+    span: Span
+
+
+Question = Union[AskCovered, AskWhere, AskRoute]
+Order = Union[ReportCongested, DetourVia, DetourRoute, ChangeRoute]
+Why = Union[WhyRerouted, WhyCovered, WhyRelayed, WhyReached, WhyLast]
+Clause = Union[Identify, Question, Order, Why]
+
+
+@dataclass(frozen=True)
+class Utterance:
+    """One sentence of the manager: an optional addressee and its clauses.
+
+    ``UATM 1, the corridor from vp2 to vp3 is congested; detour all agents
+    heading to vp3 via vp7.`` has addressee ``UatmRef(1)`` and two clauses.
+    Questions and statements have no addressee.
+    """
+
+    text: str
+    addressee: Addressee | None
+    clauses: tuple[Clause, ...]

@@ -1,0 +1,450 @@
+"""One conversation between a vertiport manager and UATM: its state and its turns.
+
+A ``Session`` holds the scenario, who is speaking, the step, and the orders
+given so far (each as the facts made from the manager's words plus the route
+planner's proposals).  ``handle`` takes one sentence and returns one ``Reply``;
+a sentence that fails changes nothing.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+from clingo import Number, Symbol
+
+from . import english as en
+from .errors import InputError
+from .facts import InputFact, Origin, fn, order_facts, query_form, session_facts
+from .language import (
+    AgentRef,
+    AskCovered,
+    AskRoute,
+    AskWhere,
+    ChangeRoute,
+    Clause,
+    DetourRoute,
+    DetourVia,
+    Identify,
+    Order,
+    ReportCongested,
+    Span,
+    UatmRef,
+    Utterance,
+    WhyCovered,
+    WhyLast,
+    WhyReached,
+    WhyRelayed,
+    WhyRerouted,
+)
+from .parse import parse
+from .reason import Model, Reasoner
+from .reply import ANSWER, ORDER, Reply, Reroute, Unable, error_reply
+from .routes import Network, plan_route
+from .scenario import Scenario
+
+ORDER_CLAUSES = (ReportCongested, DetourVia, DetourRoute, ChangeRoute)
+WHY_CLAUSES = (WhyRerouted, WhyCovered, WhyRelayed, WhyReached, WhyLast)
+
+
+@dataclass(frozen=True)
+class Decision:
+    """What one order did, read from the answer set."""
+
+    order: int
+    step: int
+    closed: tuple[tuple[int, int], ...]
+    concerned: tuple[int, ...]
+    reroutes: tuple[Reroute, ...]
+    unreachable: tuple[int, ...]
+    unable: tuple[Unable, ...]
+    refused: tuple[str, ...]
+
+
+@dataclass
+class CommittedOrder:
+    """An order the session keeps: its facts (with origins) and its decision."""
+
+    number: int
+    turn: int
+    text: str
+    facts: list[InputFact]
+    decision: Decision
+
+
+@dataclass
+class Session:
+    """The state of one conversation."""
+
+    scenario: Scenario
+    speaker: int | None = None
+    time_limit: float = 10.0
+    turn: int = 0
+    orders: list[CommittedOrder] = field(default_factory=list)
+    last_reply: Reply | None = None
+    last_model: Model | None = None
+
+    def __post_init__(self) -> None:
+        self.reasoner = Reasoner(self.scenario, self.time_limit)
+        self.network = Network(
+            {(u, v): self.scenario.edge_length(u, v) for u, v in self.scenario.edges}
+        )
+        self.start = self.scenario.first_step
+        self.now = self.start
+        if self.speaker is not None and self.speaker not in self.scenario.vertiports:
+            raise InputError(
+                f"there is no vertiport {self.speaker} in this scenario",
+                suggestion=f"--as vp{min(self.scenario.vertiports, default=1)}",
+            )
+
+    # ------------------------------------------------------------------ turns
+
+    def handle(self, text: str) -> Reply:
+        """One sentence in, one reply out; on error the state is unchanged."""
+        try:
+            utterance = parse(text)
+            self._check_names(utterance)
+            reply = self._dispatch(utterance)
+        except InputError as error:
+            return error_reply(text, error)
+        self.last_reply = reply
+        return reply
+
+    def _dispatch(self, utterance: Utterance) -> Reply:
+        clauses = utterance.clauses
+        if all(isinstance(c, ORDER_CLAUSES) for c in clauses):
+            return self._order(utterance, [c for c in clauses if isinstance(c, ORDER_CLAUSES)])
+        if len(clauses) != 1:
+            raise InputError("one question or statement at a time, please")
+        clause = clauses[0]
+        if isinstance(clause, Identify):
+            return self._identify(utterance, clause)
+        if isinstance(clause, AskCovered):
+            return self._ask_covered(utterance, clause)
+        if isinstance(clause, AskWhere):
+            return self._ask_where(utterance, clause)
+        if isinstance(clause, AskRoute):
+            return self._ask_route(utterance, clause)
+        if isinstance(clause, WHY_CLAUSES):
+            return self._why(utterance, clause)
+        raise InputError("I cannot act on that sentence")
+
+    def _commit_turn(self) -> int:
+        self.turn += 1
+        return self.turn
+
+    # ------------------------------------------------------------- statements
+
+    def _identify(self, utterance: Utterance, clause: Identify) -> Reply:
+        through = self.uatm_of(clause.vp)
+        self.speaker = clause.vp
+        self._commit_turn()
+        via = f"your orders go through UATM {through}" if through else f"no UATM covers vp{clause.vp}"
+        return Reply(
+            input=utterance.text,
+            ok=True,
+            kind=ANSWER,
+            text=f"Roger, manager of vp{clause.vp}; {via}.",
+            extra={"speaker": clause.vp, "uatm": through},
+        )
+
+    def uatm_of(self, vertiport: int) -> int | None:
+        """The UATM a manager of ``vertiport`` speaks through: the smallest covering it."""
+        covering = [
+            s.arguments[0].number
+            for s in self.scenario.atoms_of("cover", 2)
+            if s.arguments[1] == Number(vertiport)
+        ]
+        return min(covering, default=None)
+
+    # -------------------------------------------------------------- questions
+
+    def _facts(self, extra_last: int = 0) -> list[InputFact]:
+        facts = session_facts(self.start, self.now, len(self.orders) + extra_last)
+        for order in self.orders:
+            facts.extend(order.facts)
+        return facts
+
+    def _question_model(self, query: Sequence[InputFact] = ()) -> Model:
+        model = self.reasoner.solve([*self._facts(), *query])
+        self.last_model = model
+        return model
+
+    def _ask_covered(self, utterance: Utterance, clause: AskCovered) -> Reply:
+        turn = self.turn + 1
+        origin = Origin(turn, utterance.text, clause.span)
+        query = InputFact(fn("query", turn, query_form(clause)), origin)
+        model = self._question_model([query])
+        ids = tuple(a for (q, a) in model.rows("answer", 2) if q == turn)
+        self._commit_turn()
+        m, group = clause.uatm, ""
+        if clause.heading_to is not None:
+            group = f" heading to vp{clause.heading_to}"
+        if clause.negated:
+            if ids:
+                verb = "is" if len(ids) == 1 else "are"
+                text = f"{en.capital(en.agents(ids))}{',' + group + ',' if group else ''} {verb} not covered by UATM {m}."
+            else:
+                text = f"Every flying agent{group} is covered by UATM {m}."
+        elif group:
+            text = f"Of the agents{group}, UATM {m} covers {en.agents(ids)}."
+        else:
+            text = f"UATM {m} covers {en.agents(ids)}."
+        return Reply(input=utterance.text, ok=True, kind=ANSWER, text=text, agents=ids)
+
+    def _ask_where(self, utterance: Utterance, clause: AskWhere) -> Reply:
+        model = self._question_model()
+        self._commit_turn()
+        a = clause.agent
+        rows = [r for r in model.rows("position", 4) if r[0] == a]
+        if not rows:
+            text = f"Agent {a} is not flying: it has no position at step {self.now}."
+            return Reply(utterance.text, True, ANSWER, text, extra={"position": None})
+        _, u, v, p = rows[0]
+        text = f"Agent {a} is at waypoint {p} of {en.corridor(u, v)} at step {self.now}."
+        position = {"agent": a, "step": self.now, "corridor": [u, v], "waypoint": p}
+        return Reply(utterance.text, True, ANSWER, text, extra={"position": position})
+
+    def _ask_route(self, utterance: Utterance, clause: AskRoute) -> Reply:
+        model = self._question_model()
+        self._commit_turn()
+        a = clause.agent
+        legs = {(u, v) for (b, u, v) in model.rows("current_plan", 3) if b == a}
+        stops = chain(legs)
+        if not stops:
+            return Reply(utterance.text, True, ANSWER, f"Agent {a} has no route.", extra={"route": []})
+        changed = [o.decision.step for o in self.orders if any(r.agent == a for r in o.decision.reroutes)]
+        since = f", since step {changed[-1]}" if changed else ""
+        text = f"Agent {a}'s route is {en.route(stops)}{since}."
+        return Reply(utterance.text, True, ANSWER, text, extra={"route": list(stops)})
+
+    def _why(self, utterance: Utterance, clause: Clause) -> Reply:
+        raise InputError("I cannot explain decisions yet")
+
+    # ----------------------------------------------------------------- orders
+
+    def _order(self, utterance: Utterance, clauses: list[Order]) -> Reply:
+        if self.speaker is None:
+            raise InputError(
+                "I do not know who is speaking, so I cannot send an order",
+                suggestion="This is the manager of vp3.",
+            )
+        through = self.uatm_of(self.speaker)
+        if through is None:
+            raise InputError(f"no UATM covers vp{self.speaker}, so no order can be sent from it")
+        agent = self._order_addressee(utterance, clauses, through)
+        number = len(self.orders) + 1
+        turn = self.turn + 1
+        origins = [Origin(turn, utterance.text, c.span) for c in clauses]
+        facts = order_facts(number, self.now, self.speaker, clauses, origins, agent)
+        base = [*self._facts(extra_last=1), *facts]
+        model = self.reasoner.solve(base)
+        proposals = self._proposals(model, number, Origin(turn, utterance.text, Span(0, len(utterance.text))))
+        if proposals:
+            model = self.reasoner.solve([*base, *proposals])
+        self.last_model = model
+        decision = read_decision(model, number)
+        reply = self._order_reply(utterance, clauses, decision, through)
+        if not decision.refused:
+            self._commit_turn()
+            self.orders.append(
+                CommittedOrder(number, turn, utterance.text, [*facts, *proposals], decision)
+            )
+        return reply
+
+    def _order_addressee(self, utterance: Utterance, clauses: list[Order], through: int) -> int | None:
+        addressee = utterance.addressee
+        to_agent = [c for c in clauses if isinstance(c, ChangeRoute)]
+        if to_agent:
+            if not isinstance(addressee, AgentRef) or len(to_agent) != len(clauses):
+                raise InputError(
+                    "a change of route is addressed to one agent",
+                    suggestion="Agent 3, change your route to vp1, vp2, vp7, vp3.",
+                )
+            return addressee.id
+        if not isinstance(addressee, UatmRef):
+            raise InputError(
+                "reports and detours are addressed to your UATM",
+                suggestion=f"UATM {through}, {utterance.text.strip()}",
+            )
+        if self.speaker is not None and addressee.id != through:
+            covering = {
+                s.arguments[0].number
+                for s in self.scenario.atoms_of("cover", 2)
+                if s.arguments[1] == Number(self.speaker)
+            }
+            if addressee.id not in covering:
+                raise InputError(
+                    f"UATM {addressee.id} does not cover vp{self.speaker}; your orders go through UATM {through}",
+                    column=utterance.text.lower().find("uatm") + 1,
+                    suggestion=f"UATM {through}, ...",
+                )
+        return None
+
+    def _proposals(self, model: Model, number: int, origin: Origin) -> list[InputFact]:
+        """The route planner's answers to ``wants_route/6`` for this order."""
+        closed = frozenset((u, v) for (r, u, v) in model.rows("closed", 3) if r == number)
+        out: list[InputFact] = []
+        for r, a, u, v, w, g in model.rows("wants_route", 6):
+            if r != number:
+                continue
+            route = plan_route(self.network, (u, v), g, closed, None if w == g else w)
+            if route is None:
+                out.append(InputFact(fn("no_proposal", number, a), origin))
+                continue
+            for x, y in zip(route, route[1:]):
+                out.append(InputFact(fn("proposal", number, a, x, y), origin))
+        return out
+
+    def _order_reply(
+        self, utterance: Utterance, clauses: list[Order], d: Decision, through: int
+    ) -> Reply:
+        parts: list[str] = []
+        if d.refused:
+            text = "Unable: the order is refused: " + "; ".join(d.refused) + ". Nothing changes."
+            return Reply(utterance.text, False, ORDER, text, reroutes=(), unreachable=(), unable=(),
+                         extra={"refused": list(d.refused)})
+        for c in clauses:
+            if isinstance(c, ReportCongested):
+                parts.append(f"UATM {through}: {en.corridor(c.frm, c.to)} is closed to new routes.")
+        groups: dict[tuple[tuple[int, ...], tuple[int, ...]], list[int]] = {}
+        for r in d.reroutes:
+            groups.setdefault((r.route, r.via), []).append(r.agent)
+        by_route: dict[tuple[int, ...], list[str]] = {}
+        for (stops, via), ids in groups.items():
+            how = f"directly from UATM {via[0]}" if len(via) == 1 else "through " + en.uatms(via[1:])
+            by_route.setdefault(stops, []).append(f"{en.agents(ids)} {how}")
+        for stops, whos in by_route.items():
+            parts.append(f"At step {d.step}, {en.join(whos)} get the route {en.route(stops)}.")
+        if d.unreachable:
+            parts.append(f"Not reached: no UATM covers {en.agents(d.unreachable)}; plan unchanged.")
+        for u in d.unable:
+            parts.append(f"Unable: agent {u.agent}: {u.reason}.")
+        if not d.concerned:
+            parts.append(self._nobody(clauses))
+        only_reports = all(isinstance(c, ReportCongested) for c in clauses)
+        ok = bool(d.reroutes) or (only_reports and not d.concerned)
+        return Reply(
+            utterance.text,
+            ok,
+            ORDER,
+            " ".join(parts),
+            reroutes=d.reroutes,
+            unreachable=d.unreachable,
+            unable=d.unable,
+            extra={"order": d.order, "closed": [list(c) for c in d.closed]},
+        )
+
+    @staticmethod
+    def _nobody(clauses: list[Order]) -> str:
+        c = clauses[-1]
+        if isinstance(c, ReportCongested):
+            return f"No agent's remaining route uses {en.corridor(c.frm, c.to)}."
+        if isinstance(c, DetourVia):
+            return f"No agent heading to vp{c.target} needs a detour via vp{c.via}."
+        if isinstance(c, DetourRoute):
+            return f"No agent is heading to vp{c.target}."
+        return "The order concerns no agent."
+
+    # ------------------------------------------------------------------ names
+
+    def _check_names(self, utterance: Utterance) -> None:
+        """Every agent, vertiport and UATM named must exist in the scenario."""
+        text = utterance.text
+        sc = self.scenario
+        if isinstance(utterance.addressee, AgentRef):
+            self._exists("agent", utterance.addressee.id, sc.agents, text)
+        if isinstance(utterance.addressee, UatmRef):
+            self._exists("UATM", utterance.addressee.id, sc.uatms, text)
+        for c in utterance.clauses:
+            for kind, value in names(c):
+                pool = {"agent": sc.agents, "vertiport": sc.vertiports, "UATM": sc.uatms}[kind]
+                self._exists(kind, value, pool, text)
+
+    @staticmethod
+    def _exists(kind: str, value: int, pool: frozenset[int], text: str) -> None:
+        if value in pool:
+            return
+        match = re.search(rf"(?<!\d){value}(?!\d)", text)
+        plural = {"agent": "agents", "vertiport": "vertiports", "UATM": "UATMs"}[kind]
+        raise InputError(
+            f"there is no {kind} {value} in this scenario",
+            column=match.start() + 1 if match else 0,
+            suggestion=f"{plural} here are {en.ranges(pool)}" if pool else "",
+        )
+
+
+def names(clause: Clause) -> list[tuple[str, int]]:
+    """The (kind, id) of every agent, vertiport and UATM a clause names."""
+    if isinstance(clause, Identify):
+        return [("vertiport", clause.vp)]
+    if isinstance(clause, AskCovered):
+        out = [("UATM", clause.uatm)]
+        return out + ([("vertiport", clause.heading_to)] if clause.heading_to is not None else [])
+    if isinstance(clause, (AskWhere, AskRoute, WhyRerouted)):
+        return [("agent", clause.agent)]
+    if isinstance(clause, (WhyCovered, WhyRelayed, WhyReached)):
+        return [("agent", clause.agent), ("UATM", clause.uatm)]
+    if isinstance(clause, ReportCongested):
+        return [("vertiport", clause.frm), ("vertiport", clause.to)]
+    if isinstance(clause, DetourVia):
+        return [("vertiport", clause.target), ("vertiport", clause.via)]
+    if isinstance(clause, DetourRoute):
+        return [("vertiport", clause.target), *(("vertiport", x) for x in clause.route)]
+    if isinstance(clause, ChangeRoute):
+        return [("vertiport", x) for x in clause.route]
+    return []
+
+
+def chain(legs: set[tuple[int, int]]) -> tuple[int, ...]:
+    """The vertiport sequence of a simple path given as its corridors."""
+    if not legs:
+        return ()
+    nxt = dict(legs)
+    heads = set(nxt) - {v for _, v in legs}
+    stop = min(heads) if heads else min(nxt)
+    stops = [stop]
+    while stop in nxt and len(stops) <= len(legs):
+        stop = nxt[stop]
+        stops.append(stop)
+    return tuple(stops)
+
+
+def read_decision(model: Model, number: int) -> Decision:
+    """The decision of order ``number``, from the answer set."""
+    step = next((t for (r, t) in model.rows("order_at", 2) if r == number), 0)
+
+    def of(name: str, arity: int) -> list[tuple[int, ...]]:
+        return [row for row in model.rows(name, arity) if row[0] == number]
+
+    concerned = tuple(sorted(a for _, a in of("concerned", 2)))
+    through = {a: m for (_, a, m) in of("relay", 3)}
+    speaker = next((m for (_, m) in of("speaks_through", 2)), 0)
+    reroutes = []
+    for _, a in sorted(of("rerouted", 2)):
+        legs = {(x, y) for (_, b, x, y) in of("new_leg", 4) if b == a}
+        stops = chain(legs)
+        via = (speaker,) if a not in through else (speaker, through[a])
+        reroutes.append(Reroute(a, step + 1, stops, via))
+    unable: dict[int, list[str]] = {}
+    for atom in model.of("unable", 3):
+        r, a, why = atom.arguments
+        if r.number == number:
+            unable.setdefault(a.number, []).append(en.reason(why))
+    refused = sorted(
+        {en.reason(atom.arguments[1]) for atom in model.of("refused", 2) if atom.arguments[0].number == number}
+    )
+    return Decision(
+        order=number,
+        step=step + 1,
+        closed=tuple(sorted((u, v) for (_, u, v) in of("closed", 3))),
+        concerned=concerned,
+        reroutes=tuple(reroutes),
+        unreachable=tuple(sorted(a for _, a in of("unreachable", 2))),
+        unable=tuple(Unable(a, "; ".join(sorted(set(w)))) for a, w in sorted(unable.items())),
+        refused=tuple(refused),
+    )
+
+
+__all__ = ["Session", "Decision", "CommittedOrder", "read_decision", "chain", "Symbol"]
