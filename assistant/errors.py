@@ -28,7 +28,9 @@ class InputError(Exception):
         if self.column:
             parts[0] = f"column {self.column}: {self.message}"
         if self.expected:
-            parts.append("expected " + ", ".join(self.expected))
+            words = [f'"{w}"' for w in self.expected]
+            listed = words[0] if len(words) == 1 else ", ".join(words[:-1]) + " or " + words[-1]
+            parts.append("expected " + listed)
         if self.suggestion:
             parts.append(f"try: {self.suggestion}")
         return "; ".join(parts)

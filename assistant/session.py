@@ -9,6 +9,7 @@ a sentence that fails changes nothing.
 from __future__ import annotations
 
 import re
+from pathlib import Path
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -39,8 +40,10 @@ from .language import (
     WhyRerouted,
 )
 from .parse import parse
-from .reason import Model, Reasoner
-from .reply import ANSWER, ORDER, Reply, Reroute, Unable, error_reply
+from .explain import Explainer, Explanation, numbered, tree_lines
+from .reason import ENCODINGS, Model, Reasoner
+from .reply import ANSWER, EXPLANATION, ORDER, Reply, Reroute, Unable, error_reply
+from .rules import load_program
 from .routes import Network, plan_route
 from .scenario import Scenario
 
@@ -84,6 +87,9 @@ class Session:
     orders: list[CommittedOrder] = field(default_factory=list)
     last_reply: Reply | None = None
     last_model: Model | None = None
+    _state: tuple[int, Model] | None = None
+    _last_query: InputFact | None = None
+    _query_origins: dict[Symbol, Origin] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.reasoner = Reasoner(self.scenario, self.time_limit)
@@ -176,6 +182,8 @@ class Session:
         origin = Origin(turn, utterance.text, clause.span)
         query = InputFact(fn("query", turn, query_form(clause)), origin)
         model = self._question_model([query])
+        self._last_query = query
+        self._query_origins = {query.symbol: origin}
         ids = tuple(a for (q, a) in model.rows("answer", 2) if q == turn)
         self._commit_turn()
         m, group = clause.uatm, ""
@@ -219,8 +227,158 @@ class Session:
         text = f"Agent {a}'s route is {en.route(stops)}{since}."
         return Reply(utterance.text, True, ANSWER, text, extra={"route": list(stops)})
 
+    # ------------------------------------------------------------ explanations
+
+    def state_model(self) -> Model:
+        """The answer set of the session as it stands (cached until an order)."""
+        key = len(self.orders)
+        if self._state is None or self._state[0] != key:
+            self._state = (key, self.reasoner.solve(self._facts()))
+        return self._state[1]
+
+    def explainer(self, model: Model) -> Explainer:
+        """An explainer over ``model`` whose leaves name the scenario's lines and
+        the manager's words."""
+        origins = {f.symbol: f.origin for o in self.orders for f in o.facts if f.origin}
+        origins.update(self._query_origins)
+
+        def source(atom: Symbol) -> str | None:
+            origin = origins.get(atom)
+            if atom.name in ("proposal", "no_proposal"):
+                return "the route planner"
+            if origin is not None:
+                return f'turn {origin.turn}: "{origin.words}"'
+            where = self.scenario.source_of(atom)
+            return f"{Path(where.file).name}:{where.line}" if where else None
+
+        def computed(atom: Symbol) -> list[Symbol]:
+            if atom.name not in ("proposal", "no_proposal"):
+                return []
+            r, a = atom.arguments[0], atom.arguments[1]
+            return [w for w in model.of("wants_route", 6) if w.arguments[0] == r and w.arguments[1] == a]
+
+        def describe(atom: Symbol, holds: bool) -> str | None:
+            args = atom.arguments
+            if atom.name == "proposal" and holds:
+                legs = {
+                    (p.arguments[2].number, p.arguments[3].number)
+                    for p in model.of("proposal", 4)
+                    if p.arguments[:2] == args[:2]
+                }
+                stops = chain(legs)
+                return (
+                    f"the shortest route for agent {args[1]} around the closed corridors is "
+                    f"{en.route(stops)} ({self.network.length(stops)} waypoints)"
+                )
+            if atom.name == "wants_route" and holds and args[4] == args[5]:
+                return (
+                    f"agent {args[1]} needs a new route from {en.corridor(args[2].number, args[3].number)}"
+                    f" to its target vp{args[5]}"
+                )
+            if atom.name == "unable" and holds:
+                return f"agent {args[1]} cannot be rerouted: {en.reason(args[2])}"
+            if atom.name == "refused" and holds:
+                return f"the order is refused: {en.reason(args[1])}"
+            return None
+
+        return Explainer(load_program(ENCODINGS), model, source, describe, computed)
+
+    def _explained(
+        self, utterance: Utterance, clause: Clause, expl: Explanation, lead: str
+    ) -> Reply:
+        detail = bool(getattr(clause, "detail", False))
+        lines = tree_lines(expl) if detail else numbered(expl)
+        text = lead + "\n" + "\n".join(lines)
+        self._commit_turn()
+        return Reply(
+            utterance.text,
+            True,
+            EXPLANATION,
+            text,
+            extra={"steps": expl.to_json(), "roots": list(expl.roots), "others": expl.others},
+        )
+
+    def _orders_about(self, agent: int) -> list[CommittedOrder]:
+        return [o for o in self.orders if agent in o.decision.concerned]
+
     def _why(self, utterance: Utterance, clause: Clause) -> Reply:
-        raise InputError("I cannot explain decisions yet")
+        model = self.state_model()
+        ex = self.explainer(model)
+        if isinstance(clause, WhyLast):
+            return self._why_last(utterance, clause)
+        if isinstance(clause, WhyCovered):
+            atom = fn("covers_now", clause.uatm, clause.agent)
+            a, m = clause.agent, clause.uatm
+            if atom in model:
+                lead = f"Agent {a} is covered by UATM {m}:" if not clause.negated else (
+                    f"Agent {a} is in fact covered by UATM {m}:"
+                )
+                return self._explained(utterance, clause, ex.why(atom), lead)
+            lead = f"Agent {a} is not covered by UATM {m}:" if clause.negated else (
+                f"Agent {a} is in fact not covered by UATM {m}:"
+            )
+            return self._explained(utterance, clause, ex.why_not(atom), lead)
+        if not self.orders:
+            raise InputError("No order has been given yet, so I have made no decision.")
+        if isinstance(clause, WhyRerouted):
+            a = clause.agent
+            rerouted = [o for o in self.orders if any(r.agent == a for r in o.decision.reroutes)]
+            if rerouted:
+                o = rerouted[-1]
+                atom = fn("rerouted", o.number, a)
+                lead = f"Agent {a} was rerouted by order {o.number} (turn {o.turn}):"
+                if clause.negated:
+                    lead = f"Agent {a} was in fact rerouted by order {o.number} (turn {o.turn}):"
+                return self._explained(utterance, clause, ex.why(atom), lead)
+            about = self._orders_about(a)
+            if not clause.negated and not about:
+                raise InputError(f"I have made no decision about agent {a} yet.")
+            o = about[-1] if about else self.orders[-1]
+            atom = fn("rerouted", o.number, a)
+            lead = f"Agent {a} was not rerouted by order {o.number} (turn {o.turn}):"
+            return self._explained(utterance, clause, ex.why_not(atom), lead)
+        if isinstance(clause, (WhyRelayed, WhyReached)):
+            a, m = clause.agent, clause.uatm
+            about = self._orders_about(a)
+            o = about[-1] if about else self.orders[-1]
+            speaker = next((t for (r, t) in model.rows("speaks_through", 2) if r == o.number), None)
+            atom = fn("direct", o.number, a) if m == speaker else fn("relay", o.number, a, m)
+            verb = "relayed the new route to" if isinstance(clause, WhyRelayed) else "reached"
+            if atom in model:
+                if isinstance(clause, WhyReached) and clause.negated:
+                    lead = f"UATM {m} in fact reached agent {a} in order {o.number}:"
+                else:
+                    lead = f"UATM {m} {verb} agent {a} in order {o.number}:"
+                return self._explained(utterance, clause, ex.why(atom), lead)
+            if not about and not (isinstance(clause, WhyReached) and clause.negated):
+                raise InputError(f"I have made no decision about agent {a} yet.")
+            lead = f"UATM {m} did not {'relay the new route to' if isinstance(clause, WhyRelayed) else 'reach'} agent {a} in order {o.number}:"
+            return self._explained(utterance, clause, ex.why_not(atom), lead)
+        raise InputError("I cannot explain that")
+
+    def _why_last(self, utterance: Utterance, clause: WhyLast) -> Reply:
+        last = self.last_reply
+        if last is None or last.kind not in (ANSWER, ORDER):
+            raise InputError("There is no answer to explain yet.", suggestion="Why was agent 3 rerouted?")
+        if last.kind == ORDER and "order" in last.extra:
+            number = last.extra["order"]
+            model = self.state_model()
+            atoms = [fn("rerouted", number, r.agent) for r in (last.reroutes or ())]
+            atoms += [a for a in model.of("unable", 3) if a.arguments[0].number == number]
+            if not atoms:
+                raise InputError("That order rerouted no agent; ask about one agent.")
+            expl = self.explainer(model).why(*atoms)
+            return self._explained(utterance, clause, expl, f"Order {number}:")
+        query = self._last_query
+        if query is None:
+            raise InputError("There is no answer to explain yet.", suggestion="Why was agent 3 rerouted?")
+        model = self.reasoner.solve([*self._facts(), query])
+        q = query.symbol.arguments[0]
+        atoms = [a for a in model.of("answer", 2) if a.arguments[0] == q]
+        if not atoms:
+            raise InputError("No agent answered that question, so there is nothing to explain.")
+        expl = self.explainer(model).why(*atoms)
+        return self._explained(utterance, clause, expl, f"{last.text}")
 
     # ----------------------------------------------------------------- orders
 
@@ -246,7 +404,8 @@ class Session:
         self.last_model = model
         decision = read_decision(model, number)
         reply = self._order_reply(utterance, clauses, decision, through)
-        if not decision.refused:
+        changes = decision.reroutes or any(isinstance(c, ReportCongested) for c in clauses)
+        if not decision.refused and changes:
             self._commit_turn()
             self.orders.append(
                 CommittedOrder(number, turn, utterance.text, [*facts, *proposals], decision)
@@ -308,15 +467,22 @@ class Session:
         for c in clauses:
             if isinstance(c, ReportCongested):
                 parts.append(f"UATM {through}: {en.corridor(c.frm, c.to)} is closed to new routes.")
-        groups: dict[tuple[tuple[int, ...], tuple[int, ...]], list[int]] = {}
+        by_route: dict[tuple[int, ...], list[Reroute]] = {}
         for r in d.reroutes:
-            groups.setdefault((r.route, r.via), []).append(r.agent)
-        by_route: dict[tuple[int, ...], list[str]] = {}
-        for (stops, via), ids in groups.items():
-            how = f"directly from UATM {via[0]}" if len(via) == 1 else "through " + en.uatms(via[1:])
-            by_route.setdefault(stops, []).append(f"{en.agents(ids)} {how}")
-        for stops, whos in by_route.items():
-            parts.append(f"At step {d.step}, {en.join(whos)} get the route {en.route(stops)}.")
+            by_route.setdefault(r.route, []).append(r)
+        for stops, group in by_route.items():
+            ways: dict[tuple[int, ...], list[int]] = {}
+            for r in group:
+                ways.setdefault(r.via, []).append(r.agent)
+            hows = [
+                f"{en.agents(ids)} directly from UATM {via[0]}"
+                if len(via) == 1
+                else f"{en.agents(ids)} relayed by {en.uatms(via[1:])}"
+                for via, ids in sorted(ways.items(), key=lambda kv: (len(kv[0]), kv[0]))
+            ]
+            who = en.agents(r.agent for r in group)
+            verb = "gets" if len(group) == 1 else "get"
+            parts.append(f"At step {d.step}, {who} {verb} the route {en.route(stops)}: {'; '.join(hows)}.")
         if d.unreachable:
             parts.append(f"Not reached: no UATM covers {en.agents(d.unreachable)}; plan unchanged.")
         for u in d.unable:
@@ -447,4 +613,3 @@ def read_decision(model: Model, number: int) -> Decision:
     )
 
 
-__all__ = ["Session", "Decision", "CommittedOrder", "read_decision", "chain", "Symbol"]

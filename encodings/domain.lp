@@ -9,31 +9,69 @@
 
 % ----------------------------------------------------------------- Input
 % Scenario (see docs/semantics.md).
+% vp(V): vertiport V exists.
+%   text: vertiport vp{V} exists
 #defined vp/1.
+% edge(U, V): there is a corridor from U to V.
+%   text: there is a corridor from vp{U} to vp{V}
+%   not: there is no corridor from vp{U} to vp{V}
 #defined edge/2.
+% uatm(M): UATM M exists.
+%   text: UATM {M} exists
 #defined uatm/1.
+% agent(A): agent A exists.
+%   text: agent {A} exists
 #defined agent/1.
+% cover(M, V): UATM M covers vertiport V.
+%   text: UATM {M} covers vp{V}
+%   not: UATM {M} does not cover vp{V}
 #defined cover/2.
+% edge_range(U, V, P): waypoint P lies on the corridor from U to V.
+%   text: waypoint {P} lies on the corridor from vp{U} to vp{V}
+%   range: the corridor from vp{U} to vp{V} has waypoints {P}
 #defined edge_range/3.
+% covered_wp(U, V, M, P): UATM M covers waypoint P of the corridor from U to V.
+%   text: UATM {M} covers waypoint {P} of the corridor from vp{U} to vp{V}
+%   not: UATM {M} does not cover waypoint {P} of the corridor from vp{U} to vp{V}
+%   range: UATM {M} covers waypoints {P} of it
 #defined covered_wp/4.
+% loc(A, T, U, V, P): at step T, agent A is at waypoint P of the corridor from U to V.
+%   text: at step {T}, agent {A} is at waypoint {P} of the corridor from vp{U} to vp{V}
+%   not: at step {T}, agent {A} is not at waypoint {P} of the corridor from vp{U} to vp{V}
+%   none: at step {T}, agent {A} is not on the corridor from vp{U} to vp{V}
+%   none: at step {T}, agent {A} has no position
 #defined loc/5.
+% plan(A, T, U, V): at step T, agent A's plan uses the corridor from U to V.
+%   text: at step {T}, agent {A}'s plan uses the corridor from vp{U} to vp{V}
+%   not: at step {T}, agent {A}'s plan does not use the corridor from vp{U} to vp{V}
+%   none: at step {T}, agent {A}'s plan has no corridor from vp{U} to vp{V}
+%   none: at step {T}, agent {A}'s plan has no corridor from vp{U}
+%   none: at step {T}, agent {A}'s plan has no corridor to vp{V}
+%   none: at step {T}, agent {A} has no plan
 #defined plan/4.
+% step(T): step T is known.
+%   text: step {T} is known
 #defined step/1.
 % Session.
 % start(T): the session started at step T.
 %   text: the session started at step {T}
+%   hide
 #defined start/1.
 % now(T): the session is at step T.
 %   text: it is step {T}
+%   hide
 #defined now/1.
 % last(L): L orders have been given (the plans in force are those after order L).
 %   text: {L} orders have been given
+%   hide
 #defined last/1.
 % order(R): the manager gave order R (R = 1, 2, ...).
 %   text: the manager gave order {R}
+%   hide
 #defined order/1.
 % order_at(R, T): order R was given at step T.
 %   text: order {R} was given at step {T}
+%   hide
 #defined order_at/2.
 
 % ---------------------------------------------------------------- Define
@@ -41,11 +79,13 @@
 % at(R, A, U, V, P): when order R is given, agent A is at waypoint P of corridor U->V.
 %   text: agent {A} is at waypoint {P} of the corridor from vp{U} to vp{V}
 %   not: agent {A} has no position when order {R} is given
+%   hide
 at(R, A, U, V, P) :- order_at(R, T), loc(A, T, U, V, P).
 
 % positioned(R, A): agent A has a position when order R is given.
 %   text: agent {A} has a position
 %   not: agent {A} has no position (it is not flying)
+%   hide
 positioned(R, A) :- at(R, A, _, _, _).
 
 % inside(R, A, U, V): when order R is given, agent A is already inside corridor U->V.
@@ -56,6 +96,7 @@ inside(R, A, U, V) :- at(R, A, U, V, _).
 % covers(M, A, T): at step T, UATM M covers the waypoint where agent A is.
 %   text: UATM {M} covers agent {A}'s waypoint at step {T}
 %   not: UATM {M} does not cover agent {A}'s waypoint at step {T}
+%   none: no UATM covers agent {A}'s waypoint at step {T}
 covers(M, A, T) :- loc(A, T, U, V, P), covered_wp(U, V, M, P).
 
 % covered(A, T): at step T, some UATM covers agent A.
@@ -66,21 +107,28 @@ covered(A, T) :- covers(_, A, T).
 % plan_in(R, A, U, V): after order R (0: before any order), agent A's plan uses corridor U->V.
 %   text: agent {A}'s plan uses the corridor from vp{U} to vp{V}
 %   not: agent {A}'s plan does not use the corridor from vp{U} to vp{V}
+%   none: agent {A}'s plan has no corridor from vp{U}
+%   none: agent {A}'s plan has no corridor to vp{V}
+%   none: agent {A} has no plan
+%   hide
 plan_in(0, A, U, V) :- start(T), plan(A, T, U, V).
 plan_in(R, A, U, V) :- order(R), plan_in(R-1, A, U, V), not rerouted(R, A).
-plan_in(R, A, U, V) :- rerouted(R, A), new_leg(R, A, U, V).
+plan_in(R, A, U, V) :- order(R), rerouted(R, A), new_leg(R, A, U, V).
 
 % plan_leaves(R, A, U): after order R, agent A's plan has a corridor leaving vertiport U.
 %   text: agent {A}'s plan goes on from vp{U}
-%   not: agent {A}'s plan ends at vp{U}
+%   not: no corridor of agent {A}'s plan leaves vp{U}
 plan_leaves(R, A, U) :- plan_in(R, A, U, _).
 
 % target(R, A, G): after order R, agent A's plan ends at vertiport G.
 %   text: agent {A}'s plan ends at vp{G}
 %   not: agent {A}'s plan does not end at vp{G}
+%   none: agent {A}'s plan has no end
+%   hide
 target(R, A, G) :- plan_in(R, A, _, G), not plan_leaves(R, A, G).
 
 % ahead(R, A, U, V): before order R, corridor U->V is on agent A's remaining route
+%   none: agent {A} has no remaining route
 % (its current corridor, and every plan corridor after it).
 %   text: the corridor from vp{U} to vp{V} is on agent {A}'s remaining route
 %   not: agent {A}'s remaining route does not use the corridor from vp{U} to vp{V}
@@ -95,6 +143,7 @@ passes(R, A, W) :- ahead(R, A, _, W).
 % heading(R, A, G): when order R is given, agent A is flying and heading to vertiport G.
 %   text: agent {A} is heading to vp{G}
 %   not: agent {A} is not heading to vp{G}
+%   hide
 heading(R, A, G) :- positioned(R, A), target(R-1, A, G).
 
 % ---------------------------------------------------------------- Display

@@ -33,6 +33,7 @@ heads_to(A, G) :- flying(A), last(L), target(L, A, G).
 % covers_now(M, A): UATM M covers agent A now.
 %   text: UATM {M} covers agent {A}'s waypoint
 %   not: UATM {M} does not cover agent {A}'s waypoint
+%   hide
 covers_now(M, A) :- now(T), covers(M, A, T).
 
 % answer(Q, A): agent A answers question Q.

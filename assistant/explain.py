@@ -1,0 +1,494 @@
+"""The explain stage: justifications built from the reasoning itself.
+
+A justification is a graph of ``Step``s.  A step is an atom that holds in the
+answer set (or, for why-not, one that does not), the rule of the encodings that
+derived it (file:line) and its premises: for an atom that holds, the atoms of a
+ground instance of that rule whose body is true (negated atoms appear as steps
+that do not hold); for an atom that does not hold, the condition that failed in
+each way it could have been derived.  Leaves are given facts: the scenario's
+(file:line) and those made from the manager's sentences (turn and words).
+
+Derivations are found top-down in the model (``assistant.match``): nothing is
+grounded or solved again, so an explanation costs a few index look-ups per
+step.  When an atom has several derivations, the one with fewest steps is
+shown, and the explanation says that others exist.  Predicates whose doc
+comment says ``hide`` are bookkeeping: their steps stay in the graph (so that
+every step's premises are exactly a rule body) but are marked ``hidden``, and
+renderings pass through them.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable, Iterable, Iterator, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from clingo import Symbol, SymbolType
+
+from .english import ranges
+from .match import ANY, Failure, Index, Instance, evaluate, failures, instances, matches, variables
+from .reason import Model
+from .rules import Cmp, Doc, Fn, Program
+
+INFINITY = 10**9
+
+
+@dataclass(frozen=True)
+class Step:
+    """One step of a justification."""
+
+    id: int
+    atom: str
+    holds: bool
+    text: str
+    source: str
+    rule: str | None
+    premises: tuple[int, ...]
+    hidden: bool = False
+    leaf: bool = False
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "id": self.id,
+            "atom": self.atom,
+            "holds": self.holds,
+            "text": self.text,
+            "source": self.source,
+            "rule": self.rule,
+            "premises": list(self.premises),
+            "hidden": self.hidden,
+            "leaf": self.leaf,
+        }
+
+
+@dataclass(frozen=True)
+class Explanation:
+    """A justification graph, premises before conclusions; ``roots`` are the
+    conclusions asked about (ids), the last step is the last of them."""
+
+    steps: tuple[Step, ...]
+    roots: tuple[int, ...]
+    others: bool = False
+
+    @property
+    def conclusion(self) -> Step:
+        return self.step(self.roots[-1])
+
+    def step(self, id: int) -> Step:
+        return self.steps[id - 1]
+
+    def shown_premises(self, step: Step) -> list[Step]:
+        """The premises of a step as shown: hidden steps passed through, and a
+        premise left out when another shown premise already rests on it."""
+        direct = self._visible(step.premises)
+        below: set[int] = set()
+        for p in direct:
+            below |= self._ancestors(p.id)
+        return [p for p in direct if p.id not in below]
+
+    def _visible(self, ids: Iterable[int]) -> list[Step]:
+        out: list[Step] = []
+        seen: set[int] = set()
+
+        def walk(ids: Iterable[int]) -> None:
+            for i in ids:
+                if i in seen:
+                    continue
+                seen.add(i)
+                s = self.step(i)
+                if s.hidden:
+                    walk(s.premises)
+                else:
+                    out.append(s)
+
+        walk(ids)
+        return out
+
+    def _ancestors(self, id: int) -> set[int]:
+        """Every step a step rests on, through any number of premises."""
+        out: set[int] = set()
+        todo = list(self.step(id).premises)
+        while todo:
+            i = todo.pop()
+            if i not in out:
+                out.add(i)
+                todo.extend(self.step(i).premises)
+        return out
+
+    def leaves(self) -> list[Step]:
+        """The given facts the explanation rests on."""
+        return [s for s in self.steps if s.leaf and s.holds]
+
+    def to_json(self) -> list[dict[str, Any]]:
+        return [s.to_json() for s in self.steps]
+
+
+@dataclass
+class _Node:
+    """A step under construction, keyed by (atom, holds)."""
+
+    atom: Symbol
+    holds: bool
+    text: str
+    source: str
+    rule: str | None
+    leaf: bool = False
+    premises: list[tuple[Symbol, bool]] = field(default_factory=list)
+
+
+Key = tuple[Symbol, bool]
+Describe = Callable[[Symbol, bool], str | None]
+Source = Callable[[Symbol], str | None]
+Premises = Callable[[Symbol], list[Symbol]]
+
+
+class Explainer:
+    """Explains atoms of one model of one program."""
+
+    def __init__(
+        self,
+        program: Program,
+        model: Model,
+        source: Source,
+        describe: Describe | None = None,
+        computed: Premises | None = None,
+        max_depth: int = 14,
+    ) -> None:
+        self.program = program
+        self.model = model
+        self.index = Index(model)
+        self.source = source
+        self.describe_hook = describe
+        self.computed = computed
+        self.max_depth = max_depth
+        self._best: dict[Symbol, tuple[int, Instance | None, int]] = {}
+
+    # ------------------------------------------------------------ wording
+
+    def describe(self, atom: Symbol, holds: bool) -> str:
+        """The English of an atom, from its predicate's templates."""
+        if self.describe_hook is not None:
+            text = self.describe_hook(atom, holds)
+            if text is not None:
+                return text
+        doc = self.program.doc(atom.name, len(atom.arguments))
+        if doc is None:
+            return str(atom) if holds else f"not {atom}"
+        if holds:
+            return fill(doc.text or doc.meaning, doc, atom.arguments)
+        unknown = {p for p, a in zip(doc.params, atom.arguments) if a == ANY}
+        template = doc.negative or (f"it is not so that {doc.text}" if doc.text else doc.meaning)
+        if unknown and set(_FIELD.findall(template)) & unknown:
+            fitting = [t for t in doc.none if not set(_FIELD.findall(t)) & unknown]
+            fitting.sort(key=lambda t: -len(set(_FIELD.findall(t))))
+            template = fitting[0] if fitting else f"no case where {doc.text or doc.meaning}"
+        text = fill(template, doc, atom.arguments)
+        if doc.range and self.is_leaf(atom) and not unknown:
+            values = self.siblings(atom)
+            if values:
+                text += " (" + fill(doc.range, doc, atom.arguments, {doc.params[-1]: ranges(values)}) + ")"
+        return text
+
+    def siblings(self, atom: Symbol) -> list[int]:
+        """Values of the last argument for which the atom, otherwise equal, holds."""
+        prefix = atom.arguments[:-1]
+        return [
+            other.arguments[-1].number
+            for other in self.model.of(atom.name, len(atom.arguments))
+            if other.arguments[:-1] == prefix and other.arguments[-1].type == SymbolType.Number
+        ]
+
+    def hidden(self, atom: Symbol) -> bool:
+        doc = self.program.doc(atom.name, len(atom.arguments))
+        return doc is not None and doc.hide
+
+    def is_leaf(self, atom: Symbol) -> bool:
+        return self.program.is_input(atom.name, len(atom.arguments))
+
+    # ------------------------------------------------------------ why
+
+    def best(self, atom: Symbol, stack: frozenset[Symbol] = frozenset()) -> tuple[int, Instance | None, int]:
+        """(size, instance, number of derivations) of the smallest derivation of ``atom``."""
+        if self.is_leaf(atom):
+            extra = self.computed(atom) if self.computed else []
+            return (1 + sum(self.best(p, stack | {atom})[0] for p in extra if p not in stack), None, 1)
+        cached = self._best.get(atom)
+        if cached is not None:
+            return cached
+        if atom in stack or len(stack) > 80:
+            return (INFINITY, None, 0)
+        best: tuple[int, Instance | None] = (INFINITY, None)
+        count = 0
+        inner = stack | {atom}
+        for rule in self.program.rules_for(atom.name, len(atom.arguments)):
+            for inst in instances(rule, atom, self.index):
+                count += 1
+                size = 1 + len(inst.negative)
+                for p in inst.positive:
+                    size += self.best(p, inner)[0]
+                    if size >= best[0]:
+                        break
+                if size < best[0]:
+                    best = (size, inst)
+        result = (best[0], best[1], count)
+        if best[0] < INFINITY:
+            self._best[atom] = result
+        return result
+
+    def why(self, *atoms: Symbol) -> Explanation:
+        """The shortest justification of atoms that hold (one graph)."""
+        nodes: dict[Key, _Node] = {}
+        others = False
+        for atom in atoms:
+            if atom not in self.model:
+                raise ValueError(f"{atom} does not hold")
+            others |= self._true(atom, nodes)
+        return self._finish(nodes, [(a, True) for a in atoms], others)
+
+    def _true(self, atom: Symbol, nodes: dict[Key, _Node]) -> bool:
+        """Add the derivation of ``atom``; ``True`` when it has others."""
+        key = (atom, True)
+        if key in nodes:
+            return False
+        if self.is_leaf(atom):
+            node = _Node(atom, True, self.describe(atom, True), self.source(atom) or "given", None, True)
+            nodes[key] = node
+            others = False
+            for p in self.computed(atom) if self.computed else []:
+                if p in self.model:
+                    others |= self._true(p, nodes)
+                    node.premises.append((p, True))
+            return others
+        _, inst, count = self.best(atom)
+        if inst is None:
+            nodes[key] = _Node(atom, True, self.describe(atom, True), "no derivation found", None)
+            return False
+        node = _Node(atom, True, self.describe(atom, True), inst.rule.where, inst.rule.where)
+        nodes[key] = node
+        others = count > 1 and not self.hidden(atom)
+        for p in inst.positive:
+            others |= self._true(p, nodes)
+            node.premises.append((p, True))
+        for n in inst.negative:
+            self._false(n, nodes, 0, 0 if self.hidden(n) else 3)
+            node.premises.append((n, False))
+        return others
+
+    # ------------------------------------------------------------ why not
+
+    def why_not(self, *atoms: Symbol) -> Explanation:
+        """For atoms that do not hold: each way they could have been derived and
+        the condition that failed."""
+        nodes: dict[Key, _Node] = {}
+        for atom in atoms:
+            if atom in self.model:
+                raise ValueError(f"{atom} holds")
+            self._false(atom, nodes, 0, self.max_depth)
+        return self._finish(nodes, [(a, False) for a in atoms], False)
+
+    def _false(self, atom: Symbol, nodes: dict[Key, _Node], depth: int, limit: int) -> None:
+        key = (atom, False)
+        if key in nodes:
+            return
+        if self.is_leaf(atom):
+            nodes[key] = _Node(atom, False, self.describe(atom, False), "not given", None, True)
+            return
+        rules = self.program.rules_for(atom.name, len(atom.arguments))
+        where = ", ".join(r.where for r in rules) or None
+        node = _Node(atom, False, self.describe(atom, False), where or "no rule derives it", where)
+        nodes[key] = node
+        if depth >= limit:
+            return
+        for rule in rules:
+            for fail in failures(rule, atom, self.index):
+                for premise in self._failed(fail, nodes, depth, limit):
+                    if premise not in node.premises:
+                        node.premises.append(premise)
+
+    def _failed(self, fail: Failure, nodes: dict[Key, _Node], depth: int, limit: int) -> Iterator[Key]:
+        """The step that stands for the condition that failed."""
+        lit = fail.failed
+        if isinstance(lit, Cmp):
+            return
+        if lit.negated:
+            for b in matches(lit.atom, dict(fail.binding), self.index):
+                found = evaluate(lit.atom, b)
+                if found is not None:
+                    self._true(found, nodes)
+                    yield (found, True)
+                    return
+            return
+        atom = _pattern(lit.atom, fail.binding)
+        if self.is_leaf(atom) and self.hidden(atom):
+            return  # bookkeeping of the session (no such order, step): does not apply
+        if ANY in atom.arguments and lit.atom.name == fail.rule.head.name:
+            return  # a recursive rule tried with less known: says nothing new
+        if ANY in atom.arguments and self.is_leaf(atom):
+            doc = self.program.doc(atom.name, len(atom.arguments))
+            if doc is None or not doc.none:
+                return  # nothing of that kind was given: this way does not apply
+        self._false(atom, nodes, depth + 1, limit)
+        yield (atom, False)
+
+    # ------------------------------------------------------------ output
+
+    def _finish(self, nodes: dict[Key, _Node], roots: list[Key], others: bool) -> Explanation:
+        """Number the steps so that every premise comes before its conclusion."""
+        order: list[Key] = []
+        placed: set[Key] = set()
+
+        def place(key: Key, path: frozenset[Key]) -> None:
+            if key in placed or key in path:
+                return
+            for p in nodes[key].premises:
+                if p in nodes:
+                    place(p, path | {key})
+            placed.add(key)
+            order.append(key)
+
+        for root in roots:
+            place(root, frozenset())
+        ids = {key: i for i, key in enumerate(order, start=1)}
+        root_keys = set(roots)
+        steps = []
+        for key in order:
+            n = nodes[key]
+            premises = tuple(ids[p] for p in n.premises if p in ids and ids[p] < ids[key])
+            hidden = self.hidden(n.atom) and key not in root_keys
+            steps.append(
+                Step(ids[key], str(n.atom), n.holds, n.text, n.source, n.rule, premises, hidden, n.leaf)
+            )
+        return Explanation(tuple(steps), tuple(ids[r] for r in roots), others)
+
+
+def _pattern(atom: Fn, binding: Mapping[str, Symbol]) -> Symbol:
+    """The atom under ``binding``, with ``ANY`` for arguments still unknown."""
+    from clingo import Function
+
+    args = []
+    for a in atom.args:
+        value = evaluate(a, binding)
+        args.append(ANY if value is None or variables(a) - binding.keys() else value)
+    return Function(atom.name, args)
+
+
+_FIELD = re.compile(r"\{([A-Za-z_][A-Za-z0-9_]*)\}")
+
+
+def fill(template: str, doc: Doc, args: Iterable[Symbol], override: Mapping[str, str] | None = None) -> str:
+    """A template with ``{Param}`` replaced by the atom's arguments."""
+    values = {name: _word(value) for name, value in zip(doc.params, args)}
+    if override:
+        values.update(override)
+    return _FIELD.sub(lambda m: values.get(m.group(1), "some"), template)
+
+
+def _word(value: Symbol) -> str:
+    if value.type == SymbolType.Number:
+        return str(value.number)
+    if value.type == SymbolType.String:
+        return value.string
+    if value == ANY:
+        return "some"
+    return str(value)
+
+
+__all__ = ["Explainer", "Explanation", "Step"]
+
+
+# ------------------------------------------------------------ narration
+
+
+def _capital(text: str) -> str:
+    return text[:1].upper() + text[1:]
+
+
+def numbered(expl: Explanation) -> list[str]:
+    """The explanation as numbered steps in English.
+
+    Hidden steps are passed through; a given fact or a failed condition that only
+    one step rests on is said inside that step, a premise several steps share gets
+    a number of its own and is cited as "see step N".
+    """
+    shown = [s for s in expl.steps if not s.hidden]
+    uses: dict[int, int] = {}
+    for s in shown:
+        for p in expl.shown_premises(s):
+            uses[p.id] = uses.get(p.id, 0) + 1
+    roots = set(expl.roots)
+
+    def inline(s: Step) -> bool:
+        return s.id not in roots and uses.get(s.id, 0) == 1 and (s.leaf or not s.holds)
+
+    number: dict[int, int] = {}
+    for s in shown:
+        if not inline(s):
+            number[s.id] = len(number) + 1
+
+    def said(s: Step, depth: int = 0) -> str:
+        text = s.text
+        if s.leaf and s.holds:
+            cited = [number[p.id] for p in expl.shown_premises(s) if p.id in number]
+            where = [s.source] if s.source else []
+            if cited:
+                where.append(("from step " if len(cited) == 1 else "from steps ") + ", ".join(map(str, cited)))
+            if where:
+                text += " (" + ", ".join(where) + ")"
+        if not s.holds and not s.leaf and depth < 4:
+            reasons = _unique(said(p, depth + 1) for p in expl.shown_premises(s) if inline(p))
+            reasons = [r for r in reasons if r != text]
+            if reasons:
+                text += ", as " + " and ".join(reasons)
+        return text
+
+    lines = []
+    for s in shown:
+        if s.id not in number:
+            continue
+        premises = expl.shown_premises(s)
+        cited = [number[p.id] for p in premises if p.id in number]
+        parts = _unique(said(p) for p in premises if p.id not in number)
+        failed = not s.holds and not s.leaf
+        line = f"{number[s.id]}. {_capital(said(s) if s.leaf or failed else s.text)}"
+        if cited:
+            see = ("see step " if len(cited) == 1 else "see steps ") + ", ".join(map(str, cited))
+            line += f" ({see})" if failed else ": " + "; ".join([see, *parts])
+        elif parts and not failed:
+            line += ": " + "; ".join(parts)
+        if s.rule and s.holds:
+            line += f" [{s.rule}]"
+        lines.append(line + ".")
+    if expl.others:
+        lines.append("(Other derivations exist; this is the shortest.)")
+    return lines
+
+
+def tree_lines(expl: Explanation) -> list[str]:
+    """The explanation as an indented tree, conclusion first (shared premises are
+    expanded once and cited as "see above" after that)."""
+    out: list[str] = []
+    done: set[int] = set()
+
+    def walk(s: Step, depth: int) -> None:
+        mark = "" if s.holds else "not: "
+        where = f" ({s.source})" if s.leaf and s.source else (f" [{s.rule}]" if s.rule and s.holds else "")
+        if s.id in done:
+            out.append("  " * depth + f"- {mark}{s.text} (see above)")
+            return
+        done.add(s.id)
+        out.append("  " * depth + f"- {mark}{s.text}{where}")
+        for p in expl.shown_premises(s):
+            walk(p, depth + 1)
+
+    for r in expl.roots:
+        walk(expl.step(r), 0)
+    return out
+
+
+def _unique(items: Iterable[str]) -> list[str]:
+    out: list[str] = []
+    for item in items:
+        if item not in out:
+            out.append(item)
+    return out
