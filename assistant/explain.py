@@ -187,7 +187,11 @@ class Explainer:
         if doc.range and self.is_leaf(atom) and not unknown:
             values = self.siblings(atom)
             if values:
-                text += " (" + fill(doc.range, doc, atom.arguments, {doc.params[-1]: ranges(values)}) + ")"
+                text += (
+                    " ("
+                    + fill(doc.range, doc, atom.arguments, {doc.params[-1]: ranges(values)})
+                    + ")"
+                )
         return text
 
     def siblings(self, atom: Symbol) -> list[int]:
@@ -208,11 +212,17 @@ class Explainer:
 
     # ------------------------------------------------------------ why
 
-    def best(self, atom: Symbol, stack: frozenset[Symbol] = frozenset()) -> tuple[int, Instance | None, int]:
+    def best(
+        self, atom: Symbol, stack: frozenset[Symbol] = frozenset()
+    ) -> tuple[int, Instance | None, int]:
         """(size, instance, number of derivations) of the smallest derivation of ``atom``."""
         if self.is_leaf(atom):
             extra = self.computed(atom) if self.computed else []
-            return (1 + sum(self.best(p, stack | {atom})[0] for p in extra if p not in stack), None, 1)
+            return (
+                1 + sum(self.best(p, stack | {atom})[0] for p in extra if p not in stack),
+                None,
+                1,
+            )
         cached = self._best.get(atom)
         if cached is not None:
             return cached
@@ -252,7 +262,9 @@ class Explainer:
         if key in nodes:
             return False
         if self.is_leaf(atom):
-            node = _Node(atom, True, self.describe(atom, True), self.source(atom) or "given", None, True)
+            node = _Node(
+                atom, True, self.describe(atom, True), self.source(atom) or "given", None, True
+            )
             nodes[key] = node
             others = False
             for p in self.computed(atom) if self.computed else []:
@@ -306,7 +318,9 @@ class Explainer:
                     if premise not in node.premises:
                         node.premises.append(premise)
 
-    def _failed(self, fail: Failure, nodes: dict[Key, _Node], depth: int, limit: int) -> Iterator[Key]:
+    def _failed(
+        self, fail: Failure, nodes: dict[Key, _Node], depth: int, limit: int
+    ) -> Iterator[Key]:
         """The step that stands for the condition that failed."""
         lit = fail.failed
         if isinstance(lit, Cmp):
@@ -357,7 +371,17 @@ class Explainer:
             premises = tuple(ids[p] for p in n.premises if p in ids and ids[p] < ids[key])
             hidden = self.hidden(n.atom) and key not in root_keys
             steps.append(
-                Step(ids[key], str(n.atom), n.holds, n.text, n.source, n.rule, premises, hidden, n.leaf)
+                Step(
+                    ids[key],
+                    str(n.atom),
+                    n.holds,
+                    n.text,
+                    n.source,
+                    n.rule,
+                    premises,
+                    hidden,
+                    n.leaf,
+                )
             )
         return Explanation(tuple(steps), tuple(ids[r] for r in roots), others)
 
@@ -376,7 +400,9 @@ def _pattern(atom: Fn, binding: Mapping[str, Symbol]) -> Symbol:
 _FIELD = re.compile(r"\{([A-Za-z_][A-Za-z0-9_]*)\}")
 
 
-def fill(template: str, doc: Doc, args: Iterable[Symbol], override: Mapping[str, str] | None = None) -> str:
+def fill(
+    template: str, doc: Doc, args: Iterable[Symbol], override: Mapping[str, str] | None = None
+) -> str:
     """A template with ``{Param}`` replaced by the atom's arguments."""
     values = {name: _word(value) for name, value in zip(doc.params, args)}
     if override:
@@ -432,7 +458,10 @@ def numbered(expl: Explanation) -> list[str]:
             cited = [number[p.id] for p in expl.shown_premises(s) if p.id in number]
             where = [s.source] if s.source else []
             if cited:
-                where.append(("from step " if len(cited) == 1 else "from steps ") + ", ".join(map(str, cited)))
+                where.append(
+                    ("from step " if len(cited) == 1 else "from steps ")
+                    + ", ".join(map(str, cited))
+                )
             if where:
                 text += " (" + ", ".join(where) + ")"
         if not s.holds and not s.leaf and depth < 4:
@@ -472,7 +501,11 @@ def tree_lines(expl: Explanation) -> list[str]:
 
     def walk(s: Step, depth: int) -> None:
         mark = "" if s.holds else "not: "
-        where = f" ({s.source})" if s.leaf and s.source else (f" [{s.rule}]" if s.rule and s.holds else "")
+        where = (
+            f" ({s.source})"
+            if s.leaf and s.source
+            else (f" [{s.rule}]" if s.rule and s.holds else "")
+        )
         if s.id in done:
             out.append("  " * depth + f"- {mark}{s.text} (see above)")
             return

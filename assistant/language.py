@@ -12,7 +12,6 @@ they exist in the scenario is checked later, against the scenario.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Union
 
 
 @dataclass(frozen=True)
@@ -41,7 +40,7 @@ class AgentRef:
     id: int
 
 
-Addressee = Union[UatmRef, AgentRef]
+Addressee = UatmRef | AgentRef
 
 
 # --- Statements -------------------------------------------------------------
@@ -177,10 +176,10 @@ class WhyLast:
     span: Span
 
 
-Question = Union[AskCovered, AskWhere, AskRoute]
-Order = Union[ReportCongested, DetourVia, DetourRoute, ChangeRoute]
-Why = Union[WhyRerouted, WhyCovered, WhyRelayed, WhyReached, WhyLast]
-Clause = Union[Identify, Question, Order, Why]
+Question = AskCovered | AskWhere | AskRoute
+Order = ReportCongested | DetourVia | DetourRoute | ChangeRoute
+Why = WhyRerouted | WhyCovered | WhyRelayed | WhyReached | WhyLast
+Clause = Identify | Question | Order | Why
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from clingo import Function, Number, Symbol, SymbolType
 
 from .reason import Model
-from .rules import Body, Cmp, Const, Fn, Lit, Op, Rule, Term, Var
+from .rules import Body, Cmp, Const, Fn, Lit, Rule, Term, Var
 
 Binding = dict[str, Symbol]
 
@@ -188,9 +188,7 @@ def solve(body: list[Body], b: Binding, index: Index) -> Iterator[Binding]:
                 yield from solve(rest, b, index)
             return
         nb = dict(b)
-        if left is None and right is not None and unify(lit.left, right, nb):
-            yield from solve(rest, nb, index)
-        elif right is None and left is not None and unify(lit.right, left, nb):
+        if left is None and right is not None and unify(lit.left, right, nb) or right is None and left is not None and unify(lit.right, left, nb):
             yield from solve(rest, nb, index)
         return
     if lit.negated:
@@ -237,11 +235,15 @@ def instances(rule: Rule, atom: Symbol, index: Index, limit: int = 50) -> Iterat
     for full in solve(pending, b, index):
         if evaluate(rule.head, full) != atom:
             continue
-        pos = tuple(ground(lit.atom, full) for lit in rule.body if isinstance(lit, Lit) and not lit.negated)
+        pos = tuple(
+            ground(lit.atom, full) for lit in rule.body if isinstance(lit, Lit) and not lit.negated
+        )
         neg = tuple(
             ground(lit.atom, full)
             for lit in rule.body
-            if isinstance(lit, Lit) and lit.negated and not any(v.startswith("_") for v in variables(lit))
+            if isinstance(lit, Lit)
+            and lit.negated
+            and not any(v.startswith("_") for v in variables(lit))
         )
         yield Instance(rule, dict(full), pos, neg)
         count += 1
@@ -297,12 +299,11 @@ def _fail(
         return
     # Take literals in the order written, except that a literal that cannot be
     # evaluated yet waits for one that binds its variables.
-    for i, lit in enumerate(body):
-        if _ready(lit, b) >= 0:
-            break
-    else:
+    i = next((k for k, candidate in enumerate(body) if _ready(candidate, b) >= 0), None)
+    if i is None:
         out.append(Failure(rule, dict(b), held, body[0]))
         return
+    lit = body[i]
     rest = body[:i] + body[i + 1 :]
     if isinstance(lit, Cmp):
         left, right = evaluate(lit.left, b), evaluate(lit.right, b)

@@ -86,8 +86,9 @@ class Reasoner:
                 backend.add_rule([backend.add_atom(fact.symbol)])
         ctl.ground([("base", [])])
         found: list[frozenset[Symbol]] = []
-        with ctl.solve(on_model=lambda m: found.append(frozenset(m.symbols(atoms=True))),
-                       async_=True) as handle:
+        with ctl.solve(
+            on_model=lambda m: found.append(frozenset(m.symbols(atoms=True))), async_=True
+        ) as handle:
             if not handle.wait(self.time_limit):
                 handle.cancel()
                 raise InputError(f"Unable: reasoning took longer than {self.time_limit:g} s")

@@ -177,7 +177,10 @@ class _Reader:
             line = stmt.location.begin.line
             where = f"{self.file}:{line}"
             head = stmt.head
-            if head.ast_type != ast.ASTType.Literal or head.atom.ast_type != ast.ASTType.SymbolicAtom:
+            if (
+                head.ast_type != ast.ASTType.Literal
+                or head.atom.ast_type != ast.ASTType.SymbolicAtom
+            ):
                 raise UnsupportedRule(f"{where}: only normal rules can be explained")
             self.anon = 0
             atom = self.term(head.atom.symbol, where)
@@ -205,7 +208,9 @@ class _Reader:
             return Lit(term, lit.sign == ast.Sign.Negation)
         if atom.ast_type == ast.ASTType.Comparison and len(atom.guards) == 1 and lit.sign == 0:
             guard = atom.guards[0]
-            return Cmp(_CMPS[guard.comparison], self.term(atom.term, where), self.term(guard.term, where))
+            return Cmp(
+                _CMPS[guard.comparison], self.term(atom.term, where), self.term(guard.term, where)
+            )
         raise UnsupportedRule(f"{where}: unsupported literal {lit}")
 
     def term(self, t: ast.AST, where: str) -> Term:
@@ -250,7 +255,11 @@ def read_docs(lines: Iterable[str]) -> dict[tuple[str, int], Doc]:
             current = {"name": head.group(1), "params": params, "meaning": head.group(3)}
             continue
         bare = _DOC_BARE.match(line)
-        if bare and not _DOC_LINE.match(line) and bare.group(1) not in ("text", "not", "range", "none"):
+        if (
+            bare
+            and not _DOC_LINE.match(line)
+            and bare.group(1) not in ("text", "not", "range", "none")
+        ):
             close()
             current = {"name": bare.group(1), "params": (), "meaning": bare.group(2)}
             continue

@@ -9,14 +9,15 @@ a sentence that fails changes nothing.
 from __future__ import annotations
 
 import re
-from pathlib import Path
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 from clingo import Number, Symbol
 
 from . import english as en
 from .errors import InputError
+from .explain import Explainer, Explanation, numbered, tree_lines
 from .facts import InputFact, Origin, fn, order_facts, query_form, session_facts
 from .language import (
     AgentRef,
@@ -40,11 +41,10 @@ from .language import (
     WhyRerouted,
 )
 from .parse import parse
-from .explain import Explainer, Explanation, numbered, tree_lines
 from .reason import ENCODINGS, Model, Reasoner
 from .reply import ANSWER, EXPLANATION, ORDER, Reply, Reroute, Unable, error_reply
-from .rules import load_program
 from .routes import Network, plan_route
+from .rules import load_program
 from .scenario import Scenario
 
 ORDER_CLAUSES = (ReportCongested, DetourVia, DetourRoute, ChangeRoute)
@@ -146,7 +146,9 @@ class Session:
         through = self.uatm_of(clause.vp)
         self.speaker = clause.vp
         self._commit_turn()
-        via = f"your orders go through UATM {through}" if through else f"no UATM covers vp{clause.vp}"
+        via = (
+            f"your orders go through UATM {through}" if through else f"no UATM covers vp{clause.vp}"
+        )
         return Reply(
             input=utterance.text,
             ok=True,
@@ -221,8 +223,12 @@ class Session:
         legs = {(u, v) for (b, u, v) in model.rows("current_plan", 3) if b == a}
         stops = chain(legs)
         if not stops:
-            return Reply(utterance.text, True, ANSWER, f"Agent {a} has no route.", extra={"route": []})
-        changed = [o.decision.step for o in self.orders if any(r.agent == a for r in o.decision.reroutes)]
+            return Reply(
+                utterance.text, True, ANSWER, f"Agent {a} has no route.", extra={"route": []}
+            )
+        changed = [
+            o.decision.step for o in self.orders if any(r.agent == a for r in o.decision.reroutes)
+        ]
         since = f", since step {changed[-1]}" if changed else ""
         text = f"Agent {a}'s route is {en.route(stops)}{since}."
         return Reply(utterance.text, True, ANSWER, text, extra={"route": list(stops)})
@@ -236,11 +242,12 @@ class Session:
             self._state = (key, self.reasoner.solve(self._facts()))
         return self._state[1]
 
-    def explainer(self, model: Model) -> Explainer:
+    def explainer(self, model: Model, pending: Sequence[InputFact] = ()) -> Explainer:
         """An explainer over ``model`` whose leaves name the scenario's lines and
-        the manager's words."""
+        the manager's words (``pending``: facts of a sentence not yet committed)."""
         origins = {f.symbol: f.origin for o in self.orders for f in o.facts if f.origin}
         origins.update(self._query_origins)
+        origins.update({f.symbol: f.origin for f in pending if f.origin})
 
         def source(atom: Symbol) -> str | None:
             origin = origins.get(atom)
@@ -255,7 +262,9 @@ class Session:
             if atom.name not in ("proposal", "no_proposal"):
                 return []
             r, a = atom.arguments[0], atom.arguments[1]
-            return [w for w in model.of("wants_route", 6) if w.arguments[0] == r and w.arguments[1] == a]
+            return [
+                w for w in model.of("wants_route", 6) if w.arguments[0] == r and w.arguments[1] == a
+            ]
 
         def describe(atom: Symbol, holds: bool) -> str | None:
             args = atom.arguments
@@ -310,12 +319,16 @@ class Session:
             atom = fn("covers_now", clause.uatm, clause.agent)
             a, m = clause.agent, clause.uatm
             if atom in model:
-                lead = f"Agent {a} is covered by UATM {m}:" if not clause.negated else (
-                    f"Agent {a} is in fact covered by UATM {m}:"
+                lead = (
+                    f"Agent {a} is covered by UATM {m}:"
+                    if not clause.negated
+                    else (f"Agent {a} is in fact covered by UATM {m}:")
                 )
                 return self._explained(utterance, clause, ex.why(atom), lead)
-            lead = f"Agent {a} is not covered by UATM {m}:" if clause.negated else (
-                f"Agent {a} is in fact not covered by UATM {m}:"
+            lead = (
+                f"Agent {a} is not covered by UATM {m}:"
+                if clause.negated
+                else (f"Agent {a} is in fact not covered by UATM {m}:")
             )
             return self._explained(utterance, clause, ex.why_not(atom), lead)
         if not self.orders:
@@ -359,7 +372,9 @@ class Session:
     def _why_last(self, utterance: Utterance, clause: WhyLast) -> Reply:
         last = self.last_reply
         if last is None or last.kind not in (ANSWER, ORDER):
-            raise InputError("There is no answer to explain yet.", suggestion="Why was agent 3 rerouted?")
+            raise InputError(
+                "There is no answer to explain yet.", suggestion="Why was agent 3 rerouted?"
+            )
         if last.kind == ORDER and "order" in last.extra:
             number = last.extra["order"]
             model = self.state_model()
@@ -371,7 +386,9 @@ class Session:
             return self._explained(utterance, clause, expl, f"Order {number}:")
         query = self._last_query
         if query is None:
-            raise InputError("There is no answer to explain yet.", suggestion="Why was agent 3 rerouted?")
+            raise InputError(
+                "There is no answer to explain yet.", suggestion="Why was agent 3 rerouted?"
+            )
         model = self.reasoner.solve([*self._facts(), query])
         q = query.symbol.arguments[0]
         atoms = [a for a in model.of("answer", 2) if a.arguments[0] == q]
@@ -398,12 +415,16 @@ class Session:
         facts = order_facts(number, self.now, self.speaker, clauses, origins, agent)
         base = [*self._facts(extra_last=1), *facts]
         model = self.reasoner.solve(base)
-        proposals = self._proposals(model, number, Origin(turn, utterance.text, Span(0, len(utterance.text))))
+        proposals = self._proposals(
+            model, number, Origin(turn, utterance.text, Span(0, len(utterance.text)))
+        )
         if proposals:
             model = self.reasoner.solve([*base, *proposals])
         self.last_model = model
         decision = read_decision(model, number)
         reply = self._order_reply(utterance, clauses, decision, through)
+        if decision.refused:
+            reply = self._unable(reply, model, number, [*facts, *proposals])
         changes = decision.reroutes or any(isinstance(c, ReportCongested) for c in clauses)
         if not decision.refused and changes:
             self._commit_turn()
@@ -412,7 +433,9 @@ class Session:
             )
         return reply
 
-    def _order_addressee(self, utterance: Utterance, clauses: list[Order], through: int) -> int | None:
+    def _order_addressee(
+        self, utterance: Utterance, clauses: list[Order], through: int
+    ) -> int | None:
         addressee = utterance.addressee
         to_agent = [c for c in clauses if isinstance(c, ChangeRoute)]
         if to_agent:
@@ -462,8 +485,16 @@ class Session:
         parts: list[str] = []
         if d.refused:
             text = "Unable: the order is refused: " + "; ".join(d.refused) + ". Nothing changes."
-            return Reply(utterance.text, False, ORDER, text, reroutes=(), unreachable=(), unable=(),
-                         extra={"refused": list(d.refused)})
+            return Reply(
+                utterance.text,
+                False,
+                ORDER,
+                text,
+                reroutes=(),
+                unreachable=(),
+                unable=(),
+                extra={"refused": list(d.refused)},
+            )
         for c in clauses:
             if isinstance(c, ReportCongested):
                 parts.append(f"UATM {through}: {en.corridor(c.frm, c.to)} is closed to new routes.")
@@ -482,7 +513,9 @@ class Session:
             ]
             who = en.agents(r.agent for r in group)
             verb = "gets" if len(group) == 1 else "get"
-            parts.append(f"At step {d.step}, {who} {verb} the route {en.route(stops)}: {'; '.join(hows)}.")
+            parts.append(
+                f"At step {d.step}, {who} {verb} the route {en.route(stops)}: {'; '.join(hows)}."
+            )
         if d.unreachable:
             parts.append(f"Not reached: no UATM covers {en.agents(d.unreachable)}; plan unchanged.")
         for u in d.unable:
@@ -501,6 +534,20 @@ class Session:
             unable=d.unable,
             extra={"order": d.order, "closed": [list(c) for c in d.closed]},
         )
+
+    def _unable(
+        self, reply: Reply, model: Model, number: int, pending: Sequence[InputFact]
+    ) -> Reply:
+        """A refusal with the given facts that together make the order impossible:
+        the leaves of the shortest derivation of each reason."""
+        atoms = [a for a in model.of("refused", 2) if a.arguments[0].number == number]
+        expl = self.explainer(model, pending).why(*atoms)
+        facts = [s for s in expl.leaves() if not s.hidden]
+        said = list(dict.fromkeys(f"{s.text} ({s.source})" for s in facts))
+        because = "; ".join(said)
+        text = f"{reply.text} Because: {because}." if facts else reply.text
+        extra = {**reply.extra, "because": [s.to_json() for s in facts], "steps": expl.to_json()}
+        return replace(reply, text=text, extra=extra)
 
     @staticmethod
     def _nobody(clauses: list[Order]) -> str:
@@ -595,11 +642,15 @@ def read_decision(model: Model, number: int) -> Decision:
         reroutes.append(Reroute(a, step + 1, stops, via))
     unable: dict[int, list[str]] = {}
     for atom in model.of("unable", 3):
-        r, a, why = atom.arguments
-        if r.number == number:
-            unable.setdefault(a.number, []).append(en.reason(why))
+        order, agent, why = atom.arguments
+        if order.number == number:
+            unable.setdefault(agent.number, []).append(en.reason(why))
     refused = sorted(
-        {en.reason(atom.arguments[1]) for atom in model.of("refused", 2) if atom.arguments[0].number == number}
+        {
+            en.reason(atom.arguments[1])
+            for atom in model.of("refused", 2)
+            if atom.arguments[0].number == number
+        }
     )
     return Decision(
         order=number,
@@ -611,5 +662,3 @@ def read_decision(model: Model, number: int) -> Decision:
         unable=tuple(Unable(a, "; ".join(sorted(set(w)))) for a, w in sorted(unable.items())),
         refused=tuple(refused),
     )
-
-
