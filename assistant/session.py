@@ -284,6 +284,10 @@ class Session:
                     f"agent {args[1]} needs a new route from {en.corridor(args[2].number, args[3].number)}"
                     f" to its target vp{args[5]}"
                 )
+            if atom.name == "congested" and holds:
+                by = [b.arguments[1] for b in model.of("order_by", 2) if b.arguments[0] == args[0]]
+                who = f"the manager of vp{by[0]}" if by else "the manager"
+                return f"{who} reported {en.corridor(args[2].number, args[3].number)} congested"
             if atom.name == "unable" and holds:
                 return f"agent {args[1]} cannot be rerouted: {en.reason(args[2])}"
             if atom.name == "refused" and holds:

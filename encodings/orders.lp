@@ -94,7 +94,7 @@ smaller_cover(M, S) :- cover(M, S), cover(M0, S), M0 < M.
 direct(R, A) :- concerned(R, A), order_at(R, T), speaks_through(R, M), covers(M, A, T).
 
 % relay(R, A, M): UATM M relays order R's new route to agent A: the speaker's UATM
-%   none: no other UATM covers agent {A}, so none relays the new route
+%   none: no UATM relays the new route to agent {A}
 % does not cover the agent, M does, and no smaller UATM does.
 %   text: UATM {M} covers agent {A} and relays the new route to it
 %   not: UATM {M} does not relay the new route to agent {A}

@@ -1,0 +1,318 @@
+"""Explanations: built from the reasoning, true to the answer set, readable.
+
+The paper's checks name the atoms an explanation must rest on; the property
+tests run over generated scenarios and check every step of every explanation
+against the answer set and the cited rule, independently of how it was built.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Any
+
+import pytest
+from clingo import Function, Number, Symbol, SymbolType, parse_term
+from generator import generate
+
+from assistant.errors import ScenarioError
+from assistant.explain import Explanation, numbered
+from assistant.match import ANY, evaluate, unify
+from assistant.reason import ENCODINGS, Model
+from assistant.resources import default_scenario
+from assistant.rules import Cmp, Lit, Rule, load_program
+from assistant.scenario import load_scenario
+from assistant.session import Session
+
+PROGRAM = load_program(ENCODINGS)
+RULES: dict[str, Rule] = {r.where: r for r in PROGRAM.rules}
+
+
+def paper_session() -> Session:
+    session = Session(load_scenario(default_scenario()), speaker=3)
+    reply = session.handle("UATM 1, the corridor from vp2 to vp3 is congested.")
+    assert reply.ok
+    return session
+
+
+def steps_of(data: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    return {s["atom"]: s for s in data["steps"]}
+
+
+def test_why_agent_3_rerouted_names_what_the_paper_says() -> None:
+    session = paper_session()
+    reply = session.handle("Why was agent 3 rerouted?")
+    data = reply.to_json()
+    assert reply.ok and data["kind"] == "explanation"
+    steps = steps_of(data)
+    # its position, given by the scenario
+    assert steps["loc(3,1,1,2,17)"]["holds"] and steps["loc(3,1,1,2,17)"]["leaf"]
+    assert steps["loc(3,1,1,2,17)"]["source"].startswith("paper.lp:")
+    # UATM 1 does not cover it, UATM 2 does
+    assert steps["covered_wp(1,2,1,17)"]["holds"] is False
+    assert steps["covers(2,3,1)"]["holds"] and steps["covered_wp(1,2,2,17)"]["holds"]
+    # the congestion report, in the manager of vp3's own words
+    report = steps["congested(1,1,2,3)"]
+    assert report["leaf"] and "the corridor from vp2 to vp3 is congested" in report["source"]
+    assert "manager of vp3" in report["text"]
+    # its target, and the relay by UATM 2
+    assert "target vp3" in steps["wants_route(1,3,1,2,3,3)"]["text"]
+    assert steps["relay(1,3,2)"]["holds"]
+    assert data["steps"][-1]["atom"] == "rerouted(1,3)"
+
+
+def test_why_agent_1_rerouted_names_direct_delivery() -> None:
+    session = paper_session()
+    data = session.handle("Why was agent 1 rerouted?").to_json()
+    steps = steps_of(data)
+    assert steps["direct(1,1)"]["holds"]
+    assert steps["speaks_through(1,1)"]["holds"]
+    assert not any(a.startswith("relay(") for a in steps)
+
+
+def test_agent_3_explanation_is_short_and_plain() -> None:
+    session = paper_session()
+    reply = session.handle("Why was agent 3 rerouted?")
+    lines = [line for line in reply.text.splitlines() if re.match(r"^\d+\. ", line)]
+    assert 0 < len(lines) <= 10
+    assert "see step" in reply.text
+    words = re.sub(r"\[[^\]]*\]|\([^)]*\.lp:\d+[^)]*\)", "", reply.text)
+    assert "_" not in words and "{" not in words
+    for name in ("rerouted(", "plan_in", "covers(", "wants_route", "concerns("):
+        assert name not in words
+    assert not re.search(r"\b[A-Z]\b(?! ->)", words.replace("UATM", ""))
+
+
+def test_why_not_names_the_failed_condition() -> None:
+    session = paper_session()
+    reply = session.handle("Why is agent 3 not covered by UATM 1?")
+    assert reply.ok
+    assert "does not cover waypoint 17 of the corridor from vp1 to vp2" in reply.text
+    assert "waypoints 1-15" in reply.text  # the range, compressed
+    steps = steps_of(reply.to_json())
+    assert steps["covers_now(1,3)"]["holds"] is False
+
+
+def test_why_not_rerouted_inside_the_corridor(tmp_path: Path) -> None:
+    """An agent already inside the congested corridor: the why-not says so."""
+    text = default_scenario().read_text() + "\nloc(7, 1, 2, 3, 4).\nplan(7, 1, 2, 3).\n"
+    path = tmp_path / "inside.lp"
+    path.write_text(text)
+    session = Session(load_scenario(path), speaker=3)
+    assert session.handle("UATM 1, the corridor from vp2 to vp3 is congested.").ok
+    reply = session.handle("Why was agent 7 not rerouted?")
+    assert reply.ok, reply.text
+    assert "agent 7 is already inside the corridor from vp2 to vp3" in reply.text.lower()
+    steps = steps_of(reply.to_json())
+    assert steps["inside(1,7,2,3)"]["holds"]
+
+
+def test_bad_why_questions() -> None:
+    session = Session(load_scenario(default_scenario()), speaker=3)
+    assert not session.handle("Why was agent 3 rerouted?").ok  # no order yet
+    session.handle("UATM 1, the corridor from vp2 to vp3 is congested.")
+    reply = session.handle("Why was agent 7 rerouted?")
+    assert not reply.ok and reply.text == "I have made no decision about agent 7 yet."
+    reply = session.handle("Why was agent 42 rerouted?")
+    assert not reply.ok and "agent 42" in reply.text and "\n" not in reply.text
+
+
+def test_why_last_answer() -> None:
+    session = Session(load_scenario(default_scenario()), speaker=3)
+    session.handle("Which agents are covered by UATM 1?")
+    reply = session.handle("Why?")
+    assert reply.ok
+    data = reply.to_json()
+    roots = [data["steps"][i - 1]["atom"] for i in data["roots"]]
+    assert sorted(roots) == [f"answer(1,{a})" for a in (1, 2, 4, 5)]
+
+
+def test_detail_gives_a_tree() -> None:
+    session = paper_session()
+    reply = session.handle("Why was agent 3 rerouted in detail?")
+    assert reply.ok
+    assert reply.text.splitlines()[1].startswith("- order 1 reroutes agent 3")
+    assert any(line.startswith("    - ") for line in reply.text.splitlines())
+
+
+# ------------------------------------------------------------ properties
+
+
+def term(text: str) -> Symbol:
+    """A step's atom as a symbol; ``_`` (an argument a why-not leaves open) as ``ANY``."""
+    parsed = parse_term(re.sub(r"(?<=[(,])_(?=[,)])", "any__", text))
+    if parsed.type != SymbolType.Function:
+        return parsed
+    args = [ANY if a == Function("any__") else a for a in parsed.arguments]
+    return Function(parsed.name, args)
+
+
+def holds_in(model: Model, atom: Symbol) -> bool:
+    """Whether an atom (possibly with ``_`` arguments) holds in the model."""
+    if ANY not in atom.arguments:
+        return atom in model
+    return any(
+        all(p == ANY or p == q for p, q in zip(atom.arguments, other.arguments))
+        for other in model.of(atom.name, len(atom.arguments))
+    )
+
+
+def check_graph(expl: Explanation, model: Model) -> None:
+    """Every step true (or false) in the model, premises first, derived steps'
+    premises exactly a body of a ground instance of the cited rule, leaves given."""
+    for step in expl.steps:
+        atom = term(step.atom)
+        assert holds_in(model, atom) == step.holds, step
+        assert all(p < step.id for p in step.premises), step
+        if not step.holds:
+            continue
+        if step.leaf:
+            assert PROGRAM.is_input(atom.name, len(atom.arguments)), step
+            continue
+        assert step.rule in RULES, step
+        check_instance(RULES[step.rule], atom, [expl.step(p) for p in step.premises], model)
+
+
+def check_instance(rule: Rule, atom: Symbol, premises: list[Any], model: Model) -> None:
+    """The premises are the body of the instance of ``rule`` with head ``atom``."""
+    positive = [term(p.atom) for p in premises if p.holds]
+    negative = {term(p.atom) for p in premises if not p.holds}
+    b: dict[str, Symbol] = {}
+    assert unify(rule.head, atom, b), (rule.where, atom)
+    body_pos = [lit for lit in rule.body if isinstance(lit, Lit) and not lit.negated]
+    assert len(body_pos) == len(positive), (rule.where, atom, positive)
+    pending = list(positive)
+    for lit in body_pos:  # each positive literal matches one premise
+        match = next((p for p in pending if unify(lit.atom, p, dict(b))), None)
+        assert match is not None, (rule.where, lit, pending)
+        unify(lit.atom, match, b)
+        pending.remove(match)
+    for lit in rule.body:
+        if isinstance(lit, Cmp):
+            left, right = evaluate(lit.left, b), evaluate(lit.right, b)
+            if left is None and lit.op == "=":
+                unify(lit.left, right, b)  # type: ignore[arg-type]
+                continue
+            assert left is not None and right is not None, (rule.where, lit)
+            ok = {
+                "=": left == right,
+                "!=": left != right,
+                "<": left < right,
+                "<=": left <= right,
+                ">": left > right,
+                ">=": left >= right,
+            }[lit.op]
+            assert ok, (rule.where, lit, b)
+    for lit in rule.body:
+        if isinstance(lit, Lit) and lit.negated:
+            value = evaluate(lit.atom, b)
+            if value is None:
+                continue  # anonymous variables: checked by holds_in below
+            assert value not in model, (rule.where, value)
+            assert value in negative, (rule.where, value, negative)
+    for p in positive:
+        assert p in model
+
+
+def generated_session(seed: int, folder: Path) -> Session:
+    """A session on generated scenario ``seed`` after congestion reports on the
+    corridors its agents' plans use most."""
+    scenario = generate(seed)
+    path = folder / f"seed{seed}.lp"
+    path.write_text(scenario.to_asp())
+    speakers = scenario.speaker_candidates()
+    session = Session(load_scenario(path), speaker=speakers[seed % len(speakers)])
+    uatm = session.uatm_of(speakers[seed % len(speakers)])
+    used: dict[tuple[int, int], int] = {}
+    for _, stops in scenario.plans:
+        for corridor in zip(stops, stops[1:]):
+            used[corridor] = used.get(corridor, 0) + 1
+    for (u, v), _ in sorted(used.items(), key=lambda kv: -kv[1])[:2]:
+        session.handle(f"UATM {uatm}, the corridor from vp{u} to vp{v} is congested.")
+    return session
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_explanations_are_true_to_the_reasoning(seed: int, tmp_path: Path) -> None:
+    session = generated_session(seed, tmp_path)
+    model = session.state_model()
+    ex = session.explainer(model)
+    rerouted = model.of("rerouted", 2)
+    for atom in rerouted[:6]:
+        check_graph(ex.why(atom), model)
+    covered = model.of("covers_now", 2)
+    for atom in covered[:4]:
+        check_graph(ex.why(atom), model)
+    orders = {a.arguments[0] for a in model.of("order", 1)}
+    agents = sorted(session.scenario.agents)
+    for r in sorted(orders)[:1]:
+        for a in agents[:8]:
+            atom = Function("rerouted", [r, Number(a)])
+            if atom not in model:
+                expl = ex.why_not(atom)
+                assert not expl.conclusion.holds
+                check_graph(expl, model)
+                assert numbered(expl)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_removing_a_leaf_breaks_or_changes_the_derivation(seed: int, tmp_path: Path) -> None:
+    """Every scenario fact an explanation rests on is needed: without it the
+    conclusion fails, or it has another derivation that does not use it."""
+    session = generated_session(seed, tmp_path)
+    model = session.state_model()
+    ex = session.explainer(model)
+    targets = model.of("rerouted", 2)[:2] or model.of("covers_now", 2)[:2]
+    scenario_atoms = set(session.scenario.atoms)
+    for conclusion in targets:
+        expl = ex.why(conclusion)
+        leaves = [parse_term(s.atom) for s in expl.leaves()]
+        for leaf in [x for x in leaves if x in scenario_atoms][:6]:
+            reduced = tmp_path / f"without-{len(list(tmp_path.iterdir()))}.lp"
+            reduced.write_text("".join(f"{a}.\n" for a in sorted(scenario_atoms - {leaf})))
+            try:
+                scenario = load_scenario(reduced)
+            except ScenarioError:
+                continue  # the scenario no longer makes sense without it
+            replay = Session(scenario, speaker=session.speaker)
+            for order in session.orders:
+                replay.handle(order.text)
+            again = replay.state_model()
+            if conclusion not in again:
+                continue
+            other = replay.explainer(again).why(conclusion)
+            assert leaf not in {parse_term(s.atom) for s in other.leaves()}, (
+                seed,
+                conclusion,
+                leaf,
+            )
+
+
+def test_numbers_are_general() -> None:
+    """No number of the paper's scenario appears in the encodings: only 0 and 1
+    (the state before any order, the next step, the next stop)."""
+    numbers: set[int] = set()
+
+    def walk(term: Any) -> None:
+        from assistant.rules import Const, Fn, Op, Var
+
+        if isinstance(term, Const) and term.value.type == SymbolType.Number:
+            numbers.add(term.value.number)
+        elif isinstance(term, Fn):
+            for a in term.args:
+                walk(a)
+        elif isinstance(term, Op):
+            walk(term.left)
+            walk(term.right)
+        elif isinstance(term, (Var,)):
+            pass
+
+    for rule in PROGRAM.rules:
+        walk(rule.head)
+        for lit in rule.body:
+            if isinstance(lit, Lit):
+                walk(lit.atom)
+            else:
+                walk(lit.left)
+                walk(lit.right)
+    assert numbers <= {0, 1}
