@@ -53,15 +53,18 @@ has_range(U, V) :- edge_range(U, V, _).
 % has_loc(A): agent A has a loc at some step.
 has_loc(A) :- loc(A, _, _, _, _).
 
-% has_plan(A, T): agent A has a plan at step T.
-has_plan(A, T) :- plan(A, T, _, _).
-
 % first_loc(A, T, L): L = (U, V, P) is the smallest loc of agent A at step T.
 first_loc(A, T, L) :- loc(A, T, _, _, _), L = #min { (U, V, P) : loc(A, T, U, V, P) }.
 
+% first_plan(A, P): P = (T, U, V) is the smallest plan atom plan(A, T, U, V) of agent A.
+first_plan(A, P) :- plan(A, _, _, _), P = #min { (T, U, V) : plan(A, T, U, V) }.
+
+% plan_enters(A, T, V): agent A's plan at step T enters vp V.
+plan_enters(A, T, V) :- plan(A, T, U, V).
+
 % plan_start(A, T, U): vp U starts agent A's plan at step T (a plan edge leaves
 % U, none enters it).
-plan_start(A, T, U) :- plan(A, T, U, _), not plan(A, T, _, U).
+plan_start(A, T, U) :- plan(A, T, U, V), not plan_enters(A, T, U).
 
 % plan_reach(A, T, V): vp V is reachable by plan edges from a start of agent A's
 % plan at step T.
@@ -124,7 +127,7 @@ err(plan_cycle, plan(A, T, U, V)) :- plan(A, T, U, V), not plan_reach(A, T, U).
 
 % An agent whose current corridor is not in its plan at that step.
 err(loc_off_plan, loc(A, T, U, V, P)) :-
-    loc(A, T, U, V, P), has_plan(A, T), not plan(A, T, U, V).
+    loc(A, T, U, V, P), not plan(A, T, U, V), plan(A, T, X, Y).
 
 % -------------------------------------------------------------- Warnings
 
@@ -133,9 +136,9 @@ err(loc_off_plan, loc(A, T, U, V, P)) :-
 % A corridor without waypoints: it counts as 0 waypoints for route lengths.
 warn(no_waypoints, edge(U, V)) :- edge(U, V), not has_range(U, V).
 
-% An agent with a plan but no position at any step (it stays idle): each of
-% its plan atoms.
-warn(plan_without_loc, plan(A, T, U, V)) :- plan(A, T, U, V), not has_loc(A).
+% An agent with a plan but no position at any step (it stays idle): its
+% smallest plan atom.
+warn(plan_without_loc, plan(A, T, U, V)) :- first_plan(A, (T, U, V)), not has_loc(A).
 
 % ----------------------------------------------------------------- Output
 #show.

@@ -1,0 +1,1313 @@
+"""Loading and checking a scenario: an ASP file in the paper's vocabulary.
+
+``load_scenario`` reads the file, lets clingo's parser decide what every statement
+is (only facts and rules over ``VOCABULARY`` pass), grounds and solves the
+scenario alone (it must have exactly one model, within a time budget), runs
+``encodings/check.lp`` over that model and refuses the scenario, at the offending
+fact's file and line, when the check derives an ``err/2``.
+
+Speed: a scenario of 300,000 facts must load in a few seconds, and clingo's
+Python AST costs about 10 microseconds a statement.  So a line that is exactly one
+fact with integer arguments (``loc(1, 1, 1, 2, 3).``) is recognised by a regular
+expression and blanked before the rest is given to clingo's parser; blanking
+cannot hide a directive (such a line holds no ``#``, ``%*``, ``*%`` or ``"``), and
+when a statement of the rest spans a blanked line (a rule split over lines, a
+block comment) the whole file is parsed by clingo instead.  ``#include`` is
+renamed before parsing, so that clingo's parser reports it (as an unknown
+directive) instead of reading the included file.
+
+Grounding cannot be interrupted in clingo, so the time budget works in two tiers.
+A program that is provably small (no recursion, normal rules whose variables are
+all bound by positive body atoms, at most ``_STATIC_LIMIT`` facts and rule
+instances by an upper-bound estimate) is grounded, solved and checked here
+directly: that takes seconds at most.  Any other program is first grounded,
+solved and checked in a child Python process that is killed when the budget runs
+out (its address space is capped too); only when that succeeded is it grounded
+here again, to get the model's atoms.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import subprocess
+import sys
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from itertools import permutations
+from pathlib import Path
+from typing import Any
+
+import clingo
+import clingo.ast as cast
+from clingo import Symbol, SymbolType
+
+from assistant.errors import ScenarioError
+from assistant.resources import encoding_path
+
+Signature = tuple[str, int]
+
+# --------------------------------------------------------------- vocabulary
+
+#: Every predicate a scenario may use, with its meaning: the one place to extend
+#: the vocabulary (``docs/semantics.md`` explains the paper's ten).
+VOCABULARY: Mapping[Signature, str] = {
+    ("vp", 1): "vp(V): vertiport V exists",
+    ("edge", 2): "edge(U, V): a corridor from U to V",
+    ("uatm", 1): "uatm(M): UATM M exists",
+    ("agent", 1): "agent(A): agent A exists",
+    ("cover", 2): "cover(M, V): UATM M covers vertiport V",
+    ("edge_range", 3): "edge_range(U, V, P): waypoint P lies on corridor U -> V",
+    ("covered_wp", 4): "covered_wp(U, V, M, P): UATM M covers waypoint P of corridor U -> V",
+    ("loc", 5): "loc(A, T, U, V, P): at step T agent A is at waypoint P of corridor U -> V",
+    ("plan", 4): "plan(A, T, U, V): at step T agent A's plan uses corridor U -> V",
+    ("step", 1): "step(T): step T is known",
+    # Optional, used by later issues.
+    ("speed", 2): "speed(A, S): agent A flies S waypoints a step (optional)",
+    ("ready", 3): "ready(A, T, V): agent A is ready at vertiport V at step T (optional)",
+    ("uatm_link", 2): "uatm_link(M, N): UATM M can talk to UATM N (optional)",
+}
+
+_VOCABULARY_TEXT = ", ".join(f"{n}/{a}" for n, a in VOCABULARY)
+
+#: Default time budget (seconds) for grounding and solving a scenario.
+DEFAULT_BUDGET = 10.0
+#: A program whose estimated grounding size (facts plus rule instances) stays
+#: below this is grounded in this process without a time limit.
+_STATIC_LIMIT = 1_000_000
+#: Address-space cap of the child process that tries an unbounded-looking program.
+_CHILD_MEMORY = 4 << 30
+
+_ONLY = "only facts and rules in the scenario vocabulary are allowed"
+
+# A line that is exactly one fact of the vocabulary with integer (or integer
+# interval) arguments, and maybe a line comment without "*".  Such a line holds no
+# "#", "%*", "*%" or quote, so blanking it cannot change how clingo reads the rest.
+_INT = r"(?:0|-?[1-9][0-9]*)"
+_ARG = rf"[ \t]*{_INT}(?:[ \t]*\.\.[ \t]*{_INT})?[ \t]*"
+_END = r"\)[ \t]*\.[ \t]*(?:%[^*\r\n]*)?\r?$"
+
+
+def _fact_line(name: str, arity: int) -> str:
+    """A pattern for a fact line of name/arity; group 1 is its arguments."""
+    return rf"^[ \t]*{name}\(({','.join([_ARG] * arity)}){_END}"
+
+
+_SIG_LINES = {sig: re.compile(_fact_line(*sig), re.MULTILINE) for sig in VOCABULARY}
+_FACT_LINES = re.compile(
+    "|".join(_fact_line(*sig).replace("\\((", "\\((?:", 1) for sig in VOCABULARY),
+    re.MULTILINE,
+)
+_LINE_NAME = re.compile(r"[ \t]*([a-z_][A-Za-z0-9_']*)\(")
+_INTERVAL = re.compile(rf"({_INT})[ \t]*\.\.[ \t]*({_INT})")
+_ARITY = {name: arity for name, arity in VOCABULARY}
+_MESSAGE = re.compile(r"^[^\n]*?:(\d+):(\d+)(?:-\d+(?::\d+)?)?: (?:error|warning|info): (.*)$")
+_CLINGO_PLACE = re.compile(r"<\w+>:\d+:\d+(?:-\d+(?::\d+)?)?: ")
+_INCLUDE = "#include"
+_INCLUDE_RENAMED = "#inclXde"  # same length: columns stay right
+
+# ------------------------------------------------------------------- public
+
+
+@dataclass(frozen=True)
+class Location:
+    """Where a statement stands: the path as given, the 1-based line, its text."""
+
+    file: str
+    line: int
+    text: str
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """A checked scenario: its program text, its unique model and a few views on it."""
+
+    path: Path
+    program: str
+    warnings: tuple[str, ...]
+    vertiports: frozenset[int]
+    agents: frozenset[int]
+    uatms: frozenset[int]
+    edges: frozenset[tuple[int, int]]
+    first_step: int
+    _model: _Model = field(repr=False)
+    _groups: dict[Signature, list[Symbol]] = field(repr=False)  # model atoms, by predicate
+    _sorted: dict[Signature, tuple[Symbol, ...]] = field(repr=False)
+    _waypoints: Mapping[tuple[int, int], tuple[int, ...]] = field(repr=False)
+    _sources: _SourceIndex = field(repr=False)
+
+    @property
+    def atoms(self) -> frozenset[Symbol]:
+        """The ground atoms of the scenario's unique model."""
+        return self._model.atoms()
+
+    def edge_length(self, u: int, v: int) -> int:
+        """The number of ``edge_range`` waypoints of corridor u -> v (0 if none)."""
+        return len(self._waypoints.get((u, v), ()))
+
+    def waypoints(self, u: int, v: int) -> tuple[int, ...]:
+        """The ``edge_range`` waypoints of corridor u -> v, sorted."""
+        return self._waypoints.get((u, v), ())
+
+    def atoms_of(self, name: str, arity: int) -> tuple[Symbol, ...]:
+        """The model's atoms of predicate name/arity, sorted (cached)."""
+        sig = (name, arity)
+        found = self._sorted.get(sig)
+        if found is None:
+            if sig not in self._groups and _ALL not in self._groups:
+                self._group_all()  # once, for the predicates not grouped when loading
+            found = self._sorted[sig] = tuple(sorted(self._groups.get(sig, ())))
+        return found
+
+    def source_of(self, atom: Symbol) -> Location | None:
+        """The statement (fact or rule) that gives ``atom``, or None."""
+        return self._sources.lookup(atom, self._model.atoms)
+
+    def _group_all(self) -> None:
+        # Names are unique in the vocabulary, so the name alone tells the signature.
+        groups: dict[str, list[Symbol]] = {}
+        for sym in self._model.symbols:
+            groups.setdefault(sym.name, []).append(sym)
+        for name, syms in groups.items():
+            self._groups.setdefault((name, len(syms[0].arguments)), syms)
+        self._groups[_ALL] = []
+
+
+_ALL: Signature = ("", -1)  # in Scenario._groups: the whole model is grouped
+
+
+class _Model:
+    """The model's atoms: a tuple from clingo, a frozenset when first asked for."""
+
+    def __init__(self, symbols: Sequence[Symbol]) -> None:
+        self.symbols = tuple(symbols)
+        self._set: frozenset[Symbol] | None = None
+
+    def atoms(self) -> frozenset[Symbol]:
+        if self._set is None:
+            self._set = frozenset(self.symbols)
+        return self._set
+
+
+def load_scenario(path: str | Path, *, time_budget: float = DEFAULT_BUDGET) -> Scenario:
+    """Load, check and return the scenario at ``path``; raise ``ScenarioError``."""
+    file = str(path)
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
+        raise ScenarioError(f"cannot read the scenario: {reason}", file, 0) from None
+    return _load_text(text, file, Path(path), time_budget)
+
+
+# ------------------------------------------------------------ term patterns
+
+
+@dataclass(frozen=True)
+class _Const:
+    value: Symbol
+
+
+@dataclass(frozen=True)
+class _Var:
+    name: str
+
+
+@dataclass(frozen=True)
+class _Interval:
+    low: int
+    high: int
+
+
+@dataclass(frozen=True)
+class _Fun:
+    name: str
+    args: tuple[_Term, ...]
+
+
+@dataclass(frozen=True)
+class _Pool:
+    alternatives: tuple[_Term, ...]
+
+
+@dataclass(frozen=True)
+class _Op:
+    op: str  # "+", "-", "*", "/", "\\", "**", "&", "?", "^", "neg", "abs", "~"
+    args: tuple[_Term, ...]
+
+
+@dataclass(frozen=True)
+class _Any:
+    pass
+
+
+_Term = _Const | _Var | _Interval | _Fun | _Pool | _Op | _Any
+_Binding = dict[str, Symbol]
+
+_BINARY = {
+    cast.BinaryOperator.Plus: "+",
+    cast.BinaryOperator.Minus: "-",
+    cast.BinaryOperator.Multiplication: "*",
+    cast.BinaryOperator.Division: "/",
+    cast.BinaryOperator.Modulo: "\\",
+    cast.BinaryOperator.Power: "**",
+    cast.BinaryOperator.And: "&",
+    cast.BinaryOperator.Or: "?",
+    cast.BinaryOperator.XOr: "^",
+}
+_UNARY = {
+    cast.UnaryOperator.Minus: "neg",
+    cast.UnaryOperator.Absolute: "abs",
+    cast.UnaryOperator.Negation: "~",
+}
+_COMPARE: dict[Any, Callable[[Symbol, Symbol], bool]] = {
+    cast.ComparisonOperator.Equal: lambda a, b: a == b,
+    cast.ComparisonOperator.NotEqual: lambda a, b: a != b,
+    cast.ComparisonOperator.LessThan: lambda a, b: a < b,
+    cast.ComparisonOperator.LessEqual: lambda a, b: a <= b,
+    cast.ComparisonOperator.GreaterThan: lambda a, b: a > b,
+    cast.ComparisonOperator.GreaterEqual: lambda a, b: a >= b,
+}
+
+
+def _term(node: Any) -> _Term:
+    """A pattern for an AST term."""
+    kind = node.ast_type
+    if kind == cast.ASTType.Variable:
+        return _Any() if node.name == "_" else _Var(node.name)
+    if kind == cast.ASTType.SymbolicTerm:
+        return _Const(node.symbol)
+    if kind == cast.ASTType.Function:
+        if node.external:
+            return _Any()
+        return _Fun(node.name, tuple(_term(a) for a in node.arguments))
+    if kind == cast.ASTType.Interval:
+        low, high = _term(node.left), _term(node.right)
+        if _is_number(low) and _is_number(high):
+            assert isinstance(low, _Const) and isinstance(high, _Const)
+            return _Interval(low.value.number, high.value.number)
+        return _Any()
+    if kind == cast.ASTType.Pool:
+        return _Pool(tuple(_term(a) for a in node.arguments))
+    if kind == cast.ASTType.BinaryOperation:
+        op = _BINARY.get(node.operator_type)
+        if op is None:
+            return _Any()
+        return _Op(op, (_term(node.left), _term(node.right)))
+    if kind == cast.ASTType.UnaryOperation:
+        op = _UNARY.get(node.operator_type)
+        if op is None:
+            return _Any()
+        return _Op(op, (_term(node.argument),))
+    return _Any()
+
+
+def _is_number(term: _Term) -> bool:
+    return isinstance(term, _Const) and term.value.type == SymbolType.Number
+
+
+def _arith(op: str, xs: Sequence[int]) -> int | None:
+    a = xs[0]
+    if op == "neg":
+        return -a
+    if op == "abs":
+        return abs(a)
+    if op == "~":
+        return ~a
+    b = xs[1]
+    if op == "+":
+        return a + b
+    if op == "-":
+        return a - b
+    if op == "*":
+        return a * b
+    if op in ("/", "\\"):
+        if b == 0:
+            return None
+        quotient = abs(a) // abs(b) * (1 if (a >= 0) == (b >= 0) else -1)
+        return quotient if op == "/" else a - b * quotient
+    if op == "**":
+        return a**b if b >= 0 else None
+    if op == "&":
+        return a & b
+    if op == "?":
+        return a | b
+    return a ^ b
+
+
+def _eval(term: _Term, binding: _Binding) -> Symbol | None:
+    """The value of a pattern under ``binding``, None when it is not one value."""
+    if isinstance(term, _Const):
+        return term.value
+    if isinstance(term, _Var):
+        return binding.get(term.name)
+    if isinstance(term, _Fun):
+        args = [_eval(a, binding) for a in term.args]
+        if any(a is None for a in args):
+            return None
+        values = [a for a in args if a is not None]
+        return clingo.Tuple_(values) if term.name == "" else clingo.Function(term.name, values)
+    if isinstance(term, _Op):
+        vals = [_eval(a, binding) for a in term.args]
+        if any(v is None or v.type != SymbolType.Number for v in vals):
+            return None
+        result = _arith(term.op, [v.number for v in vals if v is not None])
+        return None if result is None else clingo.Number(result)
+    return None
+
+
+def _match(term: _Term, sym: Symbol, binding: _Binding) -> bool:
+    """Does ``sym`` match the pattern (binding variables consistently)?"""
+    if isinstance(term, _Any):
+        return True
+    if isinstance(term, _Const):
+        return term.value == sym
+    if isinstance(term, _Var):
+        bound = binding.get(term.name)
+        if bound is None:
+            binding[term.name] = sym
+            return True
+        return bound == sym
+    if isinstance(term, _Interval):
+        return sym.type == SymbolType.Number and term.low <= sym.number <= term.high
+    if isinstance(term, _Fun):
+        if sym.type != SymbolType.Function or sym.name != term.name:
+            return False
+        args = sym.arguments
+        return len(args) == len(term.args) and all(
+            _match(t, a, binding) for t, a in zip(term.args, args, strict=True)
+        )
+    if isinstance(term, _Pool):
+        for alternative in term.alternatives:
+            trial = dict(binding)
+            if _match(alternative, sym, trial):
+                binding.update(trial)
+                return True
+        return False
+    value = _eval(term, binding)  # _Op: compare when it can be computed
+    return value is None or value == sym
+
+
+# --------------------------------------------------------------- statements
+
+
+@dataclass(frozen=True)
+class _AtomPat:
+    name: str
+    args: tuple[_Term, ...]
+
+    @property
+    def sig(self) -> Signature:
+        return (self.name, len(self.args))
+
+
+@dataclass(frozen=True)
+class _Lit:
+    """A body literal that can be checked once its variables are bound."""
+
+    positive: bool
+    atom: _AtomPat | None = None
+    compare: tuple[Any, _Term, _Term] | None = None
+
+
+@dataclass
+class _Stmt:
+    """A rule (or a fact clingo's parser had to read) of the scenario."""
+
+    line: int
+    end_line: int
+    heads: tuple[_AtomPat, ...]
+    body: tuple[_Lit, ...]
+    body_sigs: frozenset[Signature]
+    normal: bool  # one head atom (or none), only atoms and comparisons in the body
+    bounded: bool  # normal, every variable bound by a body atom, no body pools/intervals
+    head_factor: int  # atoms per instance (head intervals and pools)
+    pos_body: tuple[tuple[Signature, frozenset[str]], ...]  # (signature, its variables)
+    ground_key: str | None  # a fact whose atom prints as this string
+
+
+@dataclass
+class _Parsed:
+    text: str
+    fast: bool  # fact lines were read by the regular expression, not by clingo
+    stmts: list[_Stmt]  # what clingo's parser read
+    interval_atoms: dict[Signature, int]  # atoms that intervals on fact lines add
+    largest_fact: tuple[int, int]  # (atoms, line) of the fact line with most atoms
+    _counts: dict[Signature, int] = field(default_factory=dict)
+
+    def fact_atoms(self, sig: Signature) -> int:
+        """An upper bound of the atoms of ``sig`` that fact lines give."""
+        if not self.fast:
+            return 0
+        if sig not in self._counts:
+            starts = re.compile(rf"^[ \t]*{re.escape(sig[0])}\(", re.MULTILINE)
+            lines = len(starts.findall(self.text))
+            self._counts[sig] = lines + self.interval_atoms.get(sig, 0)
+        return self._counts[sig]
+
+    def all_fact_atoms(self) -> int:
+        """An upper bound of the atoms all fact lines give."""
+        if not self.fast:
+            return 0
+        return self.text.count("\n") + 1 + sum(self.interval_atoms.values())
+
+
+def _children(node: Any) -> Iterator[Any]:
+    for key in node.child_keys:
+        value = getattr(node, key)
+        if value is None:
+            continue
+        if isinstance(value, cast.AST):
+            yield value
+        else:
+            yield from value
+
+
+def _walk(node: Any) -> Iterator[Any]:
+    stack = [node]
+    while stack:
+        current = stack.pop()
+        yield current
+        stack.extend(_children(current))
+
+
+def _atom_sigs(symbol: Any) -> Iterator[tuple[str, int, Any]]:
+    """(name, arity, Function node) of a SymbolicAtom's term; name "-p" if negated."""
+    kind = symbol.ast_type
+    if kind == cast.ASTType.Pool:
+        for alternative in symbol.arguments:
+            yield from _atom_sigs(alternative)
+    elif kind == cast.ASTType.UnaryOperation:
+        for name, arity, fun in _atom_sigs(symbol.argument):
+            yield "-" + name, arity, fun
+    elif kind == cast.ASTType.Function:
+        yield symbol.name, len(symbol.arguments), symbol
+    elif kind == cast.ASTType.SymbolicTerm and symbol.symbol.type == SymbolType.Function:
+        yield symbol.symbol.name, len(symbol.symbol.arguments), None
+    else:
+        yield "?", 0, None
+
+
+def _variables(node: Any) -> set[str]:
+    return {n.name for n in _walk(node) if n.ast_type == cast.ASTType.Variable and n.name != "_"}
+
+
+def _binding_vars(node: Any) -> set[str]:
+    """Variables a positive body atom binds: reached through function arguments only."""
+    found: set[str] = set()
+    stack = [node]
+    while stack:
+        current = stack.pop()
+        kind = current.ast_type
+        if kind == cast.ASTType.Variable:
+            found.add(current.name)
+        elif kind == cast.ASTType.Function and not current.external:
+            stack.extend(current.arguments)
+    return found
+
+
+def _expansion(node: Any) -> int | None:
+    """How many atoms a head term stands for (intervals, pools); None if unknown."""
+    total = 1
+    for sub in _walk(node):
+        if sub.ast_type == cast.ASTType.Interval:
+            low, high = _term(sub.left), _term(sub.right)
+            if not (isinstance(low, _Const) and isinstance(high, _Const)):
+                return None
+            if low.value.type != SymbolType.Number or high.value.type != SymbolType.Number:
+                return None
+            total *= max(0, high.value.number - low.value.number + 1)
+        elif sub.ast_type == cast.ASTType.Pool:
+            total *= len(sub.arguments)
+    return total
+
+
+# clingo 5.8 reports comments as statements (5.7 does not: a fact line inside a
+# block comment is then taken for a fact by the index, never by clingo).
+_COMMENT = getattr(cast.ASTType, "Comment", None)
+
+_DIRECTIVES = {
+    cast.ASTType.Script: "#script",
+    cast.ASTType.External: "#external",
+    cast.ASTType.ShowSignature: "#show",
+    cast.ASTType.ShowTerm: "#show",
+    cast.ASTType.Minimize: "an optimization statement",
+    cast.ASTType.Edge: "#edge",
+    cast.ASTType.Heuristic: "#heuristic",
+    cast.ASTType.ProjectAtom: "#project",
+    cast.ASTType.ProjectSignature: "#project",
+    cast.ASTType.Defined: "#defined",
+    cast.ASTType.TheoryDefinition: "#theory",
+}
+
+
+class _Reader:
+    """The callback of ``clingo.ast.parse_string``: statements and problems."""
+
+    def __init__(self) -> None:
+        self.stmts: list[_Stmt] = []
+        self.problems: list[tuple[int, str]] = []
+        self.spans: list[tuple[int, int]] = []  # multi-line statements (and comments)
+
+    def __call__(self, node: Any) -> None:
+        begin, end = node.location.begin.line, node.location.end.line
+        if end > begin:
+            self.spans.append((begin, end))
+        kind = node.ast_type
+        if kind == _COMMENT:
+            return
+        if kind == cast.ASTType.Program:
+            if node.name != "base" or len(node.parameters) > 0:
+                self.problems.append((begin, f"#program {node.name} is not allowed: {_ONLY}"))
+            return
+        if kind == cast.ASTType.Definition:  # #const: harmless
+            return
+        if kind != cast.ASTType.Rule:
+            what = _DIRECTIVES.get(kind, str(kind).rsplit(".", 1)[-1])
+            self.problems.append((begin, f"{what} is not allowed: {_ONLY}"))
+            return
+        self._rule(node, begin, end)
+
+    def _rule(self, node: Any, begin: int, end: int) -> None:
+        for sub in _walk(node):
+            kind = sub.ast_type
+            if kind == cast.ASTType.TheoryAtom:
+                self.problems.append((begin, f"theory atoms (&...) are not allowed: {_ONLY}"))
+                return
+            if kind == cast.ASTType.Function and sub.external:
+                self.problems.append(
+                    (begin, f"@{sub.name}(...) needs a #script, which is not allowed: {_ONLY}")
+                )
+                return
+            if kind == cast.ASTType.SymbolicAtom:
+                for name, arity, _ in _atom_sigs(sub.symbol):
+                    if (name, arity) not in VOCABULARY:
+                        shown = name if name != "?" else str(sub.symbol)
+                        self.problems.append(
+                            (
+                                begin,
+                                f"unknown predicate {shown}/{arity} "
+                                f"(the vocabulary is {_VOCABULARY_TEXT})",
+                            )
+                        )
+                        return
+        self.stmts.append(_analyse_rule(node, begin, end))
+
+
+def _analyse_rule(node: Any, begin: int, end: int) -> _Stmt:
+    head = node.head
+    heads: list[_AtomPat] = []
+    for sub in _walk(head):
+        if sub.ast_type == cast.ASTType.SymbolicAtom:
+            for name, _arity, fun in _atom_sigs(sub.symbol):
+                args = tuple(_term(a) for a in fun.arguments) if fun is not None else ()
+                heads.append(_AtomPat(name, args))
+    plain_head = head.ast_type == cast.ASTType.Literal and head.sign == cast.Sign.NoSign
+    constraint = plain_head and head.atom.ast_type == cast.ASTType.BooleanConstant
+    normal = plain_head and (constraint or head.atom.ast_type == cast.ASTType.SymbolicAtom)
+
+    body: list[_Lit] = []
+    body_sigs: set[Signature] = set()
+    pos_body: list[tuple[Signature, frozenset[str]]] = []
+    bound: set[str] = set()
+    simple_body = True
+    for lit in node.body:
+        for sub in _walk(lit):
+            if sub.ast_type == cast.ASTType.SymbolicAtom:
+                body_sigs.update((n, a) for n, a, _ in _atom_sigs(sub.symbol))
+        if lit.ast_type != cast.ASTType.Literal:
+            simple_body = False  # conditional literal
+            continue
+        atom = lit.atom
+        positive = lit.sign != cast.Sign.Negation  # the literal holds when the atom does
+        binds = lit.sign == cast.Sign.NoSign
+        if any(s.ast_type in (cast.ASTType.Interval, cast.ASTType.Pool) for s in _walk(atom)):
+            simple_body = False
+        if atom.ast_type == cast.ASTType.SymbolicAtom:
+            sigs = list(_atom_sigs(atom.symbol))
+            if len(sigs) != 1 or sigs[0][2] is None or sigs[0][0].startswith("-"):
+                simple_body = False
+                continue
+            name, arity, fun = sigs[0]
+            pattern = _AtomPat(name, tuple(_term(a) for a in fun.arguments))
+            body.append(_Lit(positive, atom=pattern))
+            if binds:
+                bound |= _binding_vars(fun)
+                names = _variables(fun)
+                if any(v.ast_type == cast.ASTType.Variable and v.name == "_" for v in _walk(fun)):
+                    names.add(f"_{len(pos_body)}")  # anonymous: new at this atom
+                pos_body.append(((name, arity), frozenset(names)))
+        elif atom.ast_type == cast.ASTType.Comparison:
+            if len(atom.guards) == 1:
+                guard = atom.guards[0]
+                compare = (guard.comparison, _term(atom.term), _term(guard.term))
+                body.append(_Lit(positive, compare=compare))
+        elif atom.ast_type != cast.ASTType.BooleanConstant:
+            simple_body = False  # aggregate
+    factor = _expansion(head) if normal and not constraint else 1
+    bounded = normal and simple_body and factor is not None and _variables(node) <= bound
+    ground_key: str | None = None
+    fact = len(node.body) == 0 and normal and not constraint and len(heads) == 1
+    if fact and all(_closed(a) for a in heads[0].args):
+        ground_key = str(head.atom.symbol)
+    return _Stmt(
+        line=begin,
+        end_line=end,
+        heads=tuple(heads),
+        body=tuple(body),
+        body_sigs=frozenset(body_sigs),
+        normal=normal,
+        bounded=bounded,
+        head_factor=factor if factor is not None else 1,
+        pos_body=tuple(pos_body),
+        ground_key=ground_key,
+    )
+
+
+def _closed(term: _Term) -> bool:
+    if isinstance(term, _Const):
+        return True
+    if isinstance(term, _Fun):
+        return all(_closed(a) for a in term.args)
+    return False
+
+
+# ------------------------------------------------------------------ parsing
+
+
+def _messages() -> tuple[list[str], Callable[[clingo.MessageCode, str], None]]:
+    messages: list[str] = []
+
+    def logger(_code: clingo.MessageCode, message: str) -> None:
+        messages.append(message)
+
+    return messages, logger
+
+
+def _clingo_problem(messages: Sequence[str], fallback: str, text: str = "") -> tuple[int, str]:
+    """The line and text (on one line) of clingo's first error message."""
+    for message in messages:
+        lines = [line.strip() for line in message.strip().splitlines()]
+        found = _MESSAGE.match(lines[0]) if lines else None
+        if found is None:
+            continue
+        line = int(found.group(1))
+        if _INCLUDE_RENAMED in message:
+            return line, f"#include is not allowed: {_ONLY}"
+        said = _CLINGO_PLACE.sub("", " ".join([found.group(3), *lines[1:]]))
+        said = said.replace("[#inc_base];", "").replace("[#inc_base]", "")
+        if "unexpected EOF" in said and text:  # blame the last statement, not the end
+            line = len(text.rstrip().split("\n"))
+        return line, said
+    return 0, fallback
+
+
+def _parse(text: str, file: str) -> _Parsed:
+    """Statements of the scenario; raise on anything but facts and rules in the vocabulary."""
+    rest = _FACT_LINES.sub("", text)
+    reader: _Reader | None = None
+    if len(rest) < len(text):
+        reader, _ = _read(rest)
+        if reader is not None and _spans_blanked(reader.spans, text, rest):
+            reader = None
+    fast = reader is not None
+    extra: dict[Signature, int] = {}
+    largest = (0, 0)
+    line_no, counted = 1, 0  # line_no is the line at offset counted
+    if reader is not None:
+        # The fact lines with an interval, found by their "..": the atoms they add.
+        at = text.find("..")
+        while at >= 0:
+            start = text.rfind("\n", 0, at) + 1
+            end = text.find("\n", at)
+            end = len(text) if end < 0 else end
+            line = text[start:end]
+            name = _LINE_NAME.match(line)
+            sig = (name.group(1), _ARITY.get(name.group(1), -1)) if name else ("", -1)
+            fact = _SIG_LINES[sig].match(line) if sig in _SIG_LINES else None
+            if fact is not None:
+                size = 1
+                for low, high in _INTERVAL.findall(fact.group(1)):
+                    size *= max(0, int(high) - int(low) + 1)
+                extra[sig] = extra.get(sig, 0) + size - 1
+                line_no += text.count("\n", counted, start)
+                counted = start
+                largest = max(largest, (size, line_no))
+            at = text.find("..", end)
+    else:
+        reader, messages = _read(text)
+        if reader is None:
+            line_no, message = _clingo_problem(messages, "syntax error", text)
+            raise ScenarioError(message, file, line_no)
+    if reader.problems:
+        problems = sorted(reader.problems)
+        line_no, message = problems[0]
+        raise ScenarioError(message + _more(len(problems) - 1), file, line_no)
+    return _Parsed(text, fast, reader.stmts, extra, largest)
+
+
+def _read(text: str) -> tuple[_Reader | None, list[str]]:
+    """Parse ``text`` with clingo (``#include`` renamed); None on a syntax error."""
+    reader = _Reader()
+    messages, logger = _messages()
+    try:
+        cast.parse_string(text.replace(_INCLUDE, _INCLUDE_RENAMED), reader, logger=logger)
+    except RuntimeError:
+        return None, messages
+    return reader, messages
+
+
+def _spans_blanked(spans: Sequence[tuple[int, int]], text: str, rest: str) -> bool:
+    """Does a statement (or comment) of ``rest`` run across a blanked fact line?"""
+    if not spans:
+        return False
+    original, blanked = text.split("\n"), rest.split("\n")
+    return any(
+        blanked[index] == "" and original[index].strip() != ""
+        for begin, end in spans
+        for index in range(begin, end - 1)  # the lines strictly between, 0-based
+    )
+
+
+def _more(count: int) -> str:
+    if count <= 0:
+        return ""
+    return f" ... and {count} more problem{'s' if count > 1 else ''}"
+
+
+# --------------------------------------------------------------- grounding
+
+
+def _static_size(parsed: _Parsed) -> tuple[int | None, int]:
+    """An upper bound of the grounding's size, or None and the line to blame.
+
+    Sound for what it accepts: without recursion (through positive or negative
+    literals), and with every variable of a rule bound by its positive body
+    atoms, a rule has at most the product of its body predicates' sizes as
+    instances (a ground body atom counts 1), and the grounder decides everything,
+    so solving is trivial.
+    """
+    if parsed.largest_fact[0] > _STATIC_LIMIT:
+        return None, parsed.largest_fact[1]
+    rules = sorted(parsed.stmts, key=lambda stmt: stmt.line)
+    for stmt in rules:
+        if not stmt.bounded:
+            return None, stmt.line
+    defined: dict[Signature, list[_Stmt]] = {}
+    for stmt in rules:
+        for head in stmt.heads:
+            defined.setdefault(head.sig, []).append(stmt)
+    cyclic = _cyclic(defined)
+    for stmt in rules:
+        if any(head.sig in cyclic for head in stmt.heads):
+            return None, stmt.line
+
+    sizes: dict[Signature, int] = {}
+    total = parsed.all_fact_atoms()
+
+    def instances(stmt: _Stmt) -> int:
+        # Joining the body atoms in some order, an atom that brings new variables
+        # multiplies the bindings by at most its size; one that brings none is a
+        # test.  Every order gives an upper bound: take the best of them.
+        atoms = stmt.pos_body
+        if len(atoms) <= 6:
+            orders: Iterable[Sequence[tuple[Signature, frozenset[str]]]] = permutations(atoms)
+        else:
+            orders = [sorted(atoms, key=lambda a: (-len(a[1]), size(a[0])))]
+        best: int | None = None
+        for order in orders:
+            count, bound = 1, set[str]()
+            for body_sig, names in order:
+                if not names <= bound:
+                    count *= size(body_sig)
+                    bound |= names
+            best = count if best is None else min(best, count)
+        return 1 if best is None else best
+
+    def size(sig: Signature) -> int:  # no recursion: the predicates form a DAG
+        nonlocal total
+        if sig not in sizes:
+            count = parsed.fact_atoms(sig)
+            for stmt in defined.get(sig, ()):
+                atoms = instances(stmt) * stmt.head_factor
+                count += atoms
+                total += atoms
+            sizes[sig] = count
+        return sizes[sig]
+
+    for stmt in rules:
+        if stmt.heads:
+            for head in stmt.heads:
+                size(head.sig)
+        else:  # a constraint
+            total += instances(stmt)
+        if total > _STATIC_LIMIT:
+            return None, stmt.line
+    if total > _STATIC_LIMIT:
+        return None, parsed.largest_fact[1]
+    return total, 0
+
+
+def _cyclic(defined: Mapping[Signature, Sequence[_Stmt]]) -> set[Signature]:
+    """The predicates that depend on themselves (through any body literal)."""
+    edges = {
+        sig: {dep for stmt in stmts for dep in stmt.body_sigs if dep in defined}
+        for sig, stmts in defined.items()
+    }
+    cyclic: set[Signature] = set()
+    for start in edges:  # few predicates: a search from each is fine
+        seen: set[Signature] = set()
+        stack = list(edges[start])
+        while stack:
+            sig = stack.pop()
+            if sig == start:
+                cyclic.add(start)
+                break
+            if sig not in seen:
+                seen.add(sig)
+                stack.extend(edges.get(sig, ()))
+    return cyclic
+
+
+# The child: ground and solve the scenario (stdin), then, when it has exactly one
+# model, the check encoding (argv[2]) over it; print the number of models and the
+# err/warn atoms as JSON.
+_CHILD = r"""
+import json, sys
+try:
+    import resource
+    resource.setrlimit(resource.RLIMIT_AS, (int(sys.argv[1]), int(sys.argv[1])))
+except Exception:
+    pass
+import clingo
+messages = []
+try:
+    ctl = clingo.Control(["--warn=none", "--models=2"],
+                         logger=lambda code, msg: messages.append(msg))
+    ctl.add("base", [], sys.stdin.read())
+    ctl.ground([("base", [])])
+    models = 0
+    with ctl.solve(yield_=True) as handle:
+        for _ in handle:
+            models += 1
+    shown = []
+    if models == 1:
+        with open(sys.argv[2], encoding="utf-8") as check:
+            ctl.add("check", [], check.read())
+        ctl.ground([("check", [])])
+        with ctl.solve(yield_=True) as handle:
+            for model in handle:
+                shown = [str(sym) for sym in model.symbols(shown=True)]
+                break
+    print(json.dumps({"models": models, "shown": shown}))
+except (RuntimeError, MemoryError) as exc:
+    print(json.dumps({"error": messages or [str(exc) or "out of memory"]}))
+"""
+
+
+def _try_in_child(text: str, file: str, budget: float, line: int) -> list[Symbol]:
+    """Ground, solve and check in a child process within ``budget`` seconds, or raise.
+
+    Returns the err/warn atoms the check derived.
+    """
+    too_long = (
+        f"grounding and solving the scenario takes more than {budget:g} s; "
+        "is a rule unbounded (like step(T+1) :- step(T)) or an interval too large?"
+    )
+    if not sys.executable:
+        raise ScenarioError("cannot ground the scenario: no Python to run clingo in", file, line)
+    clingo_dir = str(Path(clingo.__file__).resolve().parent.parent)
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (clingo_dir, env.get("PYTHONPATH")) if p)
+    try:
+        done = subprocess.run(
+            [sys.executable, "-c", _CHILD, str(_CHILD_MEMORY), str(encoding_path("check.lp"))],
+            input=text,
+            capture_output=True,
+            text=True,
+            encoding="utf-8",
+            timeout=budget,
+            env=env,
+            check=False,
+        )
+    except subprocess.TimeoutExpired:
+        raise ScenarioError(too_long, file, line) from None
+    except OSError as exc:
+        raise ScenarioError(f"cannot ground the scenario: {exc}", file, line) from None
+    try:
+        report = json.loads(done.stdout.strip().splitlines()[-1])
+    except (ValueError, IndexError):
+        raise ScenarioError(
+            "grounding the scenario failed (out of memory?); is a rule unbounded?", file, line
+        ) from None
+    if "error" in report:
+        at, message = _clingo_problem(report["error"], str(report["error"][0]).strip(), text)
+        raise ScenarioError(message, file, at or line)
+    _check_models(int(report["models"]), file, line)
+    return [clingo.parse_term(atom) for atom in report["shown"]]
+
+
+def _check_models(models: int, file: str, line: int) -> None:
+    if models == 0:
+        raise ScenarioError("the scenario has no model (a constraint fails)", file, line)
+    if models > 1:
+        raise ScenarioError(
+            "the scenario has more than one model; it must describe one situation", file, line
+        )
+
+
+# ------------------------------------------------------------------- sources
+
+
+class _SourceIndex:
+    """Which statement gives an atom; built per predicate on first use.
+
+    Fact lines (read by a regular expression when loading) are found again by a
+    scan of the text for the one predicate asked about; the other statements are
+    the rules and facts clingo's parser read.
+    """
+
+    def __init__(self, file: str, text: str, parsed: _Parsed) -> None:
+        self._file = file
+        self._text = text
+        self._parsed = parsed
+        self._lines: list[str] = []
+        self._facts: dict[Signature, dict[str, int]] = {}
+        self._rules: dict[Signature, list[tuple[int, _AtomPat, _Stmt | None]]] = {}
+        self._built: set[Signature] = set()  # predicates whose fact lines are indexed
+        self._ready = False  # the parsed statements are indexed
+
+    def _build_statements(self) -> None:
+        for stmt in self._parsed.stmts:
+            if stmt.ground_key is not None:
+                sig = stmt.heads[0].sig
+                facts = self._facts.setdefault(sig, {})
+                if facts.get(stmt.ground_key, stmt.line) >= stmt.line:
+                    facts[stmt.ground_key] = stmt.line
+                continue
+            for head in stmt.heads:
+                self._rules.setdefault(head.sig, []).append((stmt.line, head, stmt))
+        self._ready = True
+
+    def _build_facts(self, sig: Signature) -> None:
+        facts = self._facts.setdefault(sig, {})
+        rules = self._rules.setdefault(sig, [])
+        pattern = _SIG_LINES.get(sig)
+        if self._parsed.fast and pattern is not None:
+            text = self._text
+            prefix = sig[0] + "("
+            line_no, position = 1, 0
+            for found in pattern.finditer(text):
+                start = found.start()
+                line_no += text.count("\n", position, start)
+                position = start
+                args = found.group(1)
+                if ".." in args:
+                    atom = _AtomPat(sig[0], tuple(_fact_arg(a) for a in args.split(",")))
+                    rules.append((line_no, atom, None))
+                else:
+                    key = prefix + args.replace(" ", "").replace("\t", "") + ")"
+                    if facts.get(key, line_no) >= line_no:
+                        facts[key] = line_no
+        rules.sort(key=lambda entry: entry[0])
+        self._built.add(sig)
+
+    def lookup(self, atom: Symbol, atoms: Callable[[], frozenset[Symbol]]) -> Location | None:
+        """The location of the statement that gives ``atom`` (None if there is none)."""
+        if atom.type != SymbolType.Function:
+            return None
+        if not self._ready:
+            self._build_statements()
+        args = atom.arguments
+        sig = (atom.name, len(args))
+        if sig not in self._built:
+            self._build_facts(sig)
+        line = self._facts[sig].get(str(atom))
+        if line is not None:
+            return self.location(line)
+        fallback: tuple[int, _Stmt | None] | None = None
+        for line_no, head, stmt in self._rules[sig]:
+            binding: _Binding = {}
+            if not all(_match(t, a, binding) for t, a in zip(head.args, args, strict=True)):
+                continue
+            if stmt is None or _body_holds(stmt, binding, atoms):
+                return self._at(line_no, stmt)
+            if fallback is None:
+                fallback = (line_no, stmt)
+        return self._at(*fallback) if fallback is not None else None
+
+    def location(self, line: int, end_line: int | None = None) -> Location:
+        """Line ``line`` (to ``end_line``) as one line of text; a fact without comment."""
+        if not self._lines:
+            self._lines = self._text.split("\n")
+        last = end_line if end_line is not None else line
+        parts = [part.strip() for part in self._lines[line - 1 : last]]
+        text = " ".join(part for part in parts if part)
+        if end_line is None and "%" in text:
+            text = text.split("%", 1)[0].strip()
+        return Location(self._file, line, text)
+
+    def _at(self, line: int, stmt: _Stmt | None) -> Location:
+        return self.location(line, stmt.end_line if stmt is not None else None)
+
+
+def _fact_arg(text: str) -> _Term:
+    found = _INTERVAL.search(text)
+    if found:
+        return _Interval(int(found.group(1)), int(found.group(2)))
+    return _Const(clingo.Number(int(text.strip())))
+
+
+def _body_holds(stmt: _Stmt, binding: _Binding, atoms: Callable[[], frozenset[Symbol]]) -> bool:
+    """False when a body literal is known to fail under ``binding``."""
+    for lit in stmt.body:
+        if lit.compare is not None:
+            op, left, right = lit.compare
+            a, b = _eval(left, binding), _eval(right, binding)
+            if a is not None and b is not None and _COMPARE[op](a, b) != lit.positive:
+                return False
+        elif lit.atom is not None:
+            values = [_eval(t, binding) for t in lit.atom.args]
+            if all(v is not None for v in values):
+                ground = clingo.Function(lit.atom.name, [v for v in values if v is not None])
+                if (ground in atoms()) != lit.positive:
+                    return False
+    return True
+
+
+# ------------------------------------------------------------------ loading
+
+_CORE: tuple[Signature, ...] = (
+    ("vp", 1),
+    ("agent", 1),
+    ("uatm", 1),
+    ("edge", 2),
+    ("edge_range", 3),
+    ("loc", 5),
+    ("step", 1),
+)
+
+
+def _load_text(text: str, file: str, path: Path, budget: float) -> Scenario:
+    parsed = _parse(text, file)
+    size, blame = _static_size(parsed)
+    checked = None if size is not None else _try_in_child(text, file, budget, blame)
+
+    messages, logger = _messages()
+    ctl = clingo.Control(["--warn=none", "--models=2"], logger=logger)
+    try:
+        ctl.add("base", [], text)
+        ctl.ground([("base", [])])
+    except RuntimeError as exc:
+        line, message = _clingo_problem(messages, str(exc), text)
+        raise ScenarioError(message, file, line) from None
+    symbols: list[Symbol] = []
+    groups: dict[Signature, list[Symbol]] = {}
+    models = 0
+    with ctl.solve(yield_=True) as handle:
+        for found in handle:
+            models += 1
+            if models > 1:
+                break
+            symbols = found.symbols(atoms=True)
+            for name, arity in _CORE:
+                groups[(name, arity)] = [
+                    a.symbol
+                    for a in ctl.symbolic_atoms.by_signature(name, arity)
+                    if a.is_fact or found.contains(a.symbol)
+                ]
+    _check_models(models, file, _first_line(parsed))
+    model = _Model(symbols)
+    sources = _SourceIndex(file, text, parsed)
+
+    if checked is None:  # the check has not run in a child process: run it here
+        checked = []
+        ctl.add("check", [], encoding_path("check.lp").read_text(encoding="utf-8"))
+        ctl.ground([("check", [])])
+        with ctl.solve(yield_=True) as handle:
+            for found in handle:
+                checked = list(found.symbols(shown=True))
+                break
+    errors: list[tuple[int, int, Symbol]] = []  # (line, rank of the kind, atom)
+    warnings: list[tuple[int, str]] = []
+    for sym in checked:
+        kind, atom = sym.arguments
+        where = sources.lookup(atom, model.atoms)
+        line = where.line if where is not None else 0
+        if sym.name == "err":
+            errors.append((line, _ERRORS.index(kind.name), atom))
+        else:
+            warnings.append((line, _describe(kind.name, atom, groups)))
+    if errors:
+        # Raise on the first by line; only its message is written (a message may
+        # look through all atoms of a predicate).
+        first = min(errors, key=lambda e: (e[0], e[1], str(e[2])))
+        message = _describe(_ERRORS[first[1]], first[2], groups)
+        raise ScenarioError(message + _more(len(errors) - 1), file, first[0])
+
+    waypoints: dict[tuple[int, int], list[int]] = {}
+    for sym in groups[("edge_range", 3)]:
+        u, v, p = (a.number for a in sym.arguments)
+        waypoints.setdefault((u, v), []).append(p)
+    steps = [s.arguments[1].number for s in groups[("loc", 5)]]
+    if not steps:
+        steps = [s.arguments[0].number for s in groups[("step", 1)]]
+    told: set[str] = set()
+    shown: list[str] = []
+    for line, message in sorted(warnings):
+        if message not in told:  # one warning per agent without a loc
+            told.add(message)
+            shown.append(f"{file}:{line}: {message}")
+    return Scenario(
+        path=path,
+        program=text,
+        warnings=tuple(shown),
+        vertiports=_ints(groups[("vp", 1)]),
+        agents=_ints(groups[("agent", 1)]),
+        uatms=_ints(groups[("uatm", 1)]),
+        edges=frozenset(
+            (s.arguments[0].number, s.arguments[1].number) for s in groups[("edge", 2)]
+        ),
+        first_step=min(steps) if steps else 1,
+        _model=model,
+        _groups=groups,
+        _sorted={},
+        _waypoints={edge: tuple(sorted(ps)) for edge, ps in waypoints.items()},
+        _sources=sources,
+    )
+
+
+def _ints(atoms: Iterable[Symbol]) -> frozenset[int]:
+    return frozenset(a.arguments[0].number for a in atoms)
+
+
+def _first_line(parsed: _Parsed) -> int:
+    """The line to blame for a scenario without exactly one model."""
+    for stmt in parsed.stmts:
+        if not stmt.normal or not stmt.heads:
+            return stmt.line
+    return 0
+
+
+# ------------------------------------------------------------------ messages
+
+
+def _show(atom: Symbol) -> str:
+    """An atom as a scenario writes it: ``loc(1, 1, 1, 2, 3)``."""
+    if atom.type == SymbolType.Function and atom.arguments:
+        inner = ", ".join(_show(a) for a in atom.arguments)
+        comma = "," if atom.name == "" and len(atom.arguments) == 1 else ""
+        return f"{atom.name}({inner}{comma})"
+    return str(atom)
+
+
+def _describe(kind: str, atom: Symbol, groups: Mapping[Signature, Sequence[Symbol]]) -> str:
+    """The message for ``err(kind, atom)`` or ``warn(kind, atom)`` of check.lp."""
+    a = [str(x) for x in atom.arguments]
+    name = _show(atom)
+
+    def corridor(u: str, v: str) -> str:
+        return f"the corridor from vp{u} to vp{v}"
+
+    def no_edge(u: str, v: str) -> str:
+        return f"{name}: {corridor(u, v)} does not exist (there is no edge({u}, {v}))"
+
+    def unknown(what: str, pred: str, x: str) -> str:
+        return f"{name}: {what} {x} is unknown (there is no {pred}({x}))"
+
+    def outside(u: str, v: str, p: str) -> str:
+        points = sorted(
+            s.arguments[2].number
+            for s in groups.get(("edge_range", 3), ())
+            if str(s.arguments[0]) == u and str(s.arguments[1]) == v
+        )
+        if not points:
+            where = "it has no edge_range"
+        elif points[-1] - points[0] + 1 == len(points):
+            where = f"its edge_range is {points[0]}..{points[-1]}"
+        else:
+            where = "its edge_range is " + ", ".join(map(str, points))
+        return f"{name}: waypoint {p} is not on {corridor(u, v)} ({where})"
+
+    if kind == "not_integer":
+        return f"{name}: the arguments of {atom.name} must be integers"
+    if kind == "edge_unknown_vp":
+        known = set(groups.get(("vp", 1), ()))
+        missing = [f"vp{x}" for x in atom.arguments if clingo.Function("vp", [x]) not in known]
+        return (
+            f"{name}: {corridor(a[0], a[1])} joins an unknown vertiport "
+            f"({' and '.join(missing)} has no vp fact)"
+        )
+    if kind == "cover_unknown_uatm":
+        return unknown("UATM", "uatm", a[0])
+    if kind == "cover_unknown_vp":
+        return unknown("vertiport", "vp", a[1])
+    if kind == "edge_range_no_edge":
+        return no_edge(a[0], a[1])
+    if kind == "covered_wp_no_edge":
+        return no_edge(a[0], a[1])
+    if kind == "covered_wp_outside":
+        return outside(a[0], a[1], a[3])
+    if kind == "covered_wp_unknown_uatm":
+        return unknown("UATM", "uatm", a[2])
+    if kind in ("loc_unknown_agent", "plan_unknown_agent"):
+        return unknown("agent", "agent", a[0])
+    if kind in ("loc_no_edge", "plan_no_edge"):
+        return no_edge(a[2], a[3])
+    if kind == "loc_outside":
+        return outside(a[2], a[3], a[4])
+    if kind == "loc_twice":
+        others = ", ".join(
+            _show(s)
+            for s in groups.get(("loc", 5), ())
+            if s != atom and s.arguments[:2] == atom.arguments[:2]
+        )
+        return f"{name}: agent {a[0]} is in two places at step {a[1]} (also {others})"
+    if kind in _PLAN_SHAPES:
+        why = _PLAN_SHAPES[kind].format(u=a[2], v=a[3])
+        return f"{name}: agent {a[0]}'s plan at step {a[1]} is not a simple path: {why}"
+    if kind == "loc_off_plan":
+        return (
+            f"{name}: agent {a[0]} is on {corridor(a[2], a[3])} at step {a[1]}, "
+            f"which is not in its plan at step {a[1]}"
+        )
+    if kind == "no_waypoints":
+        return (
+            f"{corridor(a[0], a[1])} has no waypoints (no edge_range); "
+            "it counts as 0 waypoints for route lengths"
+        )
+    if kind == "plan_without_loc":
+        return f"agent {a[0]} has a plan but no loc at any step (it stays idle)"
+    return f"{name}: {kind}"
+
+
+#: The kinds of err/2 that check.lp derives, the most basic first.
+_ERRORS = (
+    "not_integer",
+    "edge_unknown_vp",
+    "cover_unknown_uatm",
+    "cover_unknown_vp",
+    "edge_range_no_edge",
+    "covered_wp_no_edge",
+    "covered_wp_outside",
+    "covered_wp_unknown_uatm",
+    "loc_unknown_agent",
+    "loc_no_edge",
+    "loc_outside",
+    "loc_twice",
+    "plan_unknown_agent",
+    "plan_no_edge",
+    "plan_fork",
+    "plan_join",
+    "plan_starts",
+    "plan_cycle",
+    "loc_off_plan",
+)
+
+_PLAN_SHAPES = {
+    "plan_fork": "it leaves vp{u} by two corridors",
+    "plan_join": "it enters vp{v} by two corridors",
+    "plan_starts": "it has two starts (it is not connected)",
+    "plan_cycle": "the corridor from vp{u} to vp{v} is on a cycle",
+}

@@ -1,0 +1,3 @@
+% An #include would read another file.
+vp(1..2).
+#include "/etc/passwd".

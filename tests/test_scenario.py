@@ -1,0 +1,581 @@
+"""Loading and checking scenarios (assistant/scenario.py, encodings/check.lp)."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import clingo
+import pytest
+from clingo import Function, Number
+
+from assistant.errors import ScenarioError
+from assistant.resources import default_scenario, encoding_path
+from assistant.scenario import VOCABULARY, Location, Scenario, load_scenario
+
+BAD = Path(__file__).parent / "scenarios" / "bad"
+
+
+def atom(name: str, *args: int) -> clingo.Symbol:
+    return Function(name, [Number(a) for a in args])
+
+
+def paper_line(text: str) -> int:
+    """The 1-based line of paper.lp that starts with ``text``."""
+    lines = default_scenario().read_text().splitlines()
+    return next(i for i, line in enumerate(lines, 1) if line.startswith(text))
+
+
+@pytest.fixture(scope="module")
+def paper() -> Scenario:
+    return load_scenario(default_scenario())
+
+
+# ------------------------------------------------------------------ paper
+
+
+def test_paper_loads(paper: Scenario) -> None:
+    assert paper.vertiports == frozenset(range(1, 8))
+    assert paper.edges == {(1, 2), (2, 3), (2, 7), (7, 3)}
+    assert paper.agents == frozenset(range(1, 21))
+    assert paper.uatms == {1, 2, 3}
+    assert paper.first_step == 1
+    assert paper.program == default_scenario().read_text()
+
+
+def test_paper_has_one_warning_about_vp7_vp3(paper: Scenario) -> None:
+    assert len(paper.warnings) == 1
+    (warning,) = paper.warnings
+    assert "vp7 to vp3" in warning
+    assert "0 waypoints" in warning
+    assert f"paper.lp:{paper_line('edge(7, 3).')}:" in warning
+
+
+def test_paper_locs(paper: Scenario) -> None:
+    expected = {
+        atom("loc", 1, 1, 1, 2, 3),
+        atom("loc", 2, 1, 1, 2, 7),
+        atom("loc", 3, 1, 1, 2, 17),
+        atom("loc", 4, 1, 1, 2, 12),
+        atom("loc", 5, 1, 1, 2, 15),
+        atom("loc", 6, 1, 1, 2, 19),
+    }
+    locs = paper.atoms_of("loc", 5)
+    assert set(locs) == expected
+    assert list(locs) == sorted(expected)
+    assert paper.atoms_of("loc", 5) is locs  # cached
+
+
+def test_paper_atoms_and_plans(paper: Scenario) -> None:
+    plans = {atom("plan", a, 1, u, v) for a in range(1, 7) for u, v in ((1, 2), (2, 3))}
+    assert set(paper.atoms_of("plan", 4)) == plans
+    assert plans <= paper.atoms
+    assert atom("covered_wp", 1, 2, 1, 15) in paper.atoms
+    assert atom("covered_wp", 1, 2, 1, 16) not in paper.atoms
+    assert paper.atoms_of("speed", 2) == ()
+
+
+def test_paper_edge_lengths(paper: Scenario) -> None:
+    assert paper.edge_length(1, 2) == 20
+    assert paper.edge_length(2, 3) == 13
+    assert paper.edge_length(2, 7) == 22
+    assert paper.edge_length(7, 3) == 0
+    assert paper.waypoints(2, 3) == tuple(range(1, 14))
+    assert paper.waypoints(7, 3) == ()
+
+
+def test_source_of_a_fact(paper: Scenario) -> None:
+    where = paper.source_of(atom("loc", 1, 1, 1, 2, 3))
+    assert where == Location(str(default_scenario()), 15, "loc(1, 1, 1, 2, 3).")
+    assert paper_line("loc(1, 1, 1, 2, 3).") == 15
+
+
+def test_source_of_interval_facts(paper: Scenario) -> None:
+    where = paper.source_of(atom("edge_range", 2, 7, 5))
+    assert where is not None
+    assert where.line == paper_line("edge_range(2, 7, 1..22).")
+    where = paper.source_of(atom("agent", 13))
+    assert where is not None and where.line == paper_line("agent(1..20).")
+
+
+def test_source_of_rules(paper: Scenario) -> None:
+    first = paper.source_of(atom("covered_wp", 1, 2, 1, 8))
+    assert first is not None
+    assert first.line == paper_line("covered_wp(1, 2, 1, P)")
+    assert first.text.startswith("covered_wp(1, 2, 1, P) :- 1 <= P")
+    second = paper.source_of(atom("covered_wp", 1, 2, 2, 8))
+    assert second is not None and second.line == paper_line("covered_wp(1, 2, 2, P)")
+    plan = paper.source_of(atom("plan", 4, 1, 2, 3))
+    assert plan is not None and plan.line == paper_line("plan(A, 1, 2, 3)")
+
+
+def test_source_of_missing_atom(paper: Scenario) -> None:
+    assert paper.source_of(atom("loc", 9, 9, 9, 9, 9)) is None
+    assert paper.source_of(atom("covered_wp", 1, 3, 1, 8)) is None
+
+
+def test_source_of_prefers_the_rule_whose_body_holds(tmp_path: Path) -> None:
+    path = tmp_path / "two_rules.lp"
+    path.write_text(
+        "vp(1..2).\nedge(1, 2).\nuatm(1).\nedge_range(1, 2, 1..6).\n"
+        "covered_wp(1, 2, 1, P) :- edge_range(1, 2, P), P <= 2.\n"
+        "covered_wp(1, 2, 1, P) :- edge_range(1, 2, P), P >= 4.\n"
+    )
+    scenario = load_scenario(path)
+    low = scenario.source_of(atom("covered_wp", 1, 2, 1, 1))
+    high = scenario.source_of(atom("covered_wp", 1, 2, 1, 5))
+    assert low is not None and low.line == 5
+    assert high is not None and high.line == 6
+
+
+def test_vocabulary_table() -> None:
+    paper = {"vp", "edge", "uatm", "agent", "cover", "edge_range", "covered_wp", "loc"}
+    assert {name for name, _ in VOCABULARY} >= paper | {"plan", "step"}
+    assert ("speed", 2) in VOCABULARY and ("ready", 3) in VOCABULARY
+    assert ("uatm_link", 2) in VOCABULARY
+
+
+def test_optional_predicates_are_accepted(tmp_path: Path) -> None:
+    path = tmp_path / "optional.lp"
+    path.write_text(
+        "vp(1..2).\nagent(1).\nuatm(1..2).\nspeed(1, 2).\nready(1, 1, 2).\nuatm_link(1, 2).\n"
+    )
+    scenario = load_scenario(path)
+    assert scenario.atoms_of("speed", 2) == (atom("speed", 1, 2),)
+    assert scenario.atoms_of("uatm_link", 2) == (atom("uatm_link", 1, 2),)
+
+
+def test_first_step_without_locs(tmp_path: Path) -> None:
+    path = tmp_path / "steps.lp"
+    path.write_text("vp(1).\nstep(4..6).\n")
+    assert load_scenario(path).first_step == 4
+    path.write_text("vp(1).\n")
+    assert load_scenario(path).first_step == 1
+    path.write_text("vp(1..2).\nedge(1, 2).\nagent(1).\nstep(1..9).\nloc(1, 3, 1, 2, 7).\n")
+    assert load_scenario(path).first_step == 3
+
+
+# ----------------------------------------------------- refused statements
+
+
+def refused(path: Path, budget: float = 10.0) -> ScenarioError:
+    with pytest.raises(ScenarioError) as caught:
+        load_scenario(path, time_budget=budget)
+    error = caught.value
+    assert error.file == str(path)
+    return error
+
+
+def test_script_is_refused(capfd: pytest.CaptureFixture[str]) -> None:
+    error = refused(BAD / "script.lp")
+    assert error.line == 3
+    assert "#script" in error.message and "only facts and rules" in error.message
+    out, err = capfd.readouterr()
+    assert "never run" not in out + err
+
+
+def test_include_is_refused_without_reading_the_file(capfd: pytest.CaptureFixture[str]) -> None:
+    error = refused(BAD / "include.lp")
+    assert error.line == 3
+    assert "#include" in error.message
+    out, err = capfd.readouterr()
+    assert out == err == ""  # clingo printed nothing (it did not read /etc/passwd)
+
+
+def test_builtin_include_is_refused(tmp_path: Path) -> None:
+    path = tmp_path / "incmode.lp"
+    path.write_text("vp(1).\n#include <incmode>.\n")
+    assert refused(path).line == 2
+
+
+def test_include_in_a_comment_is_fine(tmp_path: Path) -> None:
+    path = tmp_path / "comment.lp"
+    path.write_text('% #include "x.lp".\nvp(1).\n%* #include "y.lp".\n#script *%\nvp(2).\n')
+    assert load_scenario(path).vertiports == {1, 2}
+
+
+def test_unknown_predicate_in_a_fact() -> None:
+    error = refused(BAD / "unknown.lp")
+    assert error.line == 4
+    assert "unknown predicate foo/2" in error.message
+    assert "vp/1, edge/2" in error.message
+
+
+def test_unknown_predicate_in_a_body() -> None:
+    error = refused(BAD / "unknown_body.lp")
+    assert error.line == 3
+    assert "unknown predicate vp/2" in error.message
+
+
+def test_syntax_error(capfd: pytest.CaptureFixture[str]) -> None:
+    error = refused(BAD / "syntax.lp")
+    assert error.line == 3
+    assert "syntax error" in error.message
+    out, err = capfd.readouterr()
+    assert out == err == ""
+
+
+def test_syntax_error_at_the_end(tmp_path: Path) -> None:
+    path = tmp_path / "eof.lp"
+    path.write_text("vp(1).\nvp(2\n\n")
+    error = refused(path)
+    assert error.line == 2
+    assert "unexpected EOF" in error.message
+
+
+@pytest.mark.parametrize(
+    ("statement", "what"),
+    [
+        ("#external vp(3).", "#external"),
+        ("#program step(t).", "#program"),
+        ("#show vp/1.", "#show"),
+        ("#minimize { 1, V : vp(V) }.", "optimization"),
+        (":~ vp(V). [1, V]", "optimization"),
+        ("&diff { 1 - 2 } <= 3.", "theory atoms"),
+        ("#heuristic vp(1). [1, true]", "#heuristic"),
+        ("#defined vp/1.", "#defined"),
+        ("vp(@f(1)).", "#script"),
+    ],
+)
+def test_directives_are_refused(tmp_path: Path, statement: str, what: str) -> None:
+    path = tmp_path / "directive.lp"
+    path.write_text(f"vp(1..2).\nedge(1, 2).\n{statement}\n")
+    error = refused(path)
+    assert error.line == 3
+    assert what in error.message
+    assert "only facts and rules" in error.message
+
+
+def test_program_base_and_const_are_fine(tmp_path: Path) -> None:
+    path = tmp_path / "base.lp"
+    path.write_text("#program base.\n#const n = 3.\nvp(1..n).\n")
+    assert load_scenario(path).vertiports == {1, 2, 3}
+
+
+def test_unbounded_grounding_comes_back_within_the_budget() -> None:
+    start = time.monotonic()
+    error = refused(BAD / "unbounded.lp", budget=1.0)
+    assert time.monotonic() - start < 5.0
+    assert error.line == 4
+    assert "more than 1 s" in error.message
+
+
+def test_huge_interval_comes_back_within_the_budget(tmp_path: Path) -> None:
+    path = tmp_path / "huge.lp"
+    path.write_text("vp(1..2).\nstep(1..1000000000).\n")
+    start = time.monotonic()
+    error = refused(path, budget=1.0)
+    assert time.monotonic() - start < 5.0
+    assert error.line == 2
+
+
+def test_recursive_but_bounded_rules_load(tmp_path: Path) -> None:
+    # Recursion is grounded in a child process first; this one is small.
+    path = tmp_path / "recursive.lp"
+    path.write_text("vp(1..3).\nstep(1).\nstep(T + 1) :- step(T), T < 5.\n")
+    scenario = load_scenario(path, time_budget=5.0)
+    assert set(scenario.atoms_of("step", 1)) == {atom("step", t) for t in range(1, 6)}
+    where = scenario.source_of(atom("step", 4))
+    assert where is not None and where.line == 3
+
+
+def test_unsafe_rule(tmp_path: Path) -> None:
+    path = tmp_path / "unsafe.lp"
+    path.write_text("vp(1).\nvp(X) :- step(1).\n")
+    error = refused(path)
+    assert error.line == 2
+    assert "unsafe" in error.message
+
+
+def test_no_model(tmp_path: Path) -> None:
+    path = tmp_path / "unsat.lp"
+    path.write_text("vp(1).\n:- vp(1).\n")
+    error = refused(path)
+    assert error.line == 2
+    assert "no model" in error.message
+
+
+def test_several_models(tmp_path: Path) -> None:
+    path = tmp_path / "choice.lp"
+    path.write_text("vp(1).\n{ vp(2) }.\n")
+    error = refused(path)
+    assert error.line == 2
+    assert "more than one model" in error.message
+
+
+def test_missing_file(tmp_path: Path) -> None:
+    error = refused(tmp_path / "nowhere.lp")
+    assert "cannot read" in error.message
+
+
+def test_rule_over_several_lines(tmp_path: Path) -> None:
+    # A fact-looking line that continues a rule is not a fact (clingo reads it all).
+    path = tmp_path / "multiline.lp"
+    path.write_text("vp(1..2).\nagent(1..2).\nvp(3) :-\n  agent(1),\n  agent(2).\n")
+    scenario = load_scenario(path)
+    assert scenario.vertiports == {1, 2, 3}
+    where = scenario.source_of(atom("vp", 3))
+    assert where == Location(str(path), 3, "vp(3) :- agent(1), agent(2).")
+    assert scenario.source_of(atom("agent", 2)) == Location(str(path), 2, "agent(1..2).")
+
+
+def test_fact_lines_in_a_block_comment(tmp_path: Path) -> None:
+    path = tmp_path / "block.lp"
+    path.write_text("vp(1..2).\n%* old:\nvp(9).\nfoo(1).\n*%\nvp(3).\n")
+    scenario = load_scenario(path)
+    assert scenario.vertiports == {1, 2, 3}
+    assert scenario.source_of(atom("vp", 3)) == Location(str(path), 6, "vp(3).")
+
+
+# ------------------------------------------------------------ check errors
+
+BASE = """\
+vp(1..4).
+edge(1, 2).
+edge(2, 3).
+edge(1, 3).
+edge(3, 1).
+edge(3, 4).
+uatm(1).
+agent(1..2).
+edge_range(1, 2, 1..5).
+edge_range(2, 3, 1..5).
+edge_range(1, 3, 1..5).
+edge_range(3, 4, 1..5).
+cover(1, 1).
+covered_wp(1, 2, 1, P) :- edge_range(1, 2, P), P <= 3.
+step(1..2).
+loc(1, 1, 1, 2, 3).
+plan(1, 1, 1, 2).
+plan(1, 1, 2, 3).
+"""
+NEXT = BASE.count("\n") + 1  # the line of the first appended statement
+
+
+def load_with(tmp_path: Path, *lines: str) -> Scenario:
+    path = tmp_path / "scenario.lp"
+    path.write_text(BASE + "".join(line + "\n" for line in lines))
+    return load_scenario(path)
+
+
+def test_base_scenario_is_fine(tmp_path: Path) -> None:
+    scenario = load_with(tmp_path)
+    assert len(scenario.warnings) == 1
+    assert "scenario.lp:5: the corridor from vp3 to vp1" in scenario.warnings[0]
+
+
+@pytest.mark.parametrize(
+    ("lines", "bad", "says"),
+    [
+        (["edge(3, 9)."], 0, "unknown vertiport (vp9"),
+        (["cover(5, 1)."], 0, "UATM 5 is unknown"),
+        (["cover(1, 9)."], 0, "vertiport 9 is unknown"),
+        (["covered_wp(4, 1, 1, 1)."], 0, "from vp4 to vp1 does not exist"),
+        (["covered_wp(1, 2, 1, 6)."], 0, "waypoint 6 is not on the corridor from vp1 to vp2"),
+        (["covered_wp(3, 1, 1, 2)."], 0, "it has no edge_range"),
+        (["covered_wp(1, 2, 4, 1)."], 0, "UATM 4 is unknown"),
+        (["edge_range(4, 1, 1)."], 0, "from vp4 to vp1 does not exist"),
+        (["loc(7, 1, 1, 2, 1)."], 0, "agent 7 is unknown"),
+        (["loc(2, 1, 4, 1, 1)."], 0, "from vp4 to vp1 does not exist"),
+        (["loc(2, 1, 1, 2, 6)."], 0, "(its edge_range is 1..5)"),
+        (["loc(1, 1, 1, 2, 4)."], 0, "agent 1 is in two places at step 1"),
+        (["plan(7, 1, 1, 2)."], 0, "agent 7 is unknown"),
+        (["plan(2, 1, 4, 1)."], 0, "from vp4 to vp1 does not exist"),
+        (["plan(2, 1, 1, 2).", "plan(2, 1, 1, 3)."], 1, "leaves vp1 by two corridors"),
+        (["plan(2, 1, 1, 3).", "plan(2, 1, 2, 3)."], 1, "enters vp3 by two corridors"),
+        (["plan(2, 1, 1, 2).", "plan(2, 1, 3, 4)."], 1, "two starts"),
+        (["plan(2, 1, 1, 3).", "plan(2, 1, 3, 1)."], 0, "cycle"),
+        (["loc(1, 2, 1, 3, 1).", "plan(1, 2, 1, 2)."], 0, "not in its plan at step 2"),
+        (["vp(a)."], 0, "must be integers"),
+        (["loc(1, 2, 1, 2, x)."], 0, "must be integers"),
+    ],
+)
+def test_check_errors(tmp_path: Path, lines: list[str], bad: int, says: str) -> None:
+    with pytest.raises(ScenarioError) as caught:
+        load_with(tmp_path, *lines)
+    error = caught.value
+    assert error.line == NEXT + bad, error
+    assert says in error.message, error
+    assert lines[bad].rstrip(".") in error.message  # it names the offending fact
+    assert str(error).startswith(f"{tmp_path / 'scenario.lp'}:{NEXT + bad}: ")
+
+
+def test_plan_shapes_are_not_simple_paths(tmp_path: Path) -> None:
+    triangle = ["plan(2, 1, 1, 2).", "plan(2, 1, 2, 3).", "plan(2, 1, 3, 1)."]
+    for lines in (["plan(2, 1, 1, 3).", "plan(2, 1, 3, 1)."], triangle):
+        with pytest.raises(ScenarioError) as caught:
+            load_with(tmp_path, *lines)
+        assert "is not a simple path" in caught.value.message
+        assert caught.value.message.endswith(
+            f"and {len(lines) - 1} more problem" + "s" * (len(lines) > 2)
+        )
+
+
+def test_a_loc_on_a_corridor_without_waypoints_is_fine(tmp_path: Path) -> None:
+    scenario = load_with(tmp_path, "loc(2, 1, 3, 1, 42).")
+    assert atom("loc", 2, 1, 3, 1, 42) in scenario.atoms
+
+
+def test_a_plan_without_a_loc_is_a_warning(tmp_path: Path) -> None:
+    scenario = load_with(tmp_path, "plan(2, 1, 1, 3).", "plan(2, 2, 1, 3).")
+    assert len(scenario.warnings) == 2
+    (about_agent,) = [w for w in scenario.warnings if "agent 2" in w]
+    assert f"scenario.lp:{NEXT}: agent 2 has a plan but no loc" in about_agent
+
+
+def test_first_error_by_line_and_how_many_more(tmp_path: Path) -> None:
+    with pytest.raises(ScenarioError) as caught:
+        load_with(tmp_path, "cover(6, 1).", "cover(5, 1).", "edge(3, 9).")
+    error = caught.value
+    assert error.line == NEXT
+    assert "cover(6, 1)" in error.message
+    assert error.message.endswith("and 2 more problems")
+
+
+def test_error_in_an_atom_of_a_rule() -> None:
+    error = refused(BAD / "rule_outside.lp")
+    assert error.line == 6
+    assert "covered_wp(1, 2, 1, 6): waypoint 6 is not on the corridor" in error.message
+    assert error.message.endswith("and 2 more problems")
+
+
+def test_plan_cycle_file() -> None:
+    error = refused(BAD / "plan_cycle.lp")
+    assert error.line == 9
+    assert "plan(1, 1, 1, 2)" in error.message and "cycle" in error.message
+
+
+# ------------------------------------------------------- check.lp alone
+
+
+def check_errors(instance: str) -> set[clingo.Symbol]:
+    ctl = clingo.Control(["--warn=none"])
+    ctl.load(str(encoding_path("check.lp")))
+    ctl.add("base", [], instance)
+    ctl.ground([("base", [])])
+    shown: list[clingo.Symbol] = []
+    with ctl.solve(yield_=True) as handle:
+        for model in handle:
+            shown = list(model.symbols(shown=True))
+    return set(shown)
+
+
+def err(kind: str, what: clingo.Symbol) -> clingo.Symbol:
+    return Function("err", [Function(kind), what])
+
+
+def warn(kind: str, what: clingo.Symbol) -> clingo.Symbol:
+    return Function("warn", [Function(kind), what])
+
+
+def test_check_encoding_alone() -> None:
+    instance = """
+        vp(1..3). edge(1, 2). edge(2, 3). edge(2, 9). edge(3, 1).
+        uatm(1). agent(1..3).
+        edge_range(1, 2, 1..3). edge_range(2, 3, 1..3). edge_range(5, 6, 1).
+        cover(1, 1). cover(2, 1). cover(1, 8).
+        covered_wp(1, 2, 1, 2). covered_wp(1, 2, 1, 4). covered_wp(1, 3, 1, 1).
+        covered_wp(2, 3, 7, 1).
+        loc(1, 1, 1, 2, 2). loc(1, 1, 2, 3, 1). loc(2, 1, 1, 2, 9). loc(4, 1, 1, 2, 1).
+        loc(3, 1, 3, 1, 99). loc(3, 1, 1, 3, 1).
+        plan(1, 1, 1, 2). plan(1, 1, 2, 3).
+        plan(2, 1, 1, 2). plan(2, 1, 1, 3).
+        plan(3, 1, 3, 1). plan(3, 1, 1, 2). plan(3, 1, 2, 3).
+        plan(5, 1, 1, 2).
+    """
+    expected = {
+        err("edge_unknown_vp", atom("edge", 2, 9)),
+        err("cover_unknown_uatm", atom("cover", 2, 1)),
+        err("cover_unknown_vp", atom("cover", 1, 8)),
+        err("edge_range_no_edge", atom("edge_range", 5, 6, 1)),
+        err("covered_wp_outside", atom("covered_wp", 1, 2, 1, 4)),
+        err("covered_wp_no_edge", atom("covered_wp", 1, 3, 1, 1)),
+        err("covered_wp_unknown_uatm", atom("covered_wp", 2, 3, 7, 1)),
+        err("loc_twice", atom("loc", 1, 1, 2, 3, 1)),
+        err("loc_outside", atom("loc", 2, 1, 1, 2, 9)),
+        err("loc_unknown_agent", atom("loc", 4, 1, 1, 2, 1)),
+        err("loc_no_edge", atom("loc", 3, 1, 1, 3, 1)),
+        err("loc_twice", atom("loc", 3, 1, 3, 1, 99)),
+        err("loc_off_plan", atom("loc", 3, 1, 1, 3, 1)),
+        err("plan_no_edge", atom("plan", 2, 1, 1, 3)),
+        err("plan_fork", atom("plan", 2, 1, 1, 3)),
+        err("plan_cycle", atom("plan", 3, 1, 3, 1)),
+        err("plan_cycle", atom("plan", 3, 1, 1, 2)),
+        err("plan_cycle", atom("plan", 3, 1, 2, 3)),
+        err("plan_unknown_agent", atom("plan", 5, 1, 1, 2)),
+        warn("no_waypoints", atom("edge", 2, 9)),
+        warn("no_waypoints", atom("edge", 3, 1)),
+        warn("plan_without_loc", atom("plan", 5, 1, 1, 2)),
+    }
+    assert check_errors(instance) == expected
+
+
+def test_check_encoding_accepts_the_paper() -> None:
+    shown = check_errors(default_scenario().read_text())
+    assert shown == {warn("no_waypoints", atom("edge", 7, 3))}
+
+
+def test_check_encoding_integers() -> None:
+    shown = check_errors('vp(1). vp(a). step("s"). agent(f(1)). uatm(1).')
+    assert {s for s in shown if s.name == "err"} == {
+        err("not_integer", Function("vp", [Function("a")])),
+        err("not_integer", Function("step", [clingo.String("s")])),
+        err("not_integer", Function("agent", [Function("f", [Number(1)])])),
+    }
+
+
+def test_errors_found_in_the_child_process(tmp_path: Path) -> None:
+    # A recursive rule sends grounding and checking to the child process.
+    path = tmp_path / "recursive_bad.lp"
+    path.write_text(
+        "vp(1..2).\nedge(1, 2).\nagent(1).\nstep(1).\nstep(T + 1) :- step(T), T < 3.\n"
+        "loc(1, 1, 1, 9, 1).\nedge(2, 1).\n"
+    )
+    error = refused(path)
+    assert error.line == 6
+    assert "loc(1, 1, 1, 9, 1): the corridor from vp1 to vp9 does not exist" in error.message
+    path.write_text(path.read_text().replace("loc(1, 1, 1, 9, 1)", "loc(1, 1, 1, 2, 1)"))
+    scenario = load_scenario(path)
+    assert [w.split(": ", 1)[1][:31] for w in scenario.warnings] == [
+        "the corridor from vp1 to vp2 ha",
+        "the corridor from vp2 to vp1 ha",
+    ]
+
+
+# ------------------------------------------------------------------ size
+
+
+def write_large(path: Path, facts: int = 300_000, locs: int = 10_000) -> None:
+    """A scenario of ``facts`` facts, ``locs`` of them loc facts (one line each)."""
+    n = 300
+    lines = [f"vp(1..{n}).", "uatm(1..50).", f"agent(1..{locs}).", "step(1..100)."]
+    lines += [f"edge({u}, {u + 1})." for u in range(1, n)]
+    lines += [f"edge_range({u}, {u + 1}, {p})." for u in range(1, n) for p in range(1, 31)]
+    for a in range(1, locs + 1):
+        u = a % (n - 1) + 1
+        lines.append(f"loc({a}, 1, {u}, {u + 1}, {a % 30 + 1}).")
+        lines.append(f"plan({a}, 1, {u}, {u + 1}).")
+    i = 0
+    while len(lines) < facts:
+        u, m, p = i % (n - 1) + 1, i // (n - 1) % 50 + 1, i // ((n - 1) * 50) % 30 + 1
+        lines.append(f"covered_wp({u}, {u + 1}, {m}, {p}).")
+        i += 1
+    path.write_text("\n".join(lines) + "\n")
+
+
+@pytest.mark.slow
+def test_large_scenario_loads_in_seconds(tmp_path: Path) -> None:
+    path = tmp_path / "large.lp"
+    write_large(path)
+    start = time.monotonic()
+    scenario = load_scenario(path)
+    took = time.monotonic() - start
+    assert took < 30.0  # about 4 s on a laptop; clingo's own parsing is about half
+    assert len(scenario.atoms_of("loc", 5)) == 10_000
+    assert scenario.warnings == ()
+    assert scenario.edge_length(1, 2) == 30
+    start = time.monotonic()
+    where = scenario.source_of(atom("loc", 7, 1, 8, 9, 8))
+    assert time.monotonic() - start < 5.0
+    assert where is not None
+    assert path.read_text().splitlines()[where.line - 1] == "loc(7, 1, 8, 9, 8)."
