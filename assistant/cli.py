@@ -1,22 +1,29 @@
 """The ``uatm`` command: ``chat``, ``ask`` and ``replay``.
 
-Exit status: 0 when every sentence was ok, 1 otherwise, 2 for a bad scenario or usage.
+Exit status: 0 when every sentence was ok, 1 otherwise (for ``replay --check``:
+when a reply differs), 2 for a bad scenario, transcript or usage, 130 when
+interrupted.  Whatever the input, the command prints one-line errors, never a
+traceback; the scenario's warnings go to standard error, once.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any, NoReturn
 
+from . import __version__
 from .errors import InputError, ScenarioError
-from .render import console, show_exchange, show_reply
+from .render import console, show_echo, show_exchange, show_reply
+from .repl import readable, run_chat, safe_handle
 from .resources import default_scenario
-from .scenario import Scenario, load_scenario
+from .scenario import load_scenario
 from .session import Session
-from .transcript import parse_speaker, read_transcript, replay
+from .transcript import Transcript, parse_speaker, read_transcript, replay
 
 
 class UsageError(Exception):
@@ -24,18 +31,38 @@ class UsageError(Exception):
 
 
 class Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # type: ignore[override]
-        raise UsageError(message)
+    """An argument parser that raises ``UsageError`` instead of exiting."""
+
+    def error(self, message: str) -> NoReturn:
+        raise UsageError(f"{self.prog}: {message} (see {self.prog} --help)")
+
+
+def time_limit(value: str) -> float:
+    """A positive number of seconds."""
+    try:
+        seconds = float(value)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'"{value}" is not a number of seconds') from None
+    if not seconds > 0 or seconds == float("inf"):
+        raise argparse.ArgumentTypeError(f'"{value}": the time limit must be above 0 seconds')
+    return seconds
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = Parser(prog="uatm", description="Talk to UAM Air Traffic Management in controlled English.")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
+    """The parser of ``uatm``'s command line."""
+    parser = Parser(
+        prog="uatm", description="Talk to UAM Air Traffic Management in controlled English."
+    )
+    parser.add_argument("--version", action="version", version=f"uatm {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="{chat,ask,replay}")
 
-    def common(p: argparse.ArgumentParser) -> None:
+    def common(p: argparse.ArgumentParser, speaker: bool = True) -> None:
         p.add_argument("--scenario", type=Path, help="a scenario file (default: the paper's)")
-        p.add_argument("--as", dest="speaker", metavar="vpN", help="the vertiport you manage")
-        p.add_argument("--time-limit", type=float, default=10.0, help="seconds per reasoning call")
+        if speaker:
+            p.add_argument("--as", dest="speaker", metavar="vpN", help="the vertiport you manage")
+        p.add_argument(
+            "--time-limit", type=time_limit, default=10.0, help="seconds per reasoning call"
+        )
 
     chat = sub.add_parser("chat", help="the interactive chat")
     common(chat)
@@ -44,74 +71,146 @@ def build_parser() -> argparse.ArgumentParser:
     ask.add_argument("--json", action="store_true", help="one JSON object per sentence")
     ask.add_argument("sentences", nargs="+", metavar="SENTENCE")
     rep = sub.add_parser("replay", help="replay a transcript")
-    rep.add_argument("file", type=Path)
+    rep.add_argument("file", type=Path, metavar="FILE")
     rep.add_argument("--check", action="store_true", help="exit 1 when a reply differs")
     rep.add_argument("--json", action="store_true", help="one JSON object per sentence")
-    rep.add_argument("--scenario", type=Path, help="overrides the transcript's @scenario")
+    common(rep, speaker=False)
     return parser
 
 
-def open_session(scenario: Path | None, speaker: str | None, time_limit: float = 10.0) -> Session:
-    loaded: Scenario = load_scenario(scenario or default_scenario())
+def describe(error: BaseException) -> str:
+    """An error the command reports, on one line and without Python's spelling."""
+    if isinstance(error, InputError):
+        return error.one_line()
+    if isinstance(error, ScenarioError):
+        if error.file and error.line:
+            return f"{error.file}:{error.line}: {error.message}"
+        return f"{error.file}: {error.message}" if error.file else error.message
+    if isinstance(error, OSError) and error.strerror:
+        return f"{error.filename}: {error.strerror}" if error.filename else error.strerror
+    return " ".join(str(error).split())
+
+
+def open_session(
+    scenario: Path | None, speaker: str | int | None, time_limit: float = 10.0
+) -> Session:
+    """Load the scenario (its warnings to standard error, once) and start a session.
+
+    A bad speaker is refused before the scenario is loaded; raises
+    ``ScenarioError`` or ``InputError``.
+    """
+    vp: int | None = speaker if not isinstance(speaker, str) else None
+    if isinstance(speaker, str):
+        try:
+            vp = parse_speaker(speaker)
+        except InputError as error:
+            raise InputError(f"--as: {error.message}", suggestion="--as vp3") from None
+    loaded = load_scenario(scenario or default_scenario())
     for warning in loaded.warnings:
         print(f"warning: {warning}", file=sys.stderr)
-    vp = parse_speaker(speaker) if speaker else None
     return Session(loaded, speaker=vp, time_limit=time_limit)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run ``uatm`` with ``argv`` (default: the command line); returns the exit status."""
+    try:
+        return _main(argv)
+    except KeyboardInterrupt:
+        print("uatm: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        _quiet_stdout()
+        return 1
+    except Exception as exc:  # the last resort: a bug, said on one line
+        print(
+            f"uatm: internal error ({type(exc).__name__}: {describe(exc)}); please report it",
+            file=sys.stderr,
+        )
+        return 1
+
+
+def _main(argv: Sequence[str] | None) -> int:
     try:
         args = build_parser().parse_args(argv)
-        if args.command == "replay":
-            return run_replay(args)
-        session = open_session(args.scenario, args.speaker, args.time_limit)
     except UsageError as error:
-        print(f"uatm: {error}", file=sys.stderr)
+        print(error, file=sys.stderr)
         return 2
+    except SystemExit as done:  # --help, --version
+        return done.code if isinstance(done.code, int) else 0
+    try:
+        if args.command == "replay":
+            transcript = read_transcript(args.file)
+            session = open_session(
+                args.scenario or transcript.scenario, transcript.speaker, args.time_limit
+            )
+        else:
+            session = open_session(args.scenario, args.speaker, args.time_limit)
     except (ScenarioError, InputError, OSError) as error:
-        print(f"uatm: {error if not isinstance(error, InputError) else error.one_line()}", file=sys.stderr)
+        print(f"uatm: {describe(error)}", file=sys.stderr)
         return 2
     if args.command == "chat":
-        from .repl import run_chat
-
         return run_chat(session)
+    if args.command == "replay":
+        return run_replay(session, transcript, args.check, args.json)
     return run_ask(session, args.sentences, args.json)
 
 
 def run_ask(session: Session, sentences: Sequence[str], as_json: bool) -> int:
+    """Say the sentences in order; 0 when every reply was ok, else 1."""
     out = console()
     ok = True
     for sentence in sentences:
-        reply = session.handle(sentence)
+        reply = safe_handle(session, sentence)
         ok = ok and reply.ok
         if as_json:
             print(json.dumps(reply.to_json()), flush=True)
         else:
+            if len(sentences) > 1:
+                show_echo(out, readable(sentence))
             show_reply(out, reply)
     return 0 if ok else 1
 
 
-def run_replay(args: argparse.Namespace) -> int:
-    transcript = read_transcript(args.file)
-    scenario = args.scenario or transcript.scenario
-    session = open_session(scenario, str(transcript.speaker) if transcript.speaker else None)
+def run_replay(session: Session, transcript: Transcript, check: bool, as_json: bool) -> int:
+    """Replay a transcript: the dialogue, or with ``check`` only the replies that
+    differ (as diffs) and a summary on standard error."""
     out = console()
-    failed = 0
-    for outcome in replay(transcript, session.handle):
-        if args.json:
-            data = outcome.reply.to_json()
+    differ: list[int] = []
+    checked = 0
+    for outcome in replay(transcript, lambda text: safe_handle(session, text)):
+        checked += outcome.checked
+        if not outcome.matches:
+            differ.append(outcome.exchange.line)
+        if as_json:
+            data: dict[str, Any] = outcome.reply.to_json()
+            data["line"] = outcome.exchange.line
             data["expected"] = outcome.exchange.expected
             data["matches"] = outcome.matches
             print(json.dumps(data), flush=True)
-        else:
-            show_exchange(out, outcome, args.check)
-        failed += not outcome.matches
-    if args.check:
-        if failed:
-            print(f"{failed} of {len(transcript.exchanges)} replies differ", file=sys.stderr)
-            return 1
-        print(f"all {len(transcript.exchanges)} replies match", file=sys.stderr)
+        elif not check:
+            show_exchange(out, outcome, check=False)
+        elif not outcome.matches:
+            out.print(outcome.diff(transcript.path))
+            out.print()
+    if not check:
+        return 0
+    unchecked = len(transcript.exchanges) - checked
+    note = f" ({unchecked} sentences without a reply to check)" if unchecked else ""
+    if differ:
+        lines = ", ".join(f"{transcript.path}:{n}" for n in differ)
+        print(f"{len(differ)} of {checked} replies differ: {lines}{note}", file=sys.stderr)
+        return 1
+    print(f"all {checked} replies match{note}", file=sys.stderr)
     return 0
+
+
+def _quiet_stdout() -> None:
+    """After a broken pipe (``uatm ... | head``): send what is left to /dev/null."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError):
+        pass
 
 
 if __name__ == "__main__":

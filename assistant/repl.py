@@ -1,18 +1,34 @@
 """The interactive chat: prompt_toolkit with history, or plain lines from a pipe.
 
-An error never ends the session; Ctrl-C clears the line, Ctrl-D (or ``quit``) leaves.
+An error never ends the session; Ctrl-C clears the line (or stops the
+reasoning under way), Ctrl-D (or ``quit``) leaves.  The history is kept at
+``$XDG_STATE_HOME/uatm-assistant/history``.
+
+``run_chat(session, input=..., output=...)`` takes prompt_toolkit's ``Input``
+and ``Output`` (a pipe input and a ``DummyOutput`` in tests); without them it
+uses the terminal, or reads plain lines when standard input is not a terminal.
 """
 
 from __future__ import annotations
 
 import os
 import sys
+from collections.abc import Iterable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-from .render import console, show_reply
+from .errors import InputError
+from .render import Console, console, show_echo, show_note, show_reply
+from .reply import Reply, error_reply
 from .session import Session
 
+if TYPE_CHECKING:
+    from prompt_toolkit.history import History
+    from prompt_toolkit.input import Input
+    from prompt_toolkit.output import Output
+
 QUIT = {"quit", "exit", "bye"}
+GREETING = "uatm-assistant: type a sentence, 'quit' or Ctrl-D to leave."
 
 
 def history_path() -> Path:
@@ -21,38 +37,113 @@ def history_path() -> Path:
     return Path(base) / "uatm-assistant" / "history"
 
 
-def run_chat(session: Session) -> int:
-    """Talk until the input ends; returns the exit status (0)."""
-    out = console()
-    if not sys.stdin.isatty():
-        for line in sys.stdin:
+def is_quit(text: str) -> bool:
+    """``quit``, ``exit`` or ``bye``, in any case, with or without a full stop."""
+    return text.strip().rstrip(".!").strip().lower() in QUIT
+
+
+def readable(text: str) -> str:
+    """Text with the bytes that were not UTF-8 (kept by Python as lone surrogates,
+    from a pipe or the command line) shown as U+FFFD, so they print anywhere."""
+    try:
+        return text.encode("utf-8", "surrogateescape").decode("utf-8", "replace")
+    except UnicodeEncodeError:  # a surrogate that stands for no byte
+        return text.encode("utf-8", "replace").decode("utf-8")
+
+
+def safe_handle(session: Session, text: str) -> Reply:
+    """``session.handle``, but an unexpected failure becomes a one-line error reply.
+
+    The session's own errors are replies already; this catches the assistant's
+    bugs, so that one bad sentence never ends a chat or prints a traceback.
+    """
+    text = readable(text)
+    try:
+        return session.handle(text)
+    except Exception as exc:  # a bug must not end the chat
+        message = f"internal error ({type(exc).__name__}: {' '.join(str(exc).split())})"
+        return error_reply(text, InputError(message + "; please report it"))
+
+
+def prompt_of(session: Session) -> str:
+    """The prompt: who is speaking (``vp3> ``), or ``manager> `` before they said."""
+    return f"vp{session.speaker}> " if session.speaker is not None else "manager> "
+
+
+def run_chat(
+    session: Session,
+    input: Input | None = None,
+    output: Output | None = None,
+    out: Console | None = None,
+) -> int:
+    """Talk until the input ends; returns the exit status (0, or 130 when interrupted
+    while reading a pipe).  Replies are printed on ``out`` (standard output)."""
+    out = out or console()
+    if input is None and output is None and not sys.stdin.isatty():
+        reconfigure = getattr(sys.stdin, "reconfigure", None)
+        if reconfigure is not None:  # bytes that are not text must not end the chat
+            reconfigure(errors="surrogateescape")
+        return _run_lines(session, sys.stdin, out)
+    return _run_prompt(session, input, output, out)
+
+
+def _run_lines(session: Session, lines: Iterable[str], out: Console) -> int:
+    """The chat from a pipe: each non-empty line is a sentence, echoed before its reply."""
+    try:
+        for line in lines:
             text = line.strip()
             if not text:
                 continue
-            if text.lower() in QUIT:
+            if is_quit(text):
                 break
-            out.print(f"> {text}", style="bold cyan")
-            show_reply(out, session.handle(text))
-        return 0
+            show_echo(out, readable(text))
+            show_reply(out, safe_handle(session, text))
+    except KeyboardInterrupt:
+        return 130
+    return 0
 
-    from prompt_toolkit import PromptSession
-    from prompt_toolkit.history import FileHistory
+
+def _history() -> History:
+    """The history file, or a history in memory when the file cannot be made.
+    Blank lines are not kept."""
+    from prompt_toolkit.history import FileHistory, InMemoryHistory
+
+    class Sentences(FileHistory):
+        def append_string(self, string: str) -> None:
+            if string.strip():
+                super().append_string(string)
 
     path = history_path()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    prompt: PromptSession[str] = PromptSession(history=FileHistory(str(path)))
-    who = f"vp{session.speaker}" if session.speaker is not None else "manager"
-    out.print("uatm-assistant: type a sentence, 'quit' or Ctrl-D to leave.", style="dim")
-    while True:
-        try:
-            text = prompt.prompt(f"{who}> ").strip()
-        except KeyboardInterrupt:
-            continue
-        except EOFError:
-            return 0
-        if not text:
-            continue
-        if text.lower() in QUIT:
-            return 0
-        show_reply(out, session.handle(text))
-        who = f"vp{session.speaker}" if session.speaker is not None else "manager"
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.touch(exist_ok=True)
+    except OSError as error:
+        print(f"uatm: no history ({path}: {error.strerror})", file=sys.stderr)
+        return InMemoryHistory()
+    return Sentences(str(path))
+
+
+def _run_prompt(session: Session, input: Input | None, output: Output | None, out: Console) -> int:
+    from prompt_toolkit import PromptSession
+    from prompt_toolkit.application import create_app_session
+
+    with create_app_session(input=input, output=output):
+        prompt: PromptSession[str] = PromptSession(history=_history())
+        show_note(out, GREETING)
+        while True:
+            try:
+                text = prompt.prompt(prompt_of(session)).strip()
+            except KeyboardInterrupt:  # Ctrl-C: the line is dropped, ask again
+                continue
+            except EOFError:  # Ctrl-D on an empty line
+                return 0
+            if not text:
+                continue
+            if is_quit(text):
+                return 0
+            try:
+                reply = safe_handle(session, text)
+            except KeyboardInterrupt:
+                show_note(out, "(interrupted)")
+                continue
+            show_reply(out, reply)

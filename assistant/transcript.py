@@ -11,7 +11,8 @@ The format is plain text::
 A line starting with ``>`` is the manager's sentence; the lines after it, up to
 the next sentence, blank line or comment, are the assistant's expected reply
 (compared with white space folded).  A sentence with no reply lines is replayed
-but not checked.
+but not checked.  Directives (``@scenario``, ``@as``) come before the first
+sentence.
 """
 
 from __future__ import annotations
@@ -28,11 +29,16 @@ from .reply import Reply
 
 @dataclass(frozen=True)
 class Exchange:
-    """One sentence of a transcript and the reply it expects."""
+    """One sentence of a transcript and the reply it expects.
+
+    ``line`` is the sentence's line in the file; ``reply_lines`` the lines of
+    the expected reply, in order (empty when the sentence has no reply).
+    """
 
     line: int
     sentence: str
     expected: str | None
+    reply_lines: tuple[int, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -53,18 +59,47 @@ class Outcome:
     reply: Reply
 
     @property
+    def checked(self) -> bool:
+        """Whether the transcript gives a reply to compare with."""
+        return self.exchange.expected is not None
+
+    @property
     def matches(self) -> bool:
         expected = self.exchange.expected
         return expected is None or fold(expected) == fold(self.reply.text)
 
-    def diff(self) -> str:
-        """A readable diff between the expected and the actual reply."""
-        expected = (self.exchange.expected or "").splitlines()
-        actual = self.reply.text.splitlines()
-        lines = difflib.unified_diff(
-            expected, actual, "expected", "actual", lineterm="", n=0
-        )
-        return f"line {self.exchange.line}: > {self.exchange.sentence}\n" + "\n".join(lines)
+    def diff(self, path: Path | str | None = None) -> str:
+        """A readable diff between the expected and the actual reply.
+
+        The first line names the sentence's place (``FILE:LINE``, or ``line N``
+        without a path); then ``-`` lines are the expected reply (each with its
+        line in the transcript), ``+`` lines what the assistant replied, and
+        ``?`` lines point at the characters that differ.
+        """
+        where = f"{path}:{self.exchange.line}" if path is not None else f"line {self.exchange.line}"
+        head = f"{where}: > {self.exchange.sentence}"
+        expected = [fold(line) for line in (self.exchange.expected or "").splitlines()]
+        actual = [fold(line) for line in self.reply.text.splitlines()] or [""]
+        if self.matches:
+            return head + "\n  (the reply matches)"
+        numbers = self.exchange.reply_lines
+        width = max([len("+ replied: "), *(len(f"- line {n}: ") for n in numbers)])
+        out = [head]
+        index = 0  # position in ``expected``, to name the transcript line of a - line
+        for line in difflib.ndiff(expected, actual):
+            tag, text = line[:2], line[2:]
+            if tag == "  ":
+                index += 1
+            elif tag == "- ":
+                label = f"- line {numbers[index]}: " if index < len(numbers) else "- expected: "
+                out.append(label.ljust(width) + text)
+                index += 1
+            elif tag == "+ ":
+                out.append("+ replied: ".ljust(width) + text)
+            elif tag == "? ":
+                # ndiff's hint line, shifted under the text of the line above it.
+                out.append(("?" + " " * (width - 1) + text).rstrip())
+        return "\n".join(out)
 
 
 def fold(text: str) -> str:
@@ -75,27 +110,38 @@ def fold(text: str) -> str:
 def parse_speaker(value: str) -> int:
     """``vp3``, ``vp 3``, ``vertiport 3`` or ``3`` as a vertiport id."""
     match = re.fullmatch(r"\s*(?:vp|vertiport)?\s*(\d{1,9})\s*", value, re.IGNORECASE)
-    if not match:
-        raise InputError(f"not a vertiport: {value!r}", suggestion="vp3")
+    if not match or int(match.group(1)) == 0:
+        shown = " ".join(value.split()) or "nothing"
+        raise InputError(f'"{shown}" is not a vertiport', suggestion="vp3")
     return int(match.group(1))
 
 
 def read_transcript(path: Path) -> Transcript:
-    """Read a transcript file; a malformed one raises ``InputError`` naming the line."""
+    """Read a transcript file; a malformed one raises ``InputError`` naming the line.
+
+    An unreadable file raises ``OSError``; a file that is not UTF-8 text raises
+    ``InputError``.
+    """
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as error:
+        raise InputError(f"{path}: not UTF-8 text (byte {error.start + 1})") from None
     scenario: Path | None = None
     speaker: int | None = None
     exchanges: list[Exchange] = []
     current: tuple[int, str] | None = None
     reply: list[str] = []
+    reply_lines: list[int] = []
 
     def close() -> None:
-        nonlocal current, reply
+        nonlocal current, reply, reply_lines
         if current is not None:
             line, sentence = current
-            exchanges.append(Exchange(line, sentence, "\n".join(reply) if reply else None))
-        current, reply = None, []
+            expected = "\n".join(reply) if reply else None
+            exchanges.append(Exchange(line, sentence, expected, tuple(reply_lines)))
+        current, reply, reply_lines = None, [], []
 
-    for number, raw in enumerate(path.read_text(encoding="utf-8").splitlines(), start=1):
+    for number, raw in enumerate(text.splitlines(), start=1):
         line = raw.rstrip()
         if line.startswith(">"):
             close()
@@ -105,14 +151,34 @@ def read_transcript(path: Path) -> Transcript:
                 close()
         elif line.startswith("@") and current is None:
             key, _, value = line[1:].partition(" ")
+            value = value.strip()
+            if exchanges:
+                raise InputError(
+                    f"{path}:{number}: @{key} after the first sentence; "
+                    "directives come before the dialogue",
+                )
             if key == "scenario":
-                scenario = (path.parent / value.strip()).resolve()
+                if not value:
+                    raise InputError(
+                        f"{path}:{number}: @scenario needs a file",
+                        suggestion="@scenario ../encodings/scenarios/paper.lp",
+                    )
+                scenario = (path.parent / value).resolve()
             elif key == "as":
-                speaker = parse_speaker(value)
+                try:
+                    speaker = parse_speaker(value)
+                except InputError as error:
+                    raise InputError(
+                        f"{path}:{number}: @as: {error.message}", suggestion="@as vp3"
+                    ) from None
             else:
-                raise InputError(f"{path}:{number}: unknown directive @{key}", suggestion="@as vp3")
+                raise InputError(
+                    f"{path}:{number}: unknown directive @{key}",
+                    suggestion="@scenario FILE or @as vp3",
+                )
         elif current is not None:
             reply.append(line.strip())
+            reply_lines.append(number)
         else:
             raise InputError(
                 f"{path}:{number}: a reply with no sentence before it",

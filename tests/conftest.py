@@ -1,0 +1,100 @@
+"""Shared fixtures for the command-line tests: running ``uatm``, and a tiny scenario."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+#: A scenario of our own in the paper's vocabulary: vp1 -> vp2 -> vp3 with a detour
+#: vp2 -> vp4 -> vp3.  UATM 1 covers vp3 and waypoints 1-4 of vp1 -> vp2; UATM 2
+#: covers vp2, vp4 and the rest.  Agents 1 and 2 fly vp1 -> vp2 -> vp3 (agent 1 at
+#: waypoint 2, agent 2 at waypoint 8); agent 3 flies vp2 -> vp4 -> vp3.
+TINY = """\
+vp(1..4).
+uatm(1..2).
+agent(1..3).
+edge(1, 2). edge(2, 3). edge(2, 4). edge(4, 3).
+cover(1, 3). cover(2, 2). cover(2, 4).
+edge_range(1, 2, 1..10).
+edge_range(2, 3, 1..10).
+edge_range(2, 4, 1..5).
+edge_range(4, 3, 1..5).
+covered_wp(1, 2, 1, P) :- edge_range(1, 2, P), P <= 4.
+covered_wp(1, 2, 2, P) :- edge_range(1, 2, P), P > 4.
+covered_wp(2, 3, 1, P) :- edge_range(2, 3, P).
+covered_wp(2, 4, 2, P) :- edge_range(2, 4, P).
+covered_wp(4, 3, 2, P) :- edge_range(4, 3, P).
+step(1..3).
+loc(1, 1, 1, 2, 2).
+loc(2, 1, 1, 2, 8).
+loc(3, 1, 2, 4, 3).
+plan(1, 1, 1, 2). plan(1, 1, 2, 3).
+plan(2, 1, 1, 2). plan(2, 1, 2, 3).
+plan(3, 1, 2, 4). plan(3, 1, 4, 3).
+"""
+
+
+@dataclass(frozen=True)
+class Run:
+    """What a run of ``uatm`` gave."""
+
+    code: int
+    out: str
+    err: str
+
+    def json(self) -> list[dict[str, Any]]:
+        """The JSON objects printed, one a line."""
+        return [json.loads(line) for line in self.out.splitlines() if line.strip()]
+
+
+def uatm_command() -> list[str]:
+    """The installed ``uatm`` console script beside this Python, else ``-m assistant.cli``."""
+    script = Path(sys.executable).parent / "uatm"
+    return [str(script)] if script.exists() else [sys.executable, "-m", "assistant.cli"]
+
+
+def clean_env(tmp: Path) -> dict[str, str]:
+    """The environment for a child ``uatm``: no forced colour, history under ``tmp``."""
+    env = {k: v for k, v in os.environ.items() if k not in {"FORCE_COLOR", "NO_COLOR"}}
+    env["XDG_STATE_HOME"] = str(tmp / "state")
+    env["PYTHONIOENCODING"] = "utf-8"
+    return env
+
+
+@pytest.fixture
+def uatm(tmp_path: Path) -> Callable[..., Run]:
+    """Run the real ``uatm`` command in a child process: ``uatm("ask", "...", input=...)``."""
+
+    def run(*args: str, input: str | None = None, cwd: Path | None = None) -> Run:
+        done = subprocess.run(
+            [*uatm_command(), *args],
+            input=input if input is not None else "",
+            capture_output=True,
+            text=True,
+            encoding="utf-8",
+            cwd=cwd or ROOT,
+            env=clean_env(tmp_path),
+            timeout=120,
+        )
+        assert "Traceback" not in done.stderr, done.stderr
+        return Run(done.returncode, done.stdout, done.stderr)
+
+    return run
+
+
+@pytest.fixture
+def tiny(tmp_path: Path) -> Path:
+    """The tiny scenario, written to a file."""
+    path = tmp_path / "tiny.lp"
+    path.write_text(TINY, encoding="utf-8")
+    return path
