@@ -24,9 +24,8 @@ class InputError(Exception):
 
     def one_line(self) -> str:
         """The whole error on one line: where, what was expected, a suggestion."""
-        parts = [self.message]
-        if self.column:
-            parts[0] = f"column {self.column}: {self.message}"
+        message = self.message.rstrip(".") if self.expected or self.suggestion else self.message
+        parts = [f"column {self.column}: {message}" if self.column else message]
         if self.expected:
             words = [f'"{w}"' for w in self.expected]
             listed = words[0] if len(words) == 1 else ", ".join(words[:-1]) + " or " + words[-1]
@@ -45,5 +44,9 @@ class ScenarioError(Exception):
     line: int = 0
 
     def __str__(self) -> str:
-        where = f"{self.file}:{self.line}: " if self.file else ""
+        where = (
+            f"{self.file}:{self.line}: "
+            if self.file and self.line
+            else (f"{self.file}: " if self.file else "")
+        )
         return f"{where}{self.message}"

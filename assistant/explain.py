@@ -283,7 +283,7 @@ class Explainer:
             others |= self._true(p, nodes)
             node.premises.append((p, True))
         for n in inst.negative:
-            self._false(n, nodes, 0, 0 if self.hidden(n) else 3)
+            self._false(n, nodes, 0, 0 if self.hidden(n) else 2)
             node.premises.append((n, False))
         return others
 
@@ -485,8 +485,6 @@ def numbered(expl: Explanation) -> list[str]:
             line += f" ({see})" if failed else ": " + "; ".join([see, *parts])
         elif parts and not failed:
             line += ": " + "; ".join(parts)
-        if s.rule and s.holds:
-            line += f" [{s.rule}]"
         lines.append(line + ".")
     if expl.others:
         lines.append("(Other derivations exist; this is the shortest.)")

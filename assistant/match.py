@@ -188,7 +188,14 @@ def solve(body: list[Body], b: Binding, index: Index) -> Iterator[Binding]:
                 yield from solve(rest, b, index)
             return
         nb = dict(b)
-        if left is None and right is not None and unify(lit.left, right, nb) or right is None and left is not None and unify(lit.right, left, nb):
+        if (
+            left is None
+            and right is not None
+            and unify(lit.left, right, nb)
+            or right is None
+            and left is not None
+            and unify(lit.right, left, nb)
+        ):
             yield from solve(rest, nb, index)
         return
     if lit.negated:

@@ -89,6 +89,7 @@ class Session:
     last_model: Model | None = None
     _state: tuple[int, Model] | None = None
     _last_query: InputFact | None = None
+    _last_order: tuple[int, Model, list[InputFact]] | None = None
     _query_origins: dict[Symbol, Origin] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -379,14 +380,14 @@ class Session:
             raise InputError(
                 "There is no answer to explain yet.", suggestion="Why was agent 3 rerouted?"
             )
-        if last.kind == ORDER and "order" in last.extra:
-            number = last.extra["order"]
-            model = self.state_model()
+        if last.kind == ORDER and self._last_order is not None:
+            number, model, pending = self._last_order
             atoms = [fn("rerouted", number, r.agent) for r in (last.reroutes or ())]
             atoms += [a for a in model.of("unable", 3) if a.arguments[0].number == number]
+            atoms += [a for a in model.of("refused", 2) if a.arguments[0].number == number]
             if not atoms:
-                raise InputError("That order rerouted no agent; ask about one agent.")
-            expl = self.explainer(model).why(*atoms)
+                raise InputError("That order concerned no agent, so there is nothing to explain.")
+            expl = self.explainer(model, pending).why(*atoms)
             return self._explained(utterance, clause, expl, f"Order {number}:")
         query = self._last_query
         if query is None:
@@ -427,6 +428,7 @@ class Session:
         self.last_model = model
         decision = read_decision(model, number)
         reply = self._order_reply(utterance, clauses, decision, through)
+        self._last_order = (number, model, [*facts, *proposals])
         if decision.refused:
             reply = self._unable(reply, model, number, [*facts, *proposals])
         changes = decision.reroutes or any(isinstance(c, ReportCongested) for c in clauses)
@@ -522,8 +524,11 @@ class Session:
             )
         if d.unreachable:
             parts.append(f"Not reached: no UATM covers {en.agents(d.unreachable)}; plan unchanged.")
+        reasons: dict[str, list[int]] = {}
         for u in d.unable:
-            parts.append(f"Unable: agent {u.agent}: {u.reason}.")
+            reasons.setdefault(u.reason, []).append(u.agent)
+        for why, ids in reasons.items():
+            parts.append(f"Unable: {en.agents(ids)}: {why}.")
         if not d.concerned:
             parts.append(self._nobody(clauses))
         only_reports = all(isinstance(c, ReportCongested) for c in clauses)
@@ -585,10 +590,15 @@ class Session:
             return
         match = re.search(rf"(?<!\d){value}(?!\d)", text)
         plural = {"agent": "agents", "vertiport": "vertiports", "UATM": "UATMs"}[kind]
+        known = f" ({plural} here: {en.ranges(pool)})" if pool else ""
+        suggestion = ""
+        if match and pool:
+            nearest = min(pool, key=lambda k: (abs(k - value), k))
+            suggestion = text[: match.start()] + str(nearest) + text[match.end() :]
         raise InputError(
-            f"there is no {kind} {value} in this scenario",
+            f"there is no {kind} {value} in this scenario{known}",
             column=match.start() + 1 if match else 0,
-            suggestion=f"{plural} here are {en.ranges(pool)}" if pool else "",
+            suggestion=suggestion.strip(),
         )
 
 
@@ -638,10 +648,12 @@ def read_decision(model: Model, number: int) -> Decision:
     concerned = tuple(sorted(a for _, a in of("concerned", 2)))
     through = {a: m for (_, a, m) in of("relay", 3)}
     speaker = next((m for (_, m) in of("speaks_through", 2)), 0)
+    legs: dict[int, set[tuple[int, int]]] = {}
+    for _, b, x, y in of("new_leg", 4):
+        legs.setdefault(b, set()).add((x, y))
     reroutes = []
     for _, a in sorted(of("rerouted", 2)):
-        legs = {(x, y) for (_, b, x, y) in of("new_leg", 4) if b == a}
-        stops = chain(legs)
+        stops = chain(legs.get(a, set()))
         via = (speaker,) if a not in through else (speaker, through[a])
         reroutes.append(Reroute(a, step + 1, stops, via))
     unable: dict[int, list[str]] = {}

@@ -39,6 +39,7 @@
 %   text: at step {T}, agent {A} is at waypoint {P} of the corridor from vp{U} to vp{V}
 %   not: at step {T}, agent {A} is not at waypoint {P} of the corridor from vp{U} to vp{V}
 %   none: at step {T}, agent {A} is not on the corridor from vp{U} to vp{V}
+%   none: at step {T}, agent {A} is not on a corridor to vp{V}
 %   none: at step {T}, agent {A} has no position
 #defined loc/5.
 % plan(A, T, U, V): at step T, agent A's plan uses the corridor from U to V.
@@ -128,6 +129,8 @@ plan_leaves(R, A, U) :- plan_in(R, A, U, _).
 target(R, A, G) :- plan_in(R, A, _, G), not plan_leaves(R, A, G).
 
 % ahead(R, A, U, V): before order R, corridor U->V is on agent A's remaining route
+%   none: agent {A}'s remaining route has no corridor to vp{V}
+%   none: agent {A}'s remaining route has no corridor from vp{U}
 %   none: agent {A} has no remaining route
 % (its current corridor, and every plan corridor after it).
 %   text: the corridor from vp{U} to vp{V} is on agent {A}'s remaining route

@@ -103,9 +103,7 @@ class Differential:
         self.scenario = scenario
         self.path = path
         self.rng = random.Random(seed * 31 + 5)
-        self.refs: dict[Interpretation, Reference] = {
-            i: Reference(scenario, i) for i in READINGS
-        }
+        self.refs: dict[Interpretation, Reference] = {i: Reference(scenario, i) for i in READINGS}
         self.transcript: list[str] = []
         self.speaker = self.rng.choice(scenario.speaker_candidates())
         self.uatm = self.ref.speaker_uatm(self.speaker)

@@ -152,7 +152,7 @@ def holds_in(model: Model, atom: Symbol) -> bool:
     if ANY not in atom.arguments:
         return atom in model
     return any(
-        all(p == ANY or p == q for p, q in zip(atom.arguments, other.arguments))
+        all(p in (ANY, q) for p, q in zip(atom.arguments, other.arguments))
         for other in model.of(atom.name, len(atom.arguments))
     )
 
