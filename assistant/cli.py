@@ -54,7 +54,9 @@ def build_parser() -> argparse.ArgumentParser:
         prog="uatm", description="Talk to UAM Air Traffic Management in controlled English."
     )
     parser.add_argument("--version", action="version", version=f"uatm {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="{chat,ask,replay}")
+    sub = parser.add_subparsers(
+        dest="command", required=True, metavar="{chat,ask,replay,audit,scenario}"
+    )
 
     def common(p: argparse.ArgumentParser, speaker: bool = True) -> None:
         p.add_argument("--scenario", type=Path, help="a scenario file (default: the paper's)")
@@ -75,6 +77,21 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--check", action="store_true", help="exit 1 when a reply differs")
     rep.add_argument("--json", action="store_true", help="one JSON object per sentence")
     common(rep, speaker=False)
+    ask.add_argument(
+        "--confirm", action="store_true", help="read orders back and wait for 'correct'"
+    )
+    for p in (chat, ask, rep):
+        p.add_argument(
+            "--journal", type=Path, metavar="FILE", help="where the session journal goes"
+        )
+    chat.add_argument(
+        "--resume", type=Path, metavar="JOURNAL", help="go on with a journaled session"
+    )
+    # Commands that live in their own modules add themselves here.
+    from . import audit, generate
+
+    for module in (audit, generate):
+        module.register(sub)
     return parser
 
 
@@ -137,6 +154,9 @@ def _main(argv: Sequence[str] | None) -> int:
         return 2
     except SystemExit as done:  # --help, --version
         return done.code if isinstance(done.code, int) else 0
+    if getattr(args, "run", None) is not None:
+        code: int = args.run(args)
+        return code
     try:
         if args.command == "replay":
             transcript = read_transcript(args.file)
@@ -146,6 +166,13 @@ def _main(argv: Sequence[str] | None) -> int:
         else:
             session = open_session(args.scenario, args.speaker, args.time_limit)
     except (ScenarioError, InputError, OSError) as error:
+        print(f"uatm: {describe(error)}", file=sys.stderr)
+        return 2
+    from .journal import attach
+
+    try:
+        attach(session, args)
+    except (InputError, OSError) as error:
         print(f"uatm: {describe(error)}", file=sys.stderr)
         return 2
     if args.command == "chat":

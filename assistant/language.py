@@ -176,10 +176,132 @@ class WhyLast:
     span: Span
 
 
+# --- Movement and the trip (addressed to an agent or a UATM) ------------------
+
+
+@dataclass(frozen=True)
+class ClearedTakeoff:
+    """``Agent 5, cleared for take-off.``"""
+
+    span: Span
+
+
+@dataclass(frozen=True)
+class ClearedLanding:
+    """``Agent 2, cleared to land at vp3.``"""
+
+    vp: int
+    span: Span
+
+
+@dataclass(frozen=True)
+class Hold:
+    """``Agent 4, hold.`` / ``Agent 4, hold at waypoint 9.``"""
+
+    waypoint: int | None
+    span: Span
+
+
+@dataclass(frozen=True)
+class Resume:
+    """``Agent 4, resume.``"""
+
+    span: Span
+
+
+@dataclass(frozen=True)
+class ReportClear:
+    """``UATM 1, the corridor from vp2 to vp3 is clear.``: opens a closed corridor."""
+
+    frm: int
+    to: int
+    span: Span
+
+
+# --- Time --------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class NextStep:
+    """``Next step.``"""
+
+    span: Span
+
+
+@dataclass(frozen=True)
+class RunTo:
+    """``Run to step 8.``"""
+
+    step: int
+    span: Span
+
+
+@dataclass(frozen=True)
+class RunUntilLands:
+    """``Run until agent 5 lands.``"""
+
+    agent: int
+    span: Span
+
+
+@dataclass(frozen=True)
+class ShowMessages:
+    """``Show the messages of step 2.`` (``step`` None: ``Show the messages.``)"""
+
+    step: int | None
+    span: Span
+
+
+# --- Conversation ------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class SayAgain:
+    """``Say again``: repeat the last reply."""
+
+    span: Span
+
+
+@dataclass(frozen=True)
+class Undo:
+    """``Undo``: take back the last committed order."""
+
+    span: Span
+
+
+@dataclass(frozen=True)
+class Help:
+    """``Help``: the sentence forms."""
+
+    span: Span
+
+
+@dataclass(frozen=True)
+class Confirm:
+    """``correct`` / ``affirm`` / ``yes`` (``yes=True``), ``negative`` / ``cancel`` (False)."""
+
+    yes: bool
+    span: Span
+
+
+@dataclass(frozen=True)
+class FollowUp:
+    """``And agent 4?`` / ``What about UATM 2?`` / ``And vp5?``: the last question
+    again with a new subject (exactly one of the three is set)."""
+
+    agent: int | None
+    uatm: int | None
+    vp: int | None
+    span: Span
+
+
 Question = AskCovered | AskWhere | AskRoute
 Order = ReportCongested | DetourVia | DetourRoute | ChangeRoute
+Clearance = ClearedTakeoff | ClearedLanding | Hold | Resume | ReportClear
+Time = NextStep | RunTo | RunUntilLands | ShowMessages
+Conversation = SayAgain | Undo | Help | Confirm | FollowUp
 Why = WhyRerouted | WhyCovered | WhyRelayed | WhyReached | WhyLast
-Clause = Identify | Question | Order | Why
+Clause = Identify | Question | Order | Why | Clearance | Time | Conversation
 
 
 @dataclass(frozen=True)

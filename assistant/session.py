@@ -9,7 +9,7 @@ a sentence that fails changes nothing.
 from __future__ import annotations
 
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -21,6 +21,9 @@ from .explain import Explainer, Explanation, numbered, tree_lines
 from .facts import InputFact, Origin, fn, order_facts, query_form, session_facts
 from .language import (
     AgentRef,
+    Confirm,
+    SayAgain,
+    Undo,
     AskCovered,
     AskRoute,
     AskWhere,
@@ -90,6 +93,13 @@ class Session:
     _state: tuple[int, Model] | None = None
     _last_query: InputFact | None = None
     _last_order: tuple[int, Model, list[InputFact]] | None = None
+    pending: tuple[CommittedOrder, Reply] | None = None
+    #: Called after every sentence, before its reply is shown: (session, reply,
+    #: the utterance, or None when it was not understood). The journal is one.
+    observers: list[Callable[[Session, Reply, Utterance | None], None]] = field(
+        default_factory=list
+    )
+    _confirming: bool = False
     _query_origins: dict[Symbol, Origin] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -107,19 +117,48 @@ class Session:
 
     # ------------------------------------------------------------------ turns
 
-    def handle(self, text: str) -> Reply:
-        """One sentence in, one reply out; on error the state is unchanged."""
+    def handle(self, text: str, confirm: bool = False) -> Reply:
+        """One sentence in, one reply out; on error the state is unchanged.
+
+        With ``confirm``, an order is only read back and waits for ``correct`` /
+        ``affirm`` / ``yes`` (``commit``) or ``negative`` / ``cancel`` (``drop``);
+        otherwise it is committed at once and the readback is part of the reply.
+        """
         try:
             utterance = parse(text)
             self._check_names(utterance)
+            self._confirming = confirm
             reply = self._dispatch(utterance)
         except InputError as error:
-            return error_reply(text, error)
-        self.last_reply = reply
+            reply = error_reply(text, error)
+            for observe in self.observers:
+                observe(self, reply, None)
+            return reply
+        finally:
+            self._confirming = False
+        if not isinstance(utterance.clauses[0], SayAgain):
+            self.last_reply = reply
+        for observe in self.observers:
+            observe(self, reply, utterance)
         return reply
 
     def _dispatch(self, utterance: Utterance) -> Reply:
         clauses = utterance.clauses
+        first = clauses[0]
+        if isinstance(first, Confirm):
+            return self.commit(utterance.text) if first.yes else self.drop(utterance.text)
+        if self.pending is not None:
+            raise InputError(
+                "an order is waiting for your readback",
+                suggestion="correct",
+                expected=("correct", "negative"),
+            )
+        if isinstance(first, SayAgain):
+            if self.last_reply is None:
+                raise InputError("I have said nothing yet")
+            return replace(self.last_reply, input=utterance.text)
+        if isinstance(first, Undo):
+            return self.undo(utterance.text)
         if all(isinstance(c, ORDER_CLAUSES) for c in clauses):
             return self._order(utterance, [c for c in clauses if isinstance(c, ORDER_CLAUSES)])
         if len(clauses) != 1:
@@ -431,13 +470,72 @@ class Session:
         self._last_order = (number, model, [*facts, *proposals])
         if decision.refused:
             reply = self._unable(reply, model, number, [*facts, *proposals])
+        reply = replace(reply, extra={**reply.extra, "readback": readback(decision, clauses)})
         changes = decision.reroutes or any(isinstance(c, ReportCongested) for c in clauses)
-        if not decision.refused and changes:
-            self._commit_turn()
-            self.orders.append(
-                CommittedOrder(number, turn, utterance.text, [*facts, *proposals], decision)
-            )
+        if decision.refused or not changes:
+            return reply
+        order = CommittedOrder(number, turn, utterance.text, [*facts, *proposals], decision)
+        if self._confirming:
+            self.pending = (order, reply)
+            text = f"{reply.extra['readback']} Correct?"
+            return replace(reply, text=text, extra={**reply.extra, "pending": True})
+        self._commit_turn()
+        self.orders.append(order)
         return reply
+
+    # ------------------------------------------------------------ readback
+
+    def commit(self, text: str = "correct") -> Reply:
+        """The order read back is correct: it takes effect."""
+        if self.pending is None:
+            raise InputError("there is no order waiting for a readback")
+        order, reply = self.pending
+        self.pending = None
+        self._commit_turn()
+        self.orders.append(order)
+        return replace(reply, input=text, extra={**reply.extra, "pending": False})
+
+    def drop(self, text: str = "negative") -> Reply:
+        """The order read back is wrong: it is dropped, nothing changes."""
+        if self.pending is None:
+            raise InputError("there is no order waiting for a readback")
+        order, _ = self.pending
+        self.pending = None
+        return Reply(
+            text,
+            True,
+            ORDER,
+            f"Order cancelled: {order.text!r} was not sent.",
+            reroutes=(),
+            unreachable=(),
+            unable=(),
+        )
+
+    def undo(self, text: str = "Undo") -> Reply:
+        """Take back the last committed order: the state is as before it."""
+        if not self.orders:
+            raise InputError("there is no order to undo")
+        order = self.orders.pop()
+        self._commit_turn()
+        agents = en.agents(r.agent for r in order.decision.reroutes)
+        closed = [en.corridor(u, v) for (u, v) in order.decision.closed]
+        still = {c for o in self.orders for c in o.decision.closed}
+        opened = [en.corridor(u, v) for (u, v) in order.decision.closed if (u, v) not in still]
+        parts = [f"Undone: order {order.number} (turn {order.turn}: {order.text!r})."]
+        if order.decision.reroutes:
+            parts.append(f"{en.capital(agents)} keep their plans as before it.")
+        if opened and closed:
+            parts.append(f"{en.capital(en.join(opened))} open again.")
+        return Reply(
+            text,
+            True,
+            ORDER,
+            " ".join(parts),
+            reroutes=(),
+            unreachable=(),
+            unable=(),
+            extra={"undone": order.number},
+        )
 
     def _order_addressee(
         self, utterance: Utterance, clauses: list[Order], through: int
@@ -600,6 +698,34 @@ class Session:
             column=match.start() + 1 if match else 0,
             suggestion=suggestion.strip(),
         )
+
+
+def readback(d: Decision, clauses: Sequence[Order]) -> str:
+    """The order paraphrased as the facts it adds, for the manager to confirm."""
+    parts: list[str] = []
+    for c in clauses:
+        if isinstance(c, ReportCongested):
+            parts.append(f"{en.corridor(c.frm, c.to)} closed")
+    by_route: dict[tuple[int, ...], dict[tuple[int, ...], list[int]]] = {}
+    for r in d.reroutes:
+        by_route.setdefault(r.route, {}).setdefault(r.via, []).append(r.agent)
+    for stops, ways in by_route.items():
+        hows = [
+            f"{en.agents(ids)} directly"
+            if len(via) == 1
+            else f"{en.agents(ids)} through {en.uatms(via[1:])}"
+            for via, ids in sorted(ways.items(), key=lambda kv: (len(kv[0]), kv[0]))
+        ]
+        parts.append(
+            f"{en.join(hows)} get the route {en.route(stops)} at step {d.step}, rest of route unchanged"
+        )
+    if d.unreachable:
+        parts.append(f"{en.agents(d.unreachable)} not reached")
+    if d.unable:
+        parts.append(f"{en.agents(u.agent for u in d.unable)} unable")
+    if not parts:
+        parts.append("no change")
+    return "Readback: " + "; ".join(parts) + "."
 
 
 def names(clause: Clause) -> list[tuple[str, int]]:
