@@ -7,9 +7,7 @@ that answers and explanations are read from the same atoms.
 
 from __future__ import annotations
 
-from collections import defaultdict
-from collections.abc import Iterable, Iterator
-from dataclasses import dataclass, field
+from collections.abc import Callable, Iterable, Iterator
 from functools import cache
 
 import clingo
@@ -29,38 +27,42 @@ def encoding_text(name: str) -> str:
     return encoding_path(name).read_text(encoding="utf-8")
 
 
-@dataclass(frozen=True)
 class Model:
-    """The answer set of one call, indexed by predicate."""
+    """The answer set of one call.
 
-    atoms: frozenset[Symbol]
-    _index: dict[tuple[str, int], list[Symbol]] = field(
-        default_factory=dict, compare=False, repr=False
-    )
+    The atoms are kept as clingo symbols in a set (cheap); the atoms of one
+    predicate are found through the grounder's symbol table when first asked
+    for, so that no Python work is spent on predicates nobody reads.
+    """
 
-    def __post_init__(self) -> None:
-        index: dict[tuple[str, int], list[Symbol]] = defaultdict(list)
-        for atom in self.atoms:
-            index[atom.name, len(atom.arguments)].append(atom)
-        for atoms in index.values():
-            atoms.sort()
-        self._index.update(index)
+    def __init__(
+        self,
+        atoms: frozenset[Symbol],
+        by_signature: Callable[[str, int], Iterable[Symbol]] | None = None,
+    ) -> None:
+        self.atoms = atoms
+        self._by_signature = by_signature
+        self._index: dict[tuple[str, int], list[Symbol]] = {}
 
     def __contains__(self, atom: object) -> bool:
         return atom in self.atoms
 
     def of(self, name: str, arity: int) -> list[Symbol]:
-        """The atoms of ``name/arity``, sorted."""
-        return self._index.get((name, arity), [])
+        """The atoms of ``name/arity``, in the grounder's (deterministic) order."""
+        key = (name, arity)
+        found = self._index.get(key)
+        if found is None:
+            if self._by_signature is None:
+                found = [a for a in self.atoms if a.name == name and len(a.arguments) == arity]
+            else:
+                found = [a for a in self._by_signature(name, arity) if a in self.atoms]
+            self._index[key] = found
+        return found
 
-    def rows(self, name: str, arity: int, **fixed: int) -> Iterator[tuple[int, ...]]:
-        """The integer arguments of ``name/arity`` atoms, optionally with fixed
-        leading arguments given by position (``a0=1`` fixes the first)."""
+    def rows(self, name: str, arity: int) -> Iterator[tuple[int, ...]]:
+        """The integer arguments of the ``name/arity`` atoms (0 for a non-number)."""
         for atom in self.of(name, arity):
-            args = atom.arguments
-            if any(ints(args[int(k[1:])]) != v for k, v in fixed.items()):
-                continue
-            yield tuple(a.number if a.type == SymbolType.Number else 0 for a in args)
+            yield tuple(a.number if a.type == SymbolType.Number else 0 for a in atom.arguments)
 
 
 def ints(symbol: Symbol) -> int | None:
@@ -95,4 +97,9 @@ class Reasoner:
             result = handle.get()
         if not result.satisfiable or not found:
             raise InputError("Unable: the facts of this session contradict each other")
-        return Model(found[-1])
+        def by_signature(name: str, arity: int) -> Iterator[Symbol]:
+            # The closure keeps ``ctl`` alive as long as the model is.
+            for atom in ctl.symbolic_atoms.by_signature(name, arity):
+                yield atom.symbol
+
+        return Model(found[-1], by_signature)

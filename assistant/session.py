@@ -459,13 +459,18 @@ class Session:
         facts = order_facts(number, self.now, self.speaker, clauses, origins, agent)
         base = [*self._facts(extra_last=1), *facts]
         model = self.reasoner.solve(base)
-        proposals = self._proposals(
+        proposals, routes = self._proposals(
             model, number, Origin(turn, utterance.text, Span(0, len(utterance.text)))
         )
         if proposals:
             model = self.reasoner.solve([*base, *proposals])
         self.last_model = model
-        decision = read_decision(model, number)
+        given = {
+            k: c.route
+            for k, c in enumerate(clauses, start=1)
+            if isinstance(c, (DetourRoute, ChangeRoute))
+        }
+        decision = read_decision(model, number, routes, given)
         reply = self._order_reply(utterance, clauses, decision, through)
         self._last_order = (number, model, [*facts, *proposals])
         if decision.refused:
@@ -568,8 +573,12 @@ class Session:
                 )
         return None
 
-    def _proposals(self, model: Model, number: int, origin: Origin) -> list[InputFact]:
-        """The route planner's answers to ``wants_route/6`` for this order."""
+    def _proposals(
+        self, model: Model, number: int, origin: Origin
+    ) -> tuple[list[InputFact], dict[int, tuple[int, ...]]]:
+        """The route planner's answers to ``wants_route/6`` for this order, as
+        facts and as routes by agent."""
+        routes: dict[int, tuple[int, ...]] = {}
         closed = frozenset((u, v) for (r, u, v) in model.rows("closed", 3) if r == number)
         out: list[InputFact] = []
         for r, a, u, v, w, g in model.rows("wants_route", 6):
@@ -579,9 +588,10 @@ class Session:
             if route is None:
                 out.append(InputFact(fn("no_proposal", number, a), origin))
                 continue
+            routes[a] = route
             for x, y in zip(route, route[1:]):
                 out.append(InputFact(fn("proposal", number, a, x, y), origin))
-        return out
+        return out, routes
 
     def _order_reply(
         self, utterance: Utterance, clauses: list[Order], d: Decision, through: int
@@ -764,8 +774,15 @@ def chain(legs: set[tuple[int, int]]) -> tuple[int, ...]:
     return tuple(stops)
 
 
-def read_decision(model: Model, number: int) -> Decision:
-    """The decision of order ``number``, from the answer set."""
+def read_decision(
+    model: Model,
+    number: int,
+    routes: dict[int, tuple[int, ...]] | None = None,
+    given: dict[int, tuple[int, ...]] | None = None,
+) -> Decision:
+    """The decision of order ``number``, from the answer set. ``routes``: the
+    planner's routes by agent; ``given``: the routes of the order's clauses by
+    clause number (a rerouted agent follows one of them from its corridor on)."""
     step = next((t for (r, t) in model.rows("order_at", 2) if r == number), 0)
 
     def of(name: str, arity: int) -> list[tuple[int, ...]]:
@@ -774,12 +791,18 @@ def read_decision(model: Model, number: int) -> Decision:
     concerned = tuple(sorted(a for _, a in of("concerned", 2)))
     through = {a: m for (_, a, m) in of("relay", 3)}
     speaker = next((m for (_, m) in of("speaks_through", 2)), 0)
-    legs: dict[int, set[tuple[int, int]]] = {}
-    for _, b, x, y in of("new_leg", 4):
-        legs.setdefault(b, set()).add((x, y))
+    follows = {a: (k, u) for (_, a, k, u) in of("follows", 4)}
+    routes = routes or {}
     reroutes = []
     for _, a in sorted(of("rerouted", 2)):
-        stops = chain(legs.get(a, set()))
+        if a in routes:
+            stops = routes[a]
+        elif a in follows and given and follows[a][0] in given:
+            k, u = follows[a]
+            route = given[k]
+            stops = route[route.index(u) :] if u in route else ()
+        else:  # not from the planner nor a given route: read the legs
+            stops = chain({(x, y) for (_, b, x, y) in of("new_leg", 4) if b == a})
         via = (speaker,) if a not in through else (speaker, through[a])
         reroutes.append(Reroute(a, step + 1, stops, via))
     unable: dict[int, list[str]] = {}

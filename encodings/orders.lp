@@ -143,6 +143,11 @@ new_leg(R, A, X, Y) :- proposal(R, A, X, Y).
 new_leg(R, A, U, V) :- rules(R, K, A), route_clause(R, K), at(R, A, U, V, _), route_leg(R, K, U, V).
 new_leg(R, A, V, W) :- new_leg(R, A, U, V), rules(R, K, A), route_clause(R, K), route_leg(R, K, V, W).
 
+% follows(R, A, K, U): in order R, agent A's new route is the route of clause K from vertiport U on.
+%   text: agent {A}'s new route is the given route from vp{U} on
+%   hide
+follows(R, A, K, U) :- rules(R, K, A), route_clause(R, K), at(R, A, U, _, _).
+
 % has_new_route(R, A): order R gives agent A a new route.
 %   text: agent {A} has a new route
 %   not: agent {A} has no new route
@@ -200,6 +205,7 @@ change_route(A, T+1) :- rerouted(R, A), order_at(R, T).
 #show unreachable/2.
 #show wants_route/6.
 #show new_leg/4.
+#show follows/4.
 #show unable/3.
 #show refused/2.
 #show rerouted/2.
