@@ -24,12 +24,12 @@ from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from clingo import Symbol, SymbolType
+from clingo import Symbol
 
 from .english import ranges
-from .match import ANY, Failure, Index, Instance, evaluate, failures, instances, matches, variables
-from .reason import Model
-from .rules import Cmp, Doc, Fn, Program
+from .match import Evaluator, Failure, Instance, _call, failures, instances
+from .rules import Cmp, Doc, Program
+from .values import ANY, Atom, Value, native, text
 
 INFINITY = 10**9
 
@@ -128,19 +128,19 @@ class Explanation:
 class _Node:
     """A step under construction, keyed by (atom, holds)."""
 
-    atom: Symbol
+    atom: Atom
     holds: bool
     text: str
     source: str
     rule: str | None
     leaf: bool = False
-    premises: list[tuple[Symbol, bool]] = field(default_factory=list)
+    premises: list[tuple[Atom, bool]] = field(default_factory=list)
 
 
-Key = tuple[Symbol, bool]
-Describe = Callable[[Symbol, bool], str | None]
-Source = Callable[[Symbol], str | None]
-Premises = Callable[[Symbol], list[Symbol]]
+Key = tuple[Atom, bool]
+Describe = Callable[[Atom, bool], str | None]
+Source = Callable[[Atom], str | None]
+Premises = Callable[[Atom], list[Atom]]
 
 
 class Explainer:
@@ -149,71 +149,68 @@ class Explainer:
     def __init__(
         self,
         program: Program,
-        model: Model,
+        facts: Iterable[Atom],
         source: Source,
         describe: Describe | None = None,
         computed: Premises | None = None,
         max_depth: int = 14,
     ) -> None:
         self.program = program
-        self.model = model
-        self.index = Index(model)
+        self.ev = Evaluator(program, facts)
         self.source = source
         self.describe_hook = describe
         self.computed = computed
         self.max_depth = max_depth
-        self._best: dict[Symbol, tuple[int, Instance | None, int]] = {}
+        self._best: dict[Atom, tuple[int, Instance | None, int]] = {}
+
+    def holds(self, atom: Atom) -> bool:
+        """Whether an atom holds (derived top-down from the facts)."""
+        return self.ev.holds(atom)
 
     # ------------------------------------------------------------ wording
 
-    def describe(self, atom: Symbol, holds: bool) -> str:
+    def describe(self, atom: Atom, holds: bool) -> str:
         """The English of an atom, from its predicate's templates."""
         if self.describe_hook is not None:
-            text = self.describe_hook(atom, holds)
-            if text is not None:
-                return text
-        doc = self.program.doc(atom.name, len(atom.arguments))
+            hooked = self.describe_hook(atom, holds)
+            if hooked is not None:
+                return hooked
+        doc = self.program.doc(atom[0], len(atom) - 1)
         if doc is None:
-            return str(atom) if holds else f"not {atom}"
+            return text(atom) if holds else f"not {text(atom)}"
+        args = atom[1:]
         if holds:
-            return fill(doc.text or doc.meaning, doc, atom.arguments)
-        unknown = {p for p, a in zip(doc.params, atom.arguments) if a == ANY}
+            return fill(doc.text or doc.meaning, doc, args)
+        unknown = {p for p, a in zip(doc.params, args) if a == ANY}
         template = doc.negative or (f"it is not so that {doc.text}" if doc.text else doc.meaning)
         if unknown and set(_FIELD.findall(template)) & unknown:
             fitting = [t for t in doc.none if not set(_FIELD.findall(t)) & unknown]
             fitting.sort(key=lambda t: -len(set(_FIELD.findall(t))))
             template = fitting[0] if fitting else f"no case where {doc.text or doc.meaning}"
-        text = fill(template, doc, atom.arguments)
+        said = fill(template, doc, args)
         if doc.range and self.is_leaf(atom) and not unknown:
             values = self.siblings(atom)
             if values:
-                text += (
-                    " ("
-                    + fill(doc.range, doc, atom.arguments, {doc.params[-1]: ranges(values)})
-                    + ")"
-                )
-        return text
+                compressed = {doc.params[-1]: ranges(values)}
+                said += " (" + fill(doc.range, doc, args, compressed) + ")"
+        return said
 
-    def siblings(self, atom: Symbol) -> list[int]:
+    def siblings(self, atom: Atom) -> list[int]:
         """Values of the last argument for which the atom, otherwise equal, holds."""
-        prefix = atom.arguments[:-1]
-        return [
-            other.arguments[-1].number
-            for other in self.model.of(atom.name, len(atom.arguments))
-            if other.arguments[:-1] == prefix and other.arguments[-1].type == SymbolType.Number
-        ]
+        found = self.ev.answers((*atom[:-1], ANY))
+        return sorted(a[-1] for a in found if isinstance(a[-1], int))
 
-    def hidden(self, atom: Symbol) -> bool:
-        doc = self.program.doc(atom.name, len(atom.arguments))
+    def hidden(self, atom: Atom) -> bool:
+        doc = self.program.doc(atom[0], len(atom) - 1)
         return doc is not None and doc.hide
 
-    def is_leaf(self, atom: Symbol) -> bool:
-        return self.program.is_input(atom.name, len(atom.arguments))
+    def is_leaf(self, atom: Atom) -> bool:
+        return self.program.is_input(atom[0], len(atom) - 1)
 
     # ------------------------------------------------------------ why
 
     def best(
-        self, atom: Symbol, stack: frozenset[Symbol] = frozenset()
+        self, atom: Atom, stack: frozenset[Atom] = frozenset()
     ) -> tuple[int, Instance | None, int]:
         """(size, instance, number of derivations) of the smallest derivation of ``atom``."""
         if self.is_leaf(atom):
@@ -231,8 +228,8 @@ class Explainer:
         best: tuple[int, Instance | None] = (INFINITY, None)
         count = 0
         inner = stack | {atom}
-        for rule in self.program.rules_for(atom.name, len(atom.arguments)):
-            for inst in instances(rule, atom, self.index):
+        for rule in self.program.rules_for(atom[0], len(atom) - 1):
+            for inst in instances(rule, atom, self.ev):
                 count += 1
                 size = 1 + len(inst.negative)
                 for p in inst.positive:
@@ -246,17 +243,18 @@ class Explainer:
             self._best[atom] = result
         return result
 
-    def why(self, *atoms: Symbol) -> Explanation:
+    def why(self, *atoms: Atom | Symbol) -> Explanation:
         """The shortest justification of atoms that hold (one graph)."""
         nodes: dict[Key, _Node] = {}
         others = False
-        for atom in atoms:
-            if atom not in self.model:
-                raise ValueError(f"{atom} does not hold")
+        goals = [_atom(a) for a in atoms]
+        for atom in goals:
+            if not self.ev.holds(atom):
+                raise ValueError(f"{text(atom)} does not hold")
             others |= self._true(atom, nodes)
-        return self._finish(nodes, [(a, True) for a in atoms], others)
+        return self._finish(nodes, [(a, True) for a in goals], others)
 
-    def _true(self, atom: Symbol, nodes: dict[Key, _Node]) -> bool:
+    def _true(self, atom: Atom, nodes: dict[Key, _Node]) -> bool:
         """Add the derivation of ``atom``; ``True`` when it has others."""
         key = (atom, True)
         if key in nodes:
@@ -268,7 +266,7 @@ class Explainer:
             nodes[key] = node
             others = False
             for p in self.computed(atom) if self.computed else []:
-                if p in self.model:
+                if self.ev.holds(p):
                     others |= self._true(p, nodes)
                     node.premises.append((p, True))
             return others
@@ -289,31 +287,32 @@ class Explainer:
 
     # ------------------------------------------------------------ why not
 
-    def why_not(self, *atoms: Symbol) -> Explanation:
+    def why_not(self, *atoms: Atom | Symbol) -> Explanation:
         """For atoms that do not hold: each way they could have been derived and
         the condition that failed."""
         nodes: dict[Key, _Node] = {}
-        for atom in atoms:
-            if atom in self.model:
-                raise ValueError(f"{atom} holds")
+        goals = [_atom(a) for a in atoms]
+        for atom in goals:
+            if self.ev.holds(atom):
+                raise ValueError(f"{text(atom)} holds")
             self._false(atom, nodes, 0, self.max_depth)
-        return self._finish(nodes, [(a, False) for a in atoms], False)
+        return self._finish(nodes, [(a, False) for a in goals], False)
 
-    def _false(self, atom: Symbol, nodes: dict[Key, _Node], depth: int, limit: int) -> None:
+    def _false(self, atom: Atom, nodes: dict[Key, _Node], depth: int, limit: int) -> None:
         key = (atom, False)
         if key in nodes:
             return
         if self.is_leaf(atom):
             nodes[key] = _Node(atom, False, self.describe(atom, False), "not given", None, True)
             return
-        rules = self.program.rules_for(atom.name, len(atom.arguments))
+        rules = self.program.rules_for(atom[0], len(atom) - 1)
         where = ", ".join(r.where for r in rules) or None
         node = _Node(atom, False, self.describe(atom, False), where or "no rule derives it", where)
         nodes[key] = node
         if depth >= limit:
             return
         for rule in rules:
-            for fail in failures(rule, atom, self.index):
+            for fail in failures(rule, atom, self.ev):
                 for premise in self._failed(fail, nodes, depth, limit):
                     if premise not in node.premises:
                         node.premises.append(premise)
@@ -326,20 +325,17 @@ class Explainer:
         if isinstance(lit, Cmp):
             return
         if lit.negated:
-            for b in matches(lit.atom, dict(fail.binding), self.index):
-                found = evaluate(lit.atom, b)
-                if found is not None:
-                    self._true(found, nodes)
-                    yield (found, True)
-                    return
+            for found in sorted(self.ev.answers(_call(lit.atom, fail.binding)), key=text)[:1]:
+                self._true(found, nodes)
+                yield (found, True)
             return
-        atom = _pattern(lit.atom, fail.binding)
+        atom = _call(lit.atom, fail.binding)
         if self.is_leaf(atom) and self.hidden(atom):
             return  # bookkeeping of the session (no such order, step): does not apply
-        if ANY in atom.arguments and lit.atom.name == fail.rule.head.name:
+        if ANY in atom[1:] and lit.atom.name == fail.rule.head.name:
             return  # a recursive rule tried with less known: says nothing new
-        if ANY in atom.arguments and self.is_leaf(atom):
-            doc = self.program.doc(atom.name, len(atom.arguments))
+        if ANY in atom[1:] and self.is_leaf(atom):
+            doc = self.program.doc(atom[0], len(atom) - 1)
             if doc is None or not doc.none:
                 return  # nothing of that kind was given: this way does not apply
         self._false(atom, nodes, depth + 1, limit)
@@ -373,7 +369,7 @@ class Explainer:
             steps.append(
                 Step(
                     ids[key],
-                    str(n.atom),
+                    text(n.atom),
                     n.holds,
                     n.text,
                     n.source,
@@ -386,22 +382,19 @@ class Explainer:
         return Explanation(tuple(steps), tuple(ids[r] for r in roots), others)
 
 
-def _pattern(atom: Fn, binding: Mapping[str, Symbol]) -> Symbol:
-    """The atom under ``binding``, with ``ANY`` for arguments still unknown."""
-    from clingo import Function
-
-    args = []
-    for a in atom.args:
-        value = evaluate(a, binding)
-        args.append(ANY if value is None or variables(a) - binding.keys() else value)
-    return Function(atom.name, args)
+def _atom(atom: Atom | Symbol) -> Atom:
+    if isinstance(atom, Symbol):
+        value = native(atom)
+        assert isinstance(value, tuple)
+        return value
+    return atom
 
 
 _FIELD = re.compile(r"\{([A-Za-z_][A-Za-z0-9_]*)\}")
 
 
 def fill(
-    template: str, doc: Doc, args: Iterable[Symbol], override: Mapping[str, str] | None = None
+    template: str, doc: Doc, args: Iterable[Value], override: Mapping[str, str] | None = None
 ) -> str:
     """A template with ``{Param}`` replaced by the atom's arguments."""
     values = {name: _word(value) for name, value in zip(doc.params, args)}
@@ -410,14 +403,14 @@ def fill(
     return _FIELD.sub(lambda m: values.get(m.group(1), "some"), template)
 
 
-def _word(value: Symbol) -> str:
-    if value.type == SymbolType.Number:
-        return str(value.number)
-    if value.type == SymbolType.String:
-        return value.string
+def _word(value: Value) -> str:
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, str):
+        return value
     if value == ANY:
         return "some"
-    return str(value)
+    return text(value)
 
 
 __all__ = ["Explainer", "Explanation", "Step"]

@@ -1,56 +1,92 @@
-"""Ground instances of a rule against an answer set, found top-down and on demand.
+"""Top-down evaluation of the encodings over the given facts, for explanations.
 
-This is what makes explanations cheap: nothing extra is grounded or solved.
-Given an atom that holds, ``instances`` finds the ground instances of a rule
-whose head is that atom and whose body holds in the model; given one that does
-not, ``failures`` finds, for each way the rule could have derived it, the first
-body condition that fails.
+The encodings are stratified, so the answer set clingo computes is also what a
+top-down evaluation with tabling derives from the same facts.  Explanations use
+that: given an atom, ``instances`` finds the ground instances of a rule whose
+head is that atom and whose body holds; given an atom that does not hold,
+``failures`` finds, for each way the rule could have derived it, the first body
+condition that fails.  Only the atoms an explanation touches are ever derived,
+and everything is plain Python values (no clingo symbols on the hot path), so
+an explanation costs microseconds per step whatever the size of the scenario.
+The tests check, on generated scenarios, that every step agrees with clingo.
+
+Values: an ``int``; a ``str`` for a string; a tuple ``(name, *args)`` for a
+function term or an atom (a constant ``c`` is ``("c",)``, a tuple ``(a, b)``
+is ``("", a, b)``).
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
+from typing import Any
 
-from clingo import Function, Number, Symbol, SymbolType
+from .rules import Body, Cmp, Const, Fn, Lit, Program, Rule, Term, Var
+from .values import ANY, Atom, Value, native, text, to_symbol
 
-from .reason import Model
-from .rules import Body, Cmp, Const, Fn, Lit, Rule, Term, Var
+Binding = dict[str, Value]
 
-Binding = dict[str, Symbol]
-
-
-# ------------------------------------------------------------ evaluation
+__all__ = ["ANY", "Atom", "Value", "native", "text", "to_symbol", "Evaluator"]
 
 
-def evaluate(term: Term, b: Mapping[str, Symbol]) -> Symbol | None:
+# ------------------------------------------------------------ values
+
+
+def _rank(value: Value) -> tuple[int, Any]:
+    """Clingo's order of values: numbers, then functions, then strings."""
+    if isinstance(value, int):
+        return (1, value)
+    if isinstance(value, str):
+        return (3, value)
+    return (2, (len(value), value[0], tuple(_rank(v) for v in value[1:])))
+
+
+def compare(op: str, x: Value, y: Value) -> bool:
+    if op == "=":
+        return x == y
+    if op == "!=":
+        return x != y
+    a, b = _rank(x), _rank(y)
+    if op == "<":
+        return a < b
+    if op == "<=":
+        return a <= b
+    if op == ">":
+        return a > b
+    return a >= b
+
+
+def const(term: Const) -> Value:
+    return term.value
+
+
+def evaluate(term: Term, b: Mapping[str, Value]) -> Value | None:
     """The value of ``term`` under ``b``; ``None`` while a variable is unbound."""
-    if isinstance(term, Const):
-        return term.value
     if isinstance(term, Var):
         return b.get(term.name)
+    if isinstance(term, Const):
+        return const(term)
     if isinstance(term, Fn):
-        args = [evaluate(a, b) for a in term.args]
-        if any(a is None for a in args):
-            return None
-        return Function(term.name, args)  # type: ignore[arg-type]
+        args = []
+        for a in term.args:
+            v = evaluate(a, b)
+            if v is None:
+                return None
+            args.append(v)
+        return (term.name, *args)
     left, right = evaluate(term.left, b), evaluate(term.right, b)
-    if left is None or right is None:
+    if not isinstance(left, int) or not isinstance(right, int):
         return None
-    if left.type != SymbolType.Number or right.type != SymbolType.Number:
-        return None
-    x, y = left.number, right.number
     if term.op == "+":
-        return Number(x + y)
+        return left + right
     if term.op == "-":
-        return Number(x - y)
+        return left - right
     if term.op == "*":
-        return Number(x * y)
-    if y == 0:
+        return left * right
+    if right == 0:
         return None
-    if term.op == "/":
-        return Number(int(x / y))
-    return Number(x - y * int(x / y))
+    quotient = abs(left) // abs(right) * (1 if (left >= 0) == (right >= 0) else -1)
+    return quotient if term.op == "/" else left - right * quotient
 
 
 def variables(term: Term | Body) -> set[str]:
@@ -60,13 +96,16 @@ def variables(term: Term | Body) -> set[str]:
     if isinstance(term, Const):
         return set()
     if isinstance(term, Fn):
-        return set().union(*(variables(a) for a in term.args)) if term.args else set()
+        out: set[str] = set()
+        for a in term.args:
+            out |= variables(a)
+        return out
     if isinstance(term, Lit):
         return variables(term.atom)
     return variables(term.left) | variables(term.right)
 
 
-def unify(term: Term, value: Symbol, b: Binding) -> bool:
+def unify(term: Term, value: Value, b: Binding) -> bool:
     """Extend ``b`` so that ``term`` equals ``value``; ``False`` if it cannot."""
     if isinstance(term, Var):
         bound = b.get(term.name)
@@ -75,108 +114,176 @@ def unify(term: Term, value: Symbol, b: Binding) -> bool:
             return True
         return bound == value
     if isinstance(term, Const):
-        return term.value == value
+        return const(term) == value
     if isinstance(term, Fn):
-        if value.type != SymbolType.Function or value.name != term.name:
+        if (
+            not isinstance(value, tuple)
+            or len(value) != len(term.args) + 1
+            or value[0] != term.name
+        ):
             return False
-        if len(value.arguments) != len(term.args):
-            return False
-        return all(unify(t, v, b) for t, v in zip(term.args, value.arguments))
+        return all(unify(t, v, b) for t, v in zip(term.args, value[1:]))
     known = evaluate(term, b)
     if known is not None:
         return known == value
-    # Solve ``X + c = v`` / ``X - c = v`` / ``c + X = v`` for one unbound X.
-    if value.type != SymbolType.Number or term.op not in "+-":
+    # Solve ``X + c = v``, ``X - c = v``, ``c + X = v``, ``c - X = v`` for one unbound X.
+    if not isinstance(value, int) or term.op not in "+-":
         return False
     left, right = evaluate(term.left, b), evaluate(term.right, b)
-    if left is None and right is not None and right.type == SymbolType.Number:
-        x = value.number - right.number if term.op == "+" else value.number + right.number
-        return unify(term.left, Number(x), b)
-    if right is None and left is not None and left.type == SymbolType.Number:
-        x = value.number - left.number if term.op == "+" else left.number - value.number
-        return unify(term.right, Number(x), b)
+    if left is None and isinstance(right, int):
+        return unify(term.left, value - right if term.op == "+" else value + right, b)
+    if right is None and isinstance(left, int):
+        return unify(term.right, value - left if term.op == "+" else left - value, b)
     return False
 
 
-def compare(op: str, x: Symbol, y: Symbol) -> bool:
-    """Clingo's comparison of two symbols (a total order)."""
-    if op == "=":
-        return x == y
-    if op == "!=":
-        return x != y
-    if op == "<":
-        return x < y
-    if op == "<=":
-        return x <= y
-    if op == ">":
-        return x > y
-    return x >= y
+def unify_head(head: Fn, atom: Atom, b: Binding) -> bool:
+    """``unify`` for a rule's head, where an argument ``ANY`` binds nothing."""
+    if len(atom) != len(head.args) + 1 or atom[0] != head.name:
+        return False
+    return all(v == ANY or unify(t, v, b) for t, v in zip(head.args, atom[1:]))
 
 
-# ------------------------------------------------------------ the model index
+# ------------------------------------------------------------ evaluation
 
 
-class Index:
-    """Atoms of a model by predicate and by the value of one argument."""
+class Evaluator:
+    """Derives the atoms of a stratified program top-down from its facts, with
+    tabling: each call pattern is answered once (recursive calls are iterated
+    to a fixpoint)."""
 
-    def __init__(self, model: Model) -> None:
-        self.model = model
-        self._by_arg: dict[tuple[str, int, int], dict[Symbol, list[Symbol]]] = {}
+    def __init__(self, program: Program, facts: Iterable[Atom]) -> None:
+        self.program = program
+        self._facts: dict[tuple[str, int], set[Atom]] = {}
+        for atom in facts:
+            self._facts.setdefault((atom[0], len(atom) - 1), set()).add(atom)
+        self._by_arg: dict[tuple[str, int, int], dict[Value, list[Atom]]] = {}
+        self._done: dict[Atom, set[Atom]] = {}
+        self._partial: dict[Atom, set[Atom]] = {}
+        self._stack: list[Atom] = []
+        self._depth: dict[Atom, int] = {}
+        self._incomplete: set[Atom] = set()
+        self._reentered: set[Atom] = set()
 
-    def holds(self, atom: Symbol) -> bool:
-        return atom in self.model.atoms
+    def is_input(self, name: str, arity: int) -> bool:
+        return self.program.is_input(name, arity)
 
-    def candidates(self, pattern: Fn, b: Binding) -> list[Symbol]:
-        """Atoms that may match ``pattern``: narrowed by its most selective bound argument."""
-        arity = len(pattern.args)
-        best: list[Symbol] | None = None
-        for pos, arg in enumerate(pattern.args):
-            value = evaluate(arg, b)
-            if value is None:
-                continue
-            key = (pattern.name, arity, pos)
+    def facts(self, name: str, arity: int) -> set[Atom]:
+        return self._facts.get((name, arity), set())
+
+    def holds(self, atom: Atom) -> bool:
+        """Whether ``atom`` (possibly with ``ANY`` arguments) holds."""
+        return bool(self.answers(atom))
+
+    def answers(self, pattern: Atom) -> set[Atom]:
+        """Every atom that holds and matches ``pattern`` (``ANY`` matches anything).
+
+        A call that meets itself again gets the answers found so far, and every
+        call in between is marked incomplete (recomputed when asked again); the
+        first call repeats its rules until no answer is added."""
+        name, arity = pattern[0], len(pattern) - 1
+        if self.program.is_input(name, arity):
+            return self._lookup(pattern)
+        done = self._done.get(pattern)
+        if done is not None:
+            return done
+        depth = self._depth.get(pattern)
+        if depth is not None:
+            self._incomplete.update(self._stack[depth + 1 :])
+            self._reentered.add(pattern)
+            return self._partial[pattern]
+        self._depth[pattern] = len(self._stack)
+        self._stack.append(pattern)
+        found = self._partial[pattern] = set()
+        rules = self.program.rules_for(name, arity)
+        while True:
+            before = len(found)
+            for rule in rules:
+                b: Binding = {}
+                if not unify_head(rule.head, pattern, b):
+                    continue
+                for full in solve(list(rule.body), b, self):
+                    head = evaluate(rule.head, full)
+                    if isinstance(head, tuple) and _fits(pattern, head):
+                        found.add(head)
+            if len(found) == before or pattern not in self._reentered:
+                break
+            self._reentered.discard(pattern)
+        self._stack.pop()
+        del self._depth[pattern]
+        del self._partial[pattern]
+        self._reentered.discard(pattern)
+        if pattern in self._incomplete:
+            self._incomplete.discard(pattern)
+        else:
+            self._done[pattern] = found
+        return found
+
+    def _lookup(self, pattern: Atom) -> set[Atom]:
+        name, arity = pattern[0], len(pattern) - 1
+        facts = self._facts.get((name, arity))
+        if not facts:
+            return set()
+        bound = [(i, v) for i, v in enumerate(pattern[1:]) if v != ANY]
+        if len(bound) == arity:
+            return {pattern} if pattern in facts else set()
+        if not bound:
+            return facts
+        best: list[Atom] | None = None
+        for pos, value in bound:
+            key = (name, arity, pos)
             table = self._by_arg.get(key)
             if table is None:
                 table = {}
-                for atom in self.model.of(pattern.name, arity):
-                    table.setdefault(atom.arguments[pos], []).append(atom)
+                for atom in facts:
+                    table.setdefault(atom[pos + 1], []).append(atom)
                 self._by_arg[key] = table
-            found = table.get(value, [])
-            if best is None or len(found) < len(best):
-                best = found
-            if not best:
-                return []
-        return self.model.of(pattern.name, arity) if best is None else best
+            rows = table.get(value, [])
+            if best is None or len(rows) < len(best):
+                best = rows
+        return {a for a in best or [] if _fits(pattern, a)}
 
 
-# ------------------------------------------------------------ matching
+def _fits(pattern: Atom, atom: Atom) -> bool:
+    return len(pattern) == len(atom) and all(p in (ANY, a) for p, a in zip(pattern, atom))
 
 
-def _ready(lit: Body, b: Binding) -> int:
+def _call(atom: Fn, b: Mapping[str, Value]) -> Atom:
+    """The call pattern of a body atom under ``b``: unbound arguments are ``ANY``."""
+    args: list[Value] = []
+    for a in atom.args:
+        v = evaluate(a, b)
+        args.append(ANY if v is None else v)
+    return (atom.name, *args)
+
+
+def _ready(lit: Body, b: Mapping[str, Value]) -> int:
     """How eager we are to take ``lit`` next (higher first; -1: not yet)."""
     if isinstance(lit, Cmp):
         unbound = (variables(lit.left) | variables(lit.right)) - b.keys()
         if not unbound:
             return 100
-        if lit.op == "=" and isinstance(lit.left, Var) and not variables(lit.right) - b.keys():
-            return 90
-        if lit.op == "=" and isinstance(lit.right, Var) and not variables(lit.left) - b.keys():
+        if lit.op == "=" and (
+            (isinstance(lit.left, Var) and not variables(lit.right) - b.keys())
+            or (isinstance(lit.right, Var) and not variables(lit.left) - b.keys())
+        ):
             return 90
         return -1
     free = variables(lit) - b.keys()
     if lit.negated:
-        named = {v for v in free if not v.startswith("_")}
-        return 80 if not named else -1
+        # Negated atoms last: the positive ones bind the domain first, which
+        # also keeps a recursion through negation (plan_in(R) -> rerouted(R)
+        # -> ... -> plan_in(R-1)) from descending below the first order.
+        return 1 if not {v for v in free if not v.startswith("_")} else -1
     return 50 - len(free)
 
 
-def solve(body: list[Body], b: Binding, index: Index) -> Iterator[Binding]:
-    """Every extension of ``b`` under which all of ``body`` holds in the model."""
+def solve(body: list[Body], b: Binding, ev: Evaluator) -> Iterator[Binding]:
+    """Every extension of ``b`` under which all of ``body`` holds."""
     if not body:
         yield b
         return
-    order = sorted(range(len(body)), key=lambda i: -_ready(body[i], b))
-    i = order[0]
+    i = max(range(len(body)), key=lambda k: _ready(body[k], b))
     lit = body[i]
     if _ready(lit, b) < 0:
         return
@@ -185,39 +292,28 @@ def solve(body: list[Body], b: Binding, index: Index) -> Iterator[Binding]:
         left, right = evaluate(lit.left, b), evaluate(lit.right, b)
         if left is not None and right is not None:
             if compare(lit.op, left, right):
-                yield from solve(rest, b, index)
+                yield from solve(rest, b, ev)
             return
         nb = dict(b)
-        if (
-            left is None
-            and right is not None
-            and unify(lit.left, right, nb)
-            or right is None
-            and left is not None
-            and unify(lit.right, left, nb)
+        if (left is None and right is not None and unify(lit.left, right, nb)) or (
+            right is None and left is not None and unify(lit.right, left, nb)
         ):
-            yield from solve(rest, nb, index)
+            yield from solve(rest, nb, ev)
         return
+    call = _call(lit.atom, b)
     if lit.negated:
-        if not any(True for _ in matches(lit.atom, b, index)):
-            yield from solve(rest, b, index)
+        if not ev.holds(call):
+            yield from solve(rest, b, ev)
         return
-    for nb in matches(lit.atom, b, index):
-        yield from solve(rest, nb, index)
-
-
-def matches(pattern: Fn, b: Binding, index: Index) -> Iterator[Binding]:
-    """Extensions of ``b`` that make ``pattern`` an atom of the model."""
-    for atom in index.candidates(pattern, b):
+    for atom in list(ev.answers(call)):
         nb = dict(b)
-        if unify(pattern, atom, nb):
-            yield nb
+        if unify(lit.atom, atom, nb):
+            yield from solve(rest, nb, ev)
 
 
-def ground(term: Fn, b: Mapping[str, Symbol]) -> Symbol:
-    """The atom ``term`` under a complete binding."""
+def ground(term: Fn, b: Mapping[str, Value]) -> Atom:
     value = evaluate(term, b)
-    if value is None:
+    if not isinstance(value, tuple):
         raise ValueError(f"unbound variable in {term}")
     return value
 
@@ -227,19 +323,18 @@ class Instance:
     """A ground instance of a rule whose body holds."""
 
     rule: Rule
-    binding: Mapping[str, Symbol]
-    positive: tuple[Symbol, ...]
-    negative: tuple[Symbol, ...]
+    binding: Mapping[str, Value]
+    positive: tuple[Atom, ...]
+    negative: tuple[Atom, ...]
 
 
-def instances(rule: Rule, atom: Symbol, index: Index, limit: int = 50) -> Iterator[Instance]:
-    """Ground instances of ``rule`` with head ``atom`` whose bodies hold (at most ``limit``)."""
+def instances(rule: Rule, atom: Atom, ev: Evaluator, limit: int = 50) -> Iterator[Instance]:
+    """Ground instances of ``rule`` with head ``atom`` whose bodies hold."""
     b: Binding = {}
-    if not unify(rule.head, atom, b):
+    if not unify_head(rule.head, atom, b):
         return
     count = 0
-    pending = list(rule.body)
-    for full in solve(pending, b, index):
+    for full in solve(list(rule.body), b, ev):
         if evaluate(rule.head, full) != atom:
             continue
         pos = tuple(
@@ -248,9 +343,7 @@ def instances(rule: Rule, atom: Symbol, index: Index, limit: int = 50) -> Iterat
         neg = tuple(
             ground(lit.atom, full)
             for lit in rule.body
-            if isinstance(lit, Lit)
-            and lit.negated
-            and not any(v.startswith("_") for v in variables(lit))
+            if isinstance(lit, Lit) and lit.negated and not variables(lit) - full.keys()
         )
         yield Instance(rule, dict(full), pos, neg)
         count += 1
@@ -264,48 +357,35 @@ class Failure:
     held so far, and the first body condition that failed under them."""
 
     rule: Rule
-    binding: Mapping[str, Symbol]
-    held: tuple[Symbol, ...]
+    binding: Mapping[str, Value]
+    held: tuple[Atom, ...]
     failed: Body
 
 
-#: Stands for an argument that is not known in a pattern such as ``rules(1,_,8)``.
-ANY = Function("_")
-
-
-def unify_pattern(head: Fn, atom: Symbol, b: Binding) -> bool:
-    """Like ``unify`` for the head of a rule, where an argument ``ANY`` binds nothing."""
-    if atom.type != SymbolType.Function or atom.name != head.name:
-        return False
-    if len(atom.arguments) != len(head.args):
-        return False
-    return all(v == ANY or unify(t, v, b) for t, v in zip(head.args, atom.arguments))
-
-
-def failures(rule: Rule, atom: Symbol, index: Index, limit: int = 8) -> Iterator[Failure]:
+def failures(rule: Rule, atom: Atom, ev: Evaluator, limit: int = 8) -> list[Failure]:
     """For ``atom`` (which does not hold; it may hold ``ANY``), where each attempt
     of ``rule`` stops."""
     b: Binding = {}
-    if not unify_pattern(rule.head, atom, b):
-        return
+    if not unify_head(rule.head, atom, b):
+        return []
     found: list[Failure] = []
-    _fail(list(rule.body), b, (), rule, index, found, limit)
-    yield from found
+    _fail(list(rule.body), b, (), rule, ev, found, limit)
+    return found
 
 
 def _fail(
     body: list[Body],
     b: Binding,
-    held: tuple[Symbol, ...],
+    held: tuple[Atom, ...],
     rule: Rule,
-    index: Index,
+    ev: Evaluator,
     out: list[Failure],
     limit: int,
 ) -> None:
     if len(out) >= limit or not body:
         return
-    # Take literals in the order written, except that a literal that cannot be
-    # evaluated yet waits for one that binds its variables.
+    # Literals in the order written, except that one that cannot be evaluated
+    # yet waits for one that binds its variables.
     i = next((k for k, candidate in enumerate(body) if _ready(candidate, b) >= 0), None)
     if i is None:
         out.append(Failure(rule, dict(b), held, body[0]))
@@ -316,7 +396,7 @@ def _fail(
         left, right = evaluate(lit.left, b), evaluate(lit.right, b)
         if left is not None and right is not None:
             if compare(lit.op, left, right):
-                _fail(rest, b, held, rule, index, out, limit)
+                _fail(rest, b, held, rule, ev, out, limit)
             else:
                 out.append(Failure(rule, dict(b), held, lit))
             return
@@ -325,21 +405,24 @@ def _fail(
             right is None and left is not None and unify(lit.right, left, nb)
         )
         if ok:
-            _fail(rest, nb, held, rule, index, out, limit)
+            _fail(rest, nb, held, rule, ev, out, limit)
         else:
             out.append(Failure(rule, dict(b), held, lit))
         return
+    call = _call(lit.atom, b)
     if lit.negated:
-        if any(True for _ in matches(lit.atom, b, index)):
+        if ev.holds(call):
             out.append(Failure(rule, dict(b), held, lit))
         else:
-            _fail(rest, b, held, rule, index, out, limit)
+            _fail(rest, b, held, rule, ev, out, limit)
         return
-    extended = list(matches(lit.atom, b, index))
-    if not extended:
+    found = list(ev.answers(call))
+    if not found:
         out.append(Failure(rule, dict(b), held, lit))
         return
-    for nb in extended:
-        _fail(rest, nb, (*held, ground(lit.atom, nb)), rule, index, out, limit)
+    for atom in found:
+        nb = dict(b)
+        if unify(lit.atom, atom, nb):
+            _fail(rest, nb, (*held, atom), rule, ev, out, limit)
         if len(out) >= limit:
             return

@@ -27,11 +27,10 @@ from dataclasses import dataclass, field
 from functools import cache
 from pathlib import Path
 
-import clingo
 import clingo.ast as ast
-from clingo import Symbol
 
 from .resources import encoding_path
+from .values import Value, native
 
 # ---------------------------------------------------------------- terms
 
@@ -45,9 +44,9 @@ class Var:
 
 @dataclass(frozen=True)
 class Const:
-    """A constant symbol."""
+    """A constant (a plain Python value, see ``assistant.values``)."""
 
-    value: Symbol
+    value: Value
 
 
 @dataclass(frozen=True)
@@ -221,13 +220,13 @@ class _Reader:
                 return Var(f"_{self.anon}")
             return Var(t.name)
         if kind == ast.ASTType.SymbolicTerm:
-            return Const(t.symbol)
+            return Const(native(t.symbol))
         if kind == ast.ASTType.Function and not t.external:
             return Fn(t.name, tuple(self.term(a, where) for a in t.arguments))
         if kind == ast.ASTType.BinaryOperation and t.operator_type in _BINOPS:
             return Op(_BINOPS[t.operator_type], self.term(t.left, where), self.term(t.right, where))
         if kind == ast.ASTType.UnaryOperation and t.operator_type == ast.UnaryOperator.Minus:
-            return Op("-", Const(clingo.Number(0)), self.term(t.argument, where))
+            return Op("-", Const(0), self.term(t.argument, where))
         raise UnsupportedRule(f"{where}: unsupported term {t}")
 
 

@@ -21,21 +21,21 @@ from .explain import Explainer, Explanation, numbered, tree_lines
 from .facts import InputFact, Origin, fn, order_facts, query_form, session_facts
 from .language import (
     AgentRef,
-    Confirm,
-    SayAgain,
-    Undo,
     AskCovered,
     AskRoute,
     AskWhere,
     ChangeRoute,
     Clause,
+    Confirm,
     DetourRoute,
     DetourVia,
     Identify,
     Order,
     ReportCongested,
+    SayAgain,
     Span,
     UatmRef,
+    Undo,
     Utterance,
     WhyCovered,
     WhyLast,
@@ -49,6 +49,7 @@ from .reply import ANSWER, EXPLANATION, ORDER, Reply, Reroute, Unable, error_rep
 from .routes import Network, plan_route
 from .rules import load_program
 from .scenario import Scenario
+from .values import ANY, Atom, Value, atom_of, native, to_symbol
 
 ORDER_CLAUSES = (ReportCongested, DetourVia, DetourRoute, ChangeRoute)
 WHY_CLAUSES = (WhyRerouted, WhyCovered, WhyRelayed, WhyReached, WhyLast)
@@ -93,6 +94,7 @@ class Session:
     _state: tuple[int, Model] | None = None
     _last_query: InputFact | None = None
     _last_order: tuple[int, Model, list[InputFact]] | None = None
+    _native: list[Atom] | None = None
     pending: tuple[CommittedOrder, Reply] | None = None
     #: Called after every sentence, before its reply is shown: (session, reply,
     #: the utterance, or None when it was not understood). The journal is one.
@@ -282,59 +284,73 @@ class Session:
             self._state = (key, self.reasoner.solve(self._facts()))
         return self._state[1]
 
-    def explainer(self, model: Model, pending: Sequence[InputFact] = ()) -> Explainer:
-        """An explainer over ``model`` whose leaves name the scenario's lines and
-        the manager's words (``pending``: facts of a sentence not yet committed)."""
-        origins = {f.symbol: f.origin for o in self.orders for f in o.facts if f.origin}
-        origins.update(self._query_origins)
-        origins.update({f.symbol: f.origin for f in pending if f.origin})
+    def explainer(self, pending: Sequence[InputFact] = ()) -> Explainer:
+        """An explainer of the session as it stands, whose leaves name the
+        scenario's lines and the manager's words (``pending``: the facts of a
+        sentence not yet committed). It derives what it needs top-down from the
+        scenario's and the session's facts."""
+        inputs = [*self._facts(), *pending]
+        inputs.extend(InputFact(s, o) for s, o in self._query_origins.items())
+        origins = {atom_of(f.symbol): f.origin for f in inputs if f.origin}
+        facts = [*self._scenario_atoms(), *(atom_of(f.symbol) for f in inputs)]
+        routes: dict[tuple[Value, Value], set[tuple[int, int]]] = {}
+        speakers: dict[Value, Value] = {}
+        for atom in facts:
+            if atom[0] == "proposal" and len(atom) == 5:
+                routes.setdefault((atom[1], atom[2]), set()).add((atom[3], atom[4]))
+            elif atom[0] == "order_by" and len(atom) == 3:
+                speakers[atom[1]] = atom[2]
 
-        def source(atom: Symbol) -> str | None:
-            origin = origins.get(atom)
-            if atom.name in ("proposal", "no_proposal"):
+        def source(atom: Atom) -> str | None:
+            if atom[0] in ("proposal", "no_proposal"):
                 return "the route planner"
+            origin = origins.get(atom)
             if origin is not None:
                 return f'turn {origin.turn}: "{origin.words}"'
-            where = self.scenario.source_of(atom)
+            where = self.scenario.source_of(to_symbol(atom))
             return f"{Path(where.file).name}:{where.line}" if where else None
 
-        def computed(atom: Symbol) -> list[Symbol]:
-            if atom.name not in ("proposal", "no_proposal"):
+        def computed(atom: Atom) -> list[Atom]:
+            if atom[0] not in ("proposal", "no_proposal"):
                 return []
-            r, a = atom.arguments[0], atom.arguments[1]
-            return [
-                w for w in model.of("wants_route", 6) if w.arguments[0] == r and w.arguments[1] == a
-            ]
+            return sorted(
+                explainer.ev.answers(("wants_route", atom[1], atom[2], ANY, ANY, ANY, ANY))
+            )
 
-        def describe(atom: Symbol, holds: bool) -> str | None:
-            args = atom.arguments
-            if atom.name == "proposal" and holds:
-                legs = {
-                    (p.arguments[2].number, p.arguments[3].number)
-                    for p in model.of("proposal", 4)
-                    if p.arguments[:2] == args[:2]
-                }
-                stops = chain(legs)
+        def describe(atom: Atom, holds: bool) -> str | None:
+            name, args = atom[0], atom[1:]
+            if name == "proposal" and holds:
+                stops = chain(routes.get((args[0], args[1]), set()))
                 return (
                     f"the shortest route for agent {args[1]} around the closed corridors is "
                     f"{en.route(stops)} ({self.network.length(stops)} waypoints)"
                 )
-            if atom.name == "wants_route" and holds and args[4] == args[5]:
+            if name == "wants_route" and holds and args[4] == args[5]:
                 return (
-                    f"agent {args[1]} needs a new route from {en.corridor(args[2].number, args[3].number)}"
+                    f"agent {args[1]} needs a new route from {en.corridor(args[2], args[3])}"
                     f" to its target vp{args[5]}"
                 )
-            if atom.name == "congested" and holds:
-                by = [b.arguments[1] for b in model.of("order_by", 2) if b.arguments[0] == args[0]]
-                who = f"the manager of vp{by[0]}" if by else "the manager"
-                return f"{who} reported {en.corridor(args[2].number, args[3].number)} congested"
-            if atom.name == "unable" and holds:
-                return f"agent {args[1]} cannot be rerouted: {en.reason(args[2])}"
-            if atom.name == "refused" and holds:
-                return f"the order is refused: {en.reason(args[1])}"
+            if name == "congested" and holds:
+                who = (
+                    f"the manager of vp{speakers[args[0]]}"
+                    if args[0] in speakers
+                    else "the manager"
+                )
+                return f"{who} reported {en.corridor(args[2], args[3])} congested"
+            if name == "unable" and holds:
+                return f"agent {args[1]} cannot be rerouted: {en.reason(to_symbol(args[2]))}"
+            if name == "refused" and holds:
+                return f"the order is refused: {en.reason(to_symbol(args[1]))}"
             return None
 
-        return Explainer(load_program(ENCODINGS), model, source, describe, computed)
+        explainer = Explainer(load_program(ENCODINGS), facts, source, describe, computed)
+        return explainer
+
+    def _scenario_atoms(self) -> list[Atom]:
+        """The scenario's atoms as plain values (made once)."""
+        if self._native is None:
+            self._native = [a for a in map(native, self.scenario.atoms) if isinstance(a, tuple)]
+        return self._native
 
     def _explained(
         self, utterance: Utterance, clause: Clause, expl: Explanation, lead: str
@@ -356,7 +372,7 @@ class Session:
 
     def _why(self, utterance: Utterance, clause: Clause) -> Reply:
         model = self.state_model()
-        ex = self.explainer(model)
+        ex = self.explainer()
         if isinstance(clause, WhyLast):
             return self._why_last(utterance, clause)
         if isinstance(clause, WhyCovered):
@@ -426,7 +442,7 @@ class Session:
             atoms += [a for a in model.of("refused", 2) if a.arguments[0].number == number]
             if not atoms:
                 raise InputError("That order concerned no agent, so there is nothing to explain.")
-            expl = self.explainer(model, pending).why(*atoms)
+            expl = self.explainer(pending).why(*atoms)
             return self._explained(utterance, clause, expl, f"Order {number}:")
         query = self._last_query
         if query is None:
@@ -438,7 +454,7 @@ class Session:
         atoms = [a for a in model.of("answer", 2) if a.arguments[0] == q]
         if not atoms:
             raise InputError("No agent answered that question, so there is nothing to explain.")
-        expl = self.explainer(model).why(*atoms)
+        expl = self.explainer([query]).why(*atoms)
         return self._explained(utterance, clause, expl, f"{last.text}")
 
     # ----------------------------------------------------------------- orders
@@ -658,7 +674,7 @@ class Session:
         """A refusal with the given facts that together make the order impossible:
         the leaves of the shortest derivation of each reason."""
         atoms = [a for a in model.of("refused", 2) if a.arguments[0].number == number]
-        expl = self.explainer(model, pending).why(*atoms)
+        expl = self.explainer(pending).why(*atoms)
         facts = [s for s in expl.leaves() if not s.hidden]
         said = list(dict.fromkeys(f"{s.text} ({s.source})" for s in facts))
         because = "; ".join(said)

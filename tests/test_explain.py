@@ -17,12 +17,13 @@ from generator import generate
 
 from assistant.errors import ScenarioError
 from assistant.explain import Explanation, numbered
-from assistant.match import ANY, evaluate, unify
+from assistant.match import evaluate, unify
 from assistant.reason import ENCODINGS, Model
 from assistant.resources import default_scenario
 from assistant.rules import Cmp, Lit, Rule, load_program
 from assistant.scenario import load_scenario
 from assistant.session import Session
+from assistant.values import atom_of, to_symbol
 
 PROGRAM = load_program(ENCODINGS)
 RULES: dict[str, Rule] = {r.where: r for r in PROGRAM.rules}
@@ -143,16 +144,20 @@ def term(text: str) -> Symbol:
     parsed = parse_term(re.sub(r"(?<=[(,])_(?=[,)])", "any__", text))
     if parsed.type != SymbolType.Function:
         return parsed
-    args = [ANY if a == Function("any__") else a for a in parsed.arguments]
+    args = [OPEN if a == Function("any__") else a for a in parsed.arguments]
     return Function(parsed.name, args)
+
+
+#: An argument a why-not leaves open.
+OPEN = Function("_")
 
 
 def holds_in(model: Model, atom: Symbol) -> bool:
     """Whether an atom (possibly with ``_`` arguments) holds in the model."""
-    if ANY not in atom.arguments:
+    if OPEN not in atom.arguments:
         return atom in model
     return any(
-        all(p in (ANY, q) for p, q in zip(atom.arguments, other.arguments))
+        all(p in (OPEN, q) for p, q in zip(atom.arguments, other.arguments))
         for other in model.of(atom.name, len(atom.arguments))
     )
 
@@ -173,11 +178,12 @@ def check_graph(expl: Explanation, model: Model) -> None:
         check_instance(RULES[step.rule], atom, [expl.step(p) for p in step.premises], model)
 
 
-def check_instance(rule: Rule, atom: Symbol, premises: list[Any], model: Model) -> None:
+def check_instance(rule: Rule, symbol: Symbol, premises: list[Any], model: Model) -> None:
     """The premises are the body of the instance of ``rule`` with head ``atom``."""
-    positive = [term(p.atom) for p in premises if p.holds]
-    negative = {term(p.atom) for p in premises if not p.holds}
-    b: dict[str, Symbol] = {}
+    atom = atom_of(symbol)
+    positive = [atom_of(term(p.atom)) for p in premises if p.holds]
+    negative = {atom_of(term(p.atom)) for p in premises if not p.holds}
+    b: dict[str, Any] = {}
     assert unify(rule.head, atom, b), (rule.where, atom)
     body_pos = [lit for lit in rule.body if isinstance(lit, Lit) and not lit.negated]
     assert len(body_pos) == len(positive), (rule.where, atom, positive)
@@ -190,10 +196,10 @@ def check_instance(rule: Rule, atom: Symbol, premises: list[Any], model: Model) 
     for lit in rule.body:
         if isinstance(lit, Cmp):
             left, right = evaluate(lit.left, b), evaluate(lit.right, b)
-            if left is None and lit.op == "=":
-                unify(lit.left, right, b)  # type: ignore[arg-type]
+            if left is None and lit.op == "=" and right is not None:
+                unify(lit.left, right, b)
                 continue
-            assert left is not None and right is not None, (rule.where, lit)
+            assert isinstance(left, int) and isinstance(right, int), (rule.where, lit)
             ok = {
                 "=": left == right,
                 "!=": left != right,
@@ -208,10 +214,11 @@ def check_instance(rule: Rule, atom: Symbol, premises: list[Any], model: Model) 
             value = evaluate(lit.atom, b)
             if value is None:
                 continue  # anonymous variables: checked by holds_in below
-            assert value not in model, (rule.where, value)
+            assert isinstance(value, tuple)
+            assert to_symbol(value) not in model, (rule.where, value)
             assert value in negative, (rule.where, value, negative)
     for p in positive:
-        assert p in model
+        assert to_symbol(p) in model
 
 
 def generated_session(seed: int, folder: Path) -> Session:
@@ -236,7 +243,7 @@ def generated_session(seed: int, folder: Path) -> Session:
 def test_explanations_are_true_to_the_reasoning(seed: int, tmp_path: Path) -> None:
     session = generated_session(seed, tmp_path)
     model = session.state_model()
-    ex = session.explainer(model)
+    ex = session.explainer()
     rerouted = model.of("rerouted", 2)
     for atom in rerouted[:6]:
         check_graph(ex.why(atom), model)
@@ -261,7 +268,7 @@ def test_removing_a_leaf_breaks_or_changes_the_derivation(seed: int, tmp_path: P
     conclusion fails, or it has another derivation that does not use it."""
     session = generated_session(seed, tmp_path)
     model = session.state_model()
-    ex = session.explainer(model)
+    ex = session.explainer()
     targets = model.of("rerouted", 2)[:2] or model.of("covers_now", 2)[:2]
     scenario_atoms = set(session.scenario.atoms)
     for conclusion in targets:
@@ -280,7 +287,7 @@ def test_removing_a_leaf_breaks_or_changes_the_derivation(seed: int, tmp_path: P
             again = replay.state_model()
             if conclusion not in again:
                 continue
-            other = replay.explainer(again).why(conclusion)
+            other = replay.explainer().why(conclusion)
             assert leaf not in {parse_term(s.atom) for s in other.leaves()}, (
                 seed,
                 conclusion,
@@ -296,8 +303,8 @@ def test_numbers_are_general() -> None:
     def walk(term: Any) -> None:
         from assistant.rules import Const, Fn, Op, Var
 
-        if isinstance(term, Const) and term.value.type == SymbolType.Number:
-            numbers.add(term.value.number)
+        if isinstance(term, Const) and isinstance(term.value, int):
+            numbers.add(term.value)
         elif isinstance(term, Fn):
             for a in term.args:
                 walk(a)

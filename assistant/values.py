@@ -1,0 +1,63 @@
+"""Plain Python values for clingo terms, used wherever speed matters.
+
+An ``int``; a ``str`` for a string; a tuple ``(name, *args)`` for a function
+term or an atom (a constant ``c`` is ``("c",)``, a tuple ``(a, b)`` is
+``("", a, b)``).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Union
+
+from clingo import Function, Number, String, Symbol, SymbolType
+
+Value = Union[int, str, tuple[Any, ...]]
+Atom = tuple[Any, ...]
+
+#: An argument a why-not leaves open, as in ``rules(1,_,8)``.
+ANY: Atom = ("_",)
+
+
+def native(symbol: Symbol) -> Value:
+    """A clingo symbol as a plain Python value."""
+    kind = symbol.type
+    if kind == SymbolType.Number:
+        return symbol.number
+    if kind == SymbolType.String:
+        return symbol.string
+    if kind == SymbolType.Function:
+        return (symbol.name, *(native(a) for a in symbol.arguments))
+    return ("#sup",) if kind == SymbolType.Supremum else ("#inf",)
+
+
+def to_symbol(value: Value) -> Symbol:
+    """A plain Python value as a clingo symbol."""
+    if isinstance(value, int):
+        return Number(value)
+    if isinstance(value, str):
+        return String(value)
+    return Function(value[0], [to_symbol(v) for v in value[1:]])
+
+
+def text(value: Value) -> str:
+    """A value written as clingo writes it."""
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    name: str = value[0]
+    args = value[1:]
+    if not args:
+        return name
+    inner = ",".join(text(a) for a in args)
+    if not name and len(args) == 1:
+        inner += ","
+    return f"{name}({inner})"
+
+
+def atom_of(symbol: Symbol) -> Atom:
+    """An atom (a function symbol) as a plain tuple."""
+    value = native(symbol)
+    if not isinstance(value, tuple):
+        raise ValueError(f"not an atom: {symbol}")
+    return value
