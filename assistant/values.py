@@ -7,11 +7,11 @@ term or an atom (a constant ``c`` is ``("c",)``, a tuple ``(a, b)`` is
 
 from __future__ import annotations
 
-from typing import Any, Union
+from typing import Any
 
 from clingo import Function, Number, String, Symbol, SymbolType
 
-Value = Union[int, str, tuple[Any, ...]]
+Value = int | str | tuple[Any, ...]
 Atom = tuple[Any, ...]
 
 #: An argument a why-not leaves open, as in ``rules(1,_,8)``.
