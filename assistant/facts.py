@@ -51,9 +51,9 @@ def fn(name: str, *args: int | Symbol) -> Symbol:
     return Function(name, [Number(a) if isinstance(a, int) else a for a in args])
 
 
-def session_facts(start: int, now: int, last: int) -> list[InputFact]:
+def session_facts(start: int, now: int) -> list[InputFact]:
     """The facts that say where the session stands."""
-    return [InputFact(fn("start", start)), InputFact(fn("now", now)), InputFact(fn("last", last))]
+    return [InputFact(fn("start", start)), InputFact(fn("now", now))]
 
 
 def order_facts(

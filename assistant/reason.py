@@ -11,7 +11,7 @@ from collections.abc import Callable, Iterable, Iterator
 from functools import cache
 
 import clingo
-from clingo import Symbol, SymbolType
+from clingo import Number, Symbol, SymbolType
 
 from .errors import InputError
 from .facts import InputFact
@@ -71,22 +71,74 @@ def ints(symbol: Symbol) -> int | None:
 
 
 class Reasoner:
-    """Runs the encodings over one scenario; each ``solve`` is one clingo call."""
+    """One clingo control for a whole session, grounded part by part.
+
+    ``base`` and ``state(0)`` first; then for each order ``r``: ``order(r)`` (whom it
+    concerns, who can be reached), ``decide(r)`` with the route planner's
+    proposals (valid routes, reroutes, the plans after it) and ``state(r)``; and
+    ``query(q)`` for each question. Each part only reads atoms of parts grounded
+    before it, so the grounder evaluates it completely and nothing grounded is
+    ever grounded again. An order that is not kept (refused, dropped, undone)
+    leaves parts behind: ``reset`` starts again from the orders that are kept.
+    """
 
     def __init__(self, scenario: Scenario, time_limit: float = 10.0) -> None:
         self.scenario = scenario
         self.time_limit = time_limit
+        self._ctl: clingo.Control | None = None
+        #: Increases at every ground call: a model is current while it is equal.
+        self.version = 0
 
-    def solve(self, inputs: Iterable[InputFact]) -> Model:
-        """Ground and solve the encodings with the scenario and ``inputs``."""
+    @property
+    def ready(self) -> bool:
+        return self._ctl is not None
+
+    def reset(
+        self, base: Iterable[InputFact], orders: Iterable[tuple[int, Iterable[InputFact]]] = ()
+    ) -> None:
+        """Start again: the scenario, the session's facts, and the kept orders."""
         ctl = clingo.Control(["--warn=none", "--models=1"])
         ctl.add("base", [], self.scenario.program)
         for name in ENCODINGS:
             ctl.add("base", [], encoding_text(name))
+        self._ctl = ctl
+        self._ground([("base", []), ("state", [Number(0)])], base)
+        for number, facts in orders:
+            r = Number(number)
+            self._ground([("order", [r]), ("decide", [r]), ("state", [r])], facts)
+
+    def order(self, number: int, facts: Iterable[InputFact]) -> Model:
+        """Ground order ``number``'s first part and solve."""
+        self._ground([("order", [Number(number)])], facts)
+        return self.solve()
+
+    def decide(self, number: int, facts: Iterable[InputFact]) -> Model:
+        """Ground the rest of order ``number`` with the planner's ``facts`` and solve."""
+        r = Number(number)
+        self._ground([("decide", [r]), ("state", [r])], facts)
+        return self.solve()
+
+    def query(self, number: int, facts: Iterable[InputFact]) -> Model:
+        """Ground question ``number`` and solve."""
+        self._ground([("query", [Number(number)])], facts)
+        return self.solve()
+
+    def _ground(self, parts: list[tuple[str, list[Symbol]]], facts: Iterable[InputFact]) -> None:
+        ctl = self._control()
         with ctl.backend() as backend:
-            for fact in inputs:
+            for fact in facts:
                 backend.add_rule([backend.add_atom(fact.symbol)])
-        ctl.ground([("base", [])])
+        ctl.ground(parts)
+        self.version += 1
+
+    def _control(self) -> clingo.Control:
+        if self._ctl is None:
+            raise RuntimeError("the reasoner was not reset")
+        return self._ctl
+
+    def solve(self) -> Model:
+        """The answer set of everything grounded so far."""
+        ctl = self._control()
         found: list[frozenset[Symbol]] = []
         with ctl.solve(
             on_model=lambda m: found.append(frozenset(m.symbols(atoms=True))), async_=True
@@ -97,6 +149,7 @@ class Reasoner:
             result = handle.get()
         if not result.satisfiable or not found:
             raise InputError("Unable: the facts of this session contradict each other")
+
         def by_signature(name: str, arity: int) -> Iterator[Symbol]:
             # The closure keeps ``ctl`` alive as long as the model is.
             for atom in ctl.symbolic_atoms.by_signature(name, arity):

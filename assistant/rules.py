@@ -28,6 +28,7 @@ from functools import cache
 from pathlib import Path
 
 import clingo.ast as ast
+from clingo import SymbolType
 
 from .resources import encoding_path
 from .values import Value, native
@@ -167,6 +168,9 @@ class _Reader:
         self.anon = 0
         self.rules: list[Rule] = []
         self.inputs: set[tuple[str, int]] = set()
+        #: The parameters of the current ``#program`` part: each stands for a
+        #: variable of the same name in upper case (``r`` in ``order(r)`` is ``R``).
+        self.params: set[str] = set()
 
     def statement(self, stmt: ast.AST) -> None:
         kind = stmt.ast_type
@@ -188,8 +192,9 @@ class _Reader:
             body = tuple(self.literal(lit, where) for lit in stmt.body)
             text = self.lines[line - 1].strip() if line - 1 < len(self.lines) else ""
             self.rules.append(Rule(atom, body, self.file, line, text))
+        elif kind == ast.ASTType.Program:
+            self.params = {p.name for p in stmt.parameters}
         elif kind not in (
-            ast.ASTType.Program,
             ast.ASTType.ShowSignature,
             ast.ASTType.ShowTerm,
             ast.ASTType.Comment,
@@ -220,8 +225,14 @@ class _Reader:
                 return Var(f"_{self.anon}")
             return Var(t.name)
         if kind == ast.ASTType.SymbolicTerm:
-            return Const(native(t.symbol))
+            symbol = t.symbol
+            if symbol.type == SymbolType.Function and not symbol.arguments:
+                if symbol.name in self.params:
+                    return Var(symbol.name.upper())
+            return Const(native(symbol))
         if kind == ast.ASTType.Function and not t.external:
+            if not t.arguments and t.name in self.params:
+                return Var(t.name.upper())
             return Fn(t.name, tuple(self.term(a, where) for a in t.arguments))
         if kind == ast.ASTType.BinaryOperation and t.operator_type in _BINOPS:
             return Op(_BINOPS[t.operator_type], self.term(t.left, where), self.term(t.right, where))

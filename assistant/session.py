@@ -92,7 +92,10 @@ class Session:
     last_reply: Reply | None = None
     last_model: Model | None = None
     _state: tuple[int, Model] | None = None
-    _last_query: InputFact | None = None
+    _last_query: tuple[Symbol, Origin] | None = None
+    _queries: int = 0
+    _query_facts: list[InputFact] = field(default_factory=list)
+    _dirty: bool = True
     _last_order: tuple[int, Model, list[InputFact]] | None = None
     _native: list[Atom] | None = None
     pending: tuple[CommittedOrder, Reply] | None = None
@@ -102,7 +105,6 @@ class Session:
         default_factory=list
     )
     _confirming: bool = False
-    _query_origins: dict[Symbol, Origin] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.reasoner = Reasoner(self.scenario, self.time_limit)
@@ -210,25 +212,41 @@ class Session:
 
     # -------------------------------------------------------------- questions
 
-    def _facts(self, extra_last: int = 0) -> list[InputFact]:
-        facts = session_facts(self.start, self.now, len(self.orders) + extra_last)
+    def _facts(self) -> list[InputFact]:
+        """The session's facts and those of the orders kept."""
+        facts = session_facts(self.start, self.now)
         for order in self.orders:
             facts.extend(order.facts)
         return facts
 
-    def _question_model(self, query: Sequence[InputFact] = ()) -> Model:
-        model = self.reasoner.solve([*self._facts(), *query])
+    def _reasoner(self) -> Reasoner:
+        """The reasoner, grounded with exactly the orders kept."""
+        if self._dirty or not self.reasoner.ready:
+            self.reasoner.reset(
+                session_facts(self.start, self.now), [(o.number, o.facts) for o in self.orders]
+            )
+            self._dirty = False
+        return self.reasoner
+
+    def _query(self, form: Symbol, origin: Origin | None) -> tuple[int, Model]:
+        """Ask clingo one question; returns its number and the answer set."""
+        self._queries += 1
+        q = self._queries
+        facts = [
+            InputFact(fn("query", q, form), origin),
+            InputFact(fn("asked_after", q, len(self.orders)), origin),
+        ]
+        model = self._reasoner().query(q, facts)
+        self._query_facts.extend(facts)
         self.last_model = model
-        return model
+        return q, model
 
     def _ask_covered(self, utterance: Utterance, clause: AskCovered) -> Reply:
-        turn = self.turn + 1
-        origin = Origin(turn, utterance.text, clause.span)
-        query = InputFact(fn("query", turn, query_form(clause)), origin)
-        model = self._question_model([query])
-        self._last_query = query
-        self._query_origins = {query.symbol: origin}
-        ids = tuple(a for (q, a) in model.rows("answer", 2) if q == turn)
+        origin = Origin(self.turn + 1, utterance.text, clause.span)
+        form = query_form(clause)
+        q, model = self._query(form, origin)
+        self._last_query = (form, origin)
+        ids = tuple(sorted(a for (n, a) in model.rows("answer", 2) if n == q))
         self._commit_turn()
         m, group = clause.uatm, ""
         if clause.heading_to is not None:
@@ -246,10 +264,11 @@ class Session:
         return Reply(input=utterance.text, ok=True, kind=ANSWER, text=text, agents=ids)
 
     def _ask_where(self, utterance: Utterance, clause: AskWhere) -> Reply:
-        model = self._question_model()
-        self._commit_turn()
         a = clause.agent
-        rows = [r for r in model.rows("position", 4) if r[0] == a]
+        origin = Origin(self.turn + 1, utterance.text, clause.span)
+        q, model = self._query(fn("where", a), origin)
+        self._commit_turn()
+        rows = [r[1:] for r in model.rows("position", 5) if r[0] == q]
         if not rows:
             text = f"Agent {a} is not flying: it has no position at step {self.now}."
             return Reply(utterance.text, True, ANSWER, text, extra={"position": None})
@@ -259,10 +278,11 @@ class Session:
         return Reply(utterance.text, True, ANSWER, text, extra={"position": position})
 
     def _ask_route(self, utterance: Utterance, clause: AskRoute) -> Reply:
-        model = self._question_model()
-        self._commit_turn()
         a = clause.agent
-        legs = {(u, v) for (b, u, v) in model.rows("current_plan", 3) if b == a}
+        origin = Origin(self.turn + 1, utterance.text, clause.span)
+        q, model = self._query(fn("route", a), origin)
+        self._commit_turn()
+        legs = {(u, v) for (n, b, u, v) in model.rows("current_plan", 4) if n == q and b == a}
         stops = chain(legs)
         if not stops:
             return Reply(
@@ -278,10 +298,10 @@ class Session:
     # ------------------------------------------------------------ explanations
 
     def state_model(self) -> Model:
-        """The answer set of the session as it stands (cached until an order)."""
-        key = len(self.orders)
-        if self._state is None or self._state[0] != key:
-            self._state = (key, self.reasoner.solve(self._facts()))
+        """The answer set of the session as it stands (cached while nothing is grounded)."""
+        reasoner = self._reasoner()
+        if self._state is None or self._state[0] != reasoner.version:
+            self._state = (reasoner.version, reasoner.solve())
         return self._state[1]
 
     def explainer(self, pending: Sequence[InputFact] = ()) -> Explainer:
@@ -289,8 +309,7 @@ class Session:
         scenario's lines and the manager's words (``pending``: the facts of a
         sentence not yet committed). It derives what it needs top-down from the
         scenario's and the session's facts."""
-        inputs = [*self._facts(), *pending]
-        inputs.extend(InputFact(s, o) for s, o in self._query_origins.items())
+        inputs = [*self._facts(), *self._query_facts, *pending]
         origins = {atom_of(f.symbol): f.origin for f in inputs if f.origin}
         facts = [*self._scenario_atoms(), *(atom_of(f.symbol) for f in inputs)]
         routes: dict[tuple[Value, Value], set[tuple[int, int]]] = {}
@@ -444,17 +463,16 @@ class Session:
                 raise InputError("That order concerned no agent, so there is nothing to explain.")
             expl = self.explainer(pending).why(*atoms)
             return self._explained(utterance, clause, expl, f"Order {number}:")
-        query = self._last_query
-        if query is None:
+        if self._last_query is None:
             raise InputError(
                 "There is no answer to explain yet.", suggestion="Why was agent 3 rerouted?"
             )
-        model = self.reasoner.solve([*self._facts(), query])
-        q = query.symbol.arguments[0]
-        atoms = [a for a in model.of("answer", 2) if a.arguments[0] == q]
+        form, origin = self._last_query
+        q, model = self._query(form, origin)
+        atoms = [a for a in model.of("answer", 2) if a.arguments[0] == Number(q)]
         if not atoms:
             raise InputError("No agent answered that question, so there is nothing to explain.")
-        expl = self.explainer([query]).why(*atoms)
+        expl = self.explainer().why(*atoms)
         return self._explained(utterance, clause, expl, f"{last.text}")
 
     # ----------------------------------------------------------------- orders
@@ -473,13 +491,13 @@ class Session:
         turn = self.turn + 1
         origins = [Origin(turn, utterance.text, c.span) for c in clauses]
         facts = order_facts(number, self.now, self.speaker, clauses, origins, agent)
-        base = [*self._facts(extra_last=1), *facts]
-        model = self.reasoner.solve(base)
+        reasoner = self._reasoner()
+        self._dirty = True  # until the order is kept
+        model = reasoner.order(number, facts)
         proposals, routes = self._proposals(
             model, number, Origin(turn, utterance.text, Span(0, len(utterance.text)))
         )
-        if proposals:
-            model = self.reasoner.solve([*base, *proposals])
+        model = reasoner.decide(number, proposals)
         self.last_model = model
         given = {
             k: c.route
@@ -498,10 +516,12 @@ class Session:
         order = CommittedOrder(number, turn, utterance.text, [*facts, *proposals], decision)
         if self._confirming:
             self.pending = (order, reply)
+            self._dirty = False  # kept until dropped
             text = f"{reply.extra['readback']} Correct?"
             return replace(reply, text=text, extra={**reply.extra, "pending": True})
         self._commit_turn()
         self.orders.append(order)
+        self._dirty = False
         return reply
 
     # ------------------------------------------------------------ readback
@@ -522,6 +542,7 @@ class Session:
             raise InputError("there is no order waiting for a readback")
         order, _ = self.pending
         self.pending = None
+        self._dirty = True
         return Reply(
             text,
             True,
@@ -537,6 +558,7 @@ class Session:
         if not self.orders:
             raise InputError("there is no order to undo")
         order = self.orders.pop()
+        self._dirty = True
         self._commit_turn()
         agents = en.agents(r.agent for r in order.decision.reroutes)
         closed = [en.corridor(u, v) for (u, v) in order.decision.closed]

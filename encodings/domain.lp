@@ -8,6 +8,8 @@
 % explanations ("text:" when it holds, "not:" when it does not).
 
 % ----------------------------------------------------------------- Input
+#program base.
+
 % Scenario (see docs/semantics.md).
 % vp(V): vertiport V exists.
 %   text: vertiport vp{V} exists
@@ -62,10 +64,6 @@
 %   text: it is step {T}
 %   hide
 #defined now/1.
-% last(L): L orders have been given (the plans in force are those after order L).
-%   text: {L} orders have been given
-%   hide
-#defined last/1.
 % order(R): the manager gave order R (R = 1, 2, ...).
 %   text: the manager gave order {R}
 %   hide
@@ -76,23 +74,11 @@
 #defined order_at/2.
 
 % ---------------------------------------------------------------- Define
-
-% at(R, A, U, V, P): when order R is given, agent A is at waypoint P of corridor U->V.
-%   text: agent {A} is at waypoint {P} of the corridor from vp{U} to vp{V}
-%   not: agent {A} has no position when order {R} is given
-%   hide
-at(R, A, U, V, P) :- order_at(R, T), loc(A, T, U, V, P).
-
-% positioned(R, A): agent A has a position when order R is given.
-%   text: agent {A} has a position
-%   not: agent {A} has no position (it is not flying)
-%   hide
-positioned(R, A) :- at(R, A, _, _, _).
-
-% inside(R, A, U, V): when order R is given, agent A is already inside corridor U->V.
-%   text: agent {A} is already inside the corridor from vp{U} to vp{V}
-%   not: agent {A} is not inside the corridor from vp{U} to vp{V}
-inside(R, A, U, V) :- at(R, A, U, V, _).
+%
+% Program parts, grounded in this order by assistant/reason.py: base; state(0);
+% then for each order r: order(r), decide(r), state(r); and query(q) for each
+% question. A part only refers to atoms of parts grounded before it, so the
+% grounder evaluates every part completely.
 
 % covers(M, A, T): at step T, UATM M covers the waypoint where agent A is.
 %   text: UATM {M} covers agent {A}'s waypoint at step {T}
@@ -113,20 +99,41 @@ covered(A, T) :- covers(_, A, T).
 %   none: agent {A} has no plan
 %   hide
 plan_in(0, A, U, V) :- start(T), plan(A, T, U, V).
-plan_in(R, A, U, V) :- order(R), plan_in(R-1, A, U, V), not rerouted(R, A).
-plan_in(R, A, U, V) :- order(R), rerouted(R, A), new_leg(R, A, U, V).
+
+
+#program state(s).
 
 % plan_leaves(R, A, U): after order R, agent A's plan has a corridor leaving vertiport U.
 %   text: agent {A}'s plan goes on from vp{U}
 %   not: no corridor of agent {A}'s plan leaves vp{U}
-plan_leaves(R, A, U) :- plan_in(R, A, U, _).
+plan_leaves(s, A, U) :- plan_in(s, A, U, _).
 
 % target(R, A, G): after order R, agent A's plan ends at vertiport G.
 %   text: agent {A}'s plan ends at vp{G}
 %   not: agent {A}'s plan does not end at vp{G}
 %   none: agent {A}'s plan has no end
 %   hide
-target(R, A, G) :- plan_in(R, A, _, G), not plan_leaves(R, A, G).
+target(s, A, G) :- plan_in(s, A, _, G), not plan_leaves(s, A, G).
+
+
+#program order(r).
+
+% at(R, A, U, V, P): when order R is given, agent A is at waypoint P of corridor U->V.
+%   text: agent {A} is at waypoint {P} of the corridor from vp{U} to vp{V}
+%   not: agent {A} has no position when order {R} is given
+%   hide
+at(r, A, U, V, P) :- order_at(r, T), loc(A, T, U, V, P).
+
+% positioned(R, A): agent A has a position when order R is given.
+%   text: agent {A} has a position
+%   not: agent {A} has no position (it is not flying)
+%   hide
+positioned(r, A) :- at(r, A, _, _, _).
+
+% inside(R, A, U, V): when order R is given, agent A is already inside corridor U->V.
+%   text: agent {A} is already inside the corridor from vp{U} to vp{V}
+%   not: agent {A} is not inside the corridor from vp{U} to vp{V}
+inside(r, A, U, V) :- at(r, A, U, V, _).
 
 % ahead(R, A, U, V): before order R, corridor U->V is on agent A's remaining route
 %   none: agent {A}'s remaining route has no corridor to vp{V}
@@ -135,20 +142,27 @@ target(R, A, G) :- plan_in(R, A, _, G), not plan_leaves(R, A, G).
 % (its current corridor, and every plan corridor after it).
 %   text: the corridor from vp{U} to vp{V} is on agent {A}'s remaining route
 %   not: agent {A}'s remaining route does not use the corridor from vp{U} to vp{V}
-ahead(R, A, U, V) :- at(R, A, U, V, _), plan_in(R-1, A, U, V).
-ahead(R, A, V, W) :- ahead(R, A, U, V), plan_in(R-1, A, V, W).
+ahead(r, A, U, V) :- at(r, A, U, V, _), plan_in(r-1, A, U, V).
+ahead(r, A, V, W) :- ahead(r, A, U, V), plan_in(r-1, A, V, W).
 
 % passes(R, A, W): before order R, agent A's remaining route passes vertiport W.
 %   text: agent {A}'s remaining route already passes vp{W}
 %   not: agent {A}'s remaining route does not pass vp{W}
-passes(R, A, W) :- ahead(R, A, _, W).
+passes(r, A, W) :- ahead(r, A, _, W).
 
 % heading(R, A, G): when order R is given, agent A is flying and heading to vertiport G.
 %   text: agent {A} is heading to vp{G}
 %   not: agent {A} is not heading to vp{G}
 %   hide
-heading(R, A, G) :- positioned(R, A), target(R-1, A, G).
+heading(r, A, G) :- positioned(r, A), target(r-1, A, G).
 
+
+#program decide(r).
+
+plan_in(r, A, U, V) :- order(r), plan_in(r-1, A, U, V), not rerouted(r, A).
+plan_in(r, A, U, V) :- order(r), rerouted(r, A), new_leg(r, A, U, V).
+
+#program base.
 % ---------------------------------------------------------------- Display
 #show at/5.
 #show covers/3.

@@ -5,6 +5,7 @@
 % effect at the step after the one it was given at. See docs/semantics.md.
 
 % ----------------------------------------------------------------- Input
+#program base.
 % order_by(R, S): order R was given by the manager of vertiport S.
 %   text: the manager of vp{S} gave order {R}
 #defined order_by/2.
@@ -33,171 +34,182 @@
 
 % ---------------------------------------------------------------- Define
 
+% smaller_cover(M, S): a UATM smaller than M covers vertiport S.
+%   hide
+smaller_cover(M, S) :- cover(M, S), cover(M0, S), M0 < M.
+
+#program order(r).
+
+
+
 % closed(R, U, V): when order R is given, the corridor U->V is closed to new routes.
 %   text: the corridor from vp{U} to vp{V} is closed
 %   not: the corridor from vp{U} to vp{V} is open
-closed(R, U, V) :- order(R), congested(R0, _, U, V), R0 <= R.
+closed(r, U, V) :- order(r), congested(R0, _, U, V), R0 <= r.
 
 % report_clause(R, K): clause K of order R is a congestion report.
 %   hide
-report_clause(R, K) :- congested(R, K, _, _).
+report_clause(r, K) :- congested(r, K, _, _).
 % detour_clause(R, K): clause K of order R names the agents and the way to reroute them.
 %   hide
-detour_clause(R, K) :- detour_via(R, K, _, _).
-detour_clause(R, K) :- route_clause(R, K).
+detour_clause(r, K) :- detour_via(r, K, _, _).
+detour_clause(r, K) :- route_clause(r, K).
 % route_clause(R, K): clause K of order R gives the route itself.
 %   hide
-route_clause(R, K) :- detour_route(R, K, _).
-route_clause(R, K) :- reroute_agent(R, K, _).
+route_clause(r, K) :- detour_route(r, K, _).
+route_clause(r, K) :- reroute_agent(r, K, _).
 
 % concerns(R, K, A): clause K of order R concerns agent A.
 %   text: order {R} concerns agent {A}
 %   not: order {R} does not concern agent {A}
 %   none: order {R} does not concern agent {A}
-concerns(R, K, A) :- congested(R, K, U, V), ahead(R, A, U, V), not inside(R, A, U, V).
-concerns(R, K, A) :- detour_via(R, K, G, W), heading(R, A, G), not passes(R, A, W).
-concerns(R, K, A) :- detour_route(R, K, G), heading(R, A, G).
-concerns(R, K, A) :- reroute_agent(R, K, A), positioned(R, A).
+concerns(r, K, A) :- congested(r, K, U, V), ahead(r, A, U, V), not inside(r, A, U, V).
+concerns(r, K, A) :- detour_via(r, K, G, W), heading(r, A, G), not passes(r, A, W).
+concerns(r, K, A) :- detour_route(r, K, G), heading(r, A, G).
+concerns(r, K, A) :- reroute_agent(r, K, A), positioned(r, A).
 
 % by_detour(R, A): a detour clause of order R concerns agent A.
 %   hide
-by_detour(R, A) :- concerns(R, K, A), detour_clause(R, K).
+by_detour(r, A) :- concerns(r, K, A), detour_clause(r, K).
 % earlier(R, K, A): an earlier clause of the same kind than K already rules agent A.
 %   hide
-earlier(R, K, A) :- concerns(R, K, A), detour_clause(R, K), concerns(R, K0, A), detour_clause(R, K0), K0 < K.
-earlier(R, K, A) :- concerns(R, K, A), report_clause(R, K), concerns(R, K0, A), report_clause(R, K0), K0 < K.
+earlier(r, K, A) :- concerns(r, K, A), detour_clause(r, K), concerns(r, K0, A), detour_clause(r, K0), K0 < K.
+earlier(r, K, A) :- concerns(r, K, A), report_clause(r, K), concerns(r, K0, A), report_clause(r, K0), K0 < K.
 
 % rules(R, K, A): clause K of order R decides agent A's new route.
 %   text: clause {K} of order {R} decides agent {A}'s new route
 %   hide
-rules(R, K, A) :- concerns(R, K, A), detour_clause(R, K), not earlier(R, K, A).
-rules(R, K, A) :- concerns(R, K, A), report_clause(R, K), not by_detour(R, A), not earlier(R, K, A).
+rules(r, K, A) :- concerns(r, K, A), detour_clause(r, K), not earlier(r, K, A).
+rules(r, K, A) :- concerns(r, K, A), report_clause(r, K), not by_detour(r, A), not earlier(r, K, A).
 
 % concerned(R, A): order R concerns agent A.
 %   text: order {R} concerns agent {A}
 %   not: order {R} does not concern agent {A}
 %   hide
-concerned(R, A) :- rules(R, _, A).
+concerned(r, A) :- rules(r, _, A).
 
 % --- Delivery
 
 % speaks_through(R, M): order R goes through UATM M, the smallest UATM that covers the speaker's vertiport.
 %   text: order {R} goes through UATM {M}, which covers the speaker's vertiport
-speaks_through(R, M) :- order_by(R, S), cover(M, S), not smaller_cover(M, S).
-% smaller_cover(M, S): a UATM smaller than M covers vertiport S.
-%   hide
-smaller_cover(M, S) :- cover(M, S), cover(M0, S), M0 < M.
+speaks_through(r, M) :- order_by(r, S), cover(M, S), not smaller_cover(M, S).
 
 % direct(R, A): the speaker's UATM covers agent A and sends it order R's new route itself.
 %   text: the speaker's UATM covers agent {A} and sends it the new route directly
 %   not: the new route does not go to agent {A} directly
-direct(R, A) :- concerned(R, A), order_at(R, T), speaks_through(R, M), covers(M, A, T).
+direct(r, A) :- concerned(r, A), order_at(r, T), speaks_through(r, M), covers(M, A, T).
 
 % relay(R, A, M): UATM M relays order R's new route to agent A: the speaker's UATM
 %   none: no UATM relays the new route to agent {A}
 % does not cover the agent, M does, and no smaller UATM does.
 %   text: UATM {M} covers agent {A} and relays the new route to it
 %   not: UATM {M} does not relay the new route to agent {A}
-relay(R, A, M) :- concerned(R, A), order_at(R, T), not direct(R, A), covers(M, A, T), not smaller_relay(R, A, M).
+relay(r, A, M) :- concerned(r, A), order_at(r, T), not direct(r, A), covers(M, A, T), not smaller_relay(r, A, M).
 % smaller_relay(R, A, M): a UATM smaller than M covers agent A.
 %   hide
-smaller_relay(R, A, M) :- concerned(R, A), order_at(R, T), covers(M, A, T), covers(M0, A, T), M0 < M.
+smaller_relay(r, A, M) :- concerned(r, A), order_at(r, T), covers(M, A, T), covers(M0, A, T), M0 < M.
 
 % delivered(R, A): order R's new route reaches agent A, directly or relayed.
 %   text: the new route reaches agent {A}
 %   not: the new route does not reach agent {A}
 %   hide
-delivered(R, A) :- direct(R, A).
-delivered(R, A) :- relay(R, A, _).
-
-% unreachable(R, A): order R concerns agent A, which could follow a new route, but no UATM covers it.
-%   text: no UATM covers agent {A}, so the new route cannot reach it
-unreachable(R, A) :- concerned(R, A), order_at(R, T), not covered(A, T), not blocked(R, A).
+delivered(r, A) :- direct(r, A).
+delivered(r, A) :- relay(r, A, _).
 
 % --- New routes
 
 % route_leg(R, K, X, Y): the route given in clause K of order R goes from X to Y.
 %   text: the given route goes from vp{X} to vp{Y}
 %   not: the given route does not go from vp{X} to vp{Y}
-route_leg(R, K, X, Y) :- route(R, K, I, X), route(R, K, I+1, Y).
+route_leg(r, K, X, Y) :- route(r, K, I, X), route(r, K, I+1, Y).
 
 % route_goes_on(R, K, I): the route of clause K of order R has a stop after stop I.
 %   hide
-route_goes_on(R, K, I) :- route(R, K, I+1, _).
+route_goes_on(r, K, I) :- route(r, K, I+1, _).
 % route_end(R, K, X): the route of clause K of order R ends at X.
 %   text: the given route ends at vp{X}
-route_end(R, K, X) :- route(R, K, I, X), not route_goes_on(R, K, I).
+route_end(r, K, X) :- route(r, K, I, X), not route_goes_on(r, K, I).
 
 % wants_route(R, A, U, V, W, G): the route planner is asked, for agent A on corridor
 % U->V, for the shortest route from V via W to G that avoids the closed corridors.
 %   text: agent {A} needs a new route from the corridor from vp{U} to vp{V} via vp{W} to vp{G}
-wants_route(R, A, U, V, G, G) :- rules(R, K, A), report_clause(R, K), at(R, A, U, V, _), heading(R, A, G).
-wants_route(R, A, U, V, W, G) :- rules(R, K, A), detour_via(R, K, G, W), at(R, A, U, V, _).
+wants_route(r, A, U, V, G, G) :- rules(r, K, A), report_clause(r, K), at(r, A, U, V, _), heading(r, A, G).
+wants_route(r, A, U, V, W, G) :- rules(r, K, A), detour_via(r, K, G, W), at(r, A, U, V, _).
+
+% follows(R, A, K, U): in order R, agent A's new route is the route of clause K from vertiport U on.
+%   text: agent {A}'s new route is the given route from vp{U} on
+%   hide
+follows(r, A, K, U) :- rules(r, K, A), route_clause(r, K), at(r, A, U, _, _).
+
+
+#program decide(r).
 
 % new_leg(R, A, X, Y): the new route of order R for agent A goes from X to Y.
 %   text: agent {A}'s new route goes from vp{X} to vp{Y}
 %   not: agent {A}'s new route does not go from vp{X} to vp{Y}
 %   none: agent {A} has no new route
 %   hide
-new_leg(R, A, X, Y) :- proposal(R, A, X, Y).
-new_leg(R, A, U, V) :- rules(R, K, A), route_clause(R, K), at(R, A, U, V, _), route_leg(R, K, U, V).
-new_leg(R, A, V, W) :- new_leg(R, A, U, V), rules(R, K, A), route_clause(R, K), route_leg(R, K, V, W).
-
-% follows(R, A, K, U): in order R, agent A's new route is the route of clause K from vertiport U on.
-%   text: agent {A}'s new route is the given route from vp{U} on
-%   hide
-follows(R, A, K, U) :- rules(R, K, A), route_clause(R, K), at(R, A, U, _, _).
+new_leg(r, A, X, Y) :- proposal(r, A, X, Y).
+new_leg(r, A, U, V) :- rules(r, K, A), route_clause(r, K), at(r, A, U, V, _), route_leg(r, K, U, V).
+new_leg(r, A, V, W) :- new_leg(r, A, U, V), rules(r, K, A), route_clause(r, K), route_leg(r, K, V, W).
 
 % has_new_route(R, A): order R gives agent A a new route.
 %   text: agent {A} has a new route
 %   not: agent {A} has no new route
 %   hide
-has_new_route(R, A) :- new_leg(R, A, _, _).
+has_new_route(r, A) :- new_leg(r, A, _, _).
 % new_leaves(R, A, X): agent A's new route in order R goes on from X.
 %   hide
-new_leaves(R, A, X) :- new_leg(R, A, X, _).
+new_leaves(r, A, X) :- new_leg(r, A, X, _).
 % new_end(R, A, X): agent A's new route in order R ends at X.
 %   text: agent {A}'s new route ends at vp{X}
-new_end(R, A, Y) :- new_leg(R, A, _, Y), not new_leaves(R, A, Y).
+new_end(r, A, Y) :- new_leg(r, A, _, Y), not new_leaves(r, A, Y).
 
+% unreachable(R, A): order R concerns agent A, which could follow a new route, but no UATM covers it.
+%   text: no UATM covers agent {A}, so the new route cannot reach it
+unreachable(r, A) :- concerned(r, A), order_at(r, T), not covered(A, T), not blocked(r, A).
 % ------------------------------------------------------------------ Test
+
 
 % unable(R, A, Why): order R concerns agent A, but its new route cannot be given, because of Why.
 %   text: agent {A} cannot be rerouted: {Why}
-unable(R, A, off_route(U, V)) :- rules(R, K, A), route_clause(R, K), at(R, A, U, V, _), not route_leg(R, K, U, V).
-unable(R, A, no_route(V, W, G)) :- wants_route(R, A, _, V, W, G), no_proposal(R, A).
-unable(R, A, no_corridor(X, Y)) :- new_leg(R, A, X, Y), not edge(X, Y).
-unable(R, A, closed(X, Y)) :- new_leg(R, A, X, Y), closed(R, X, Y), not inside(R, A, X, Y).
-unable(R, A, wrong_end(X, G)) :- concerned(R, A), heading(R, A, G), new_end(R, A, X), X != G.
-unable(R, A, not_flying) :- reroute_agent(R, _, A), not positioned(R, A).
+unable(r, A, off_route(U, V)) :- rules(r, K, A), route_clause(r, K), at(r, A, U, V, _), not route_leg(r, K, U, V).
+unable(r, A, no_route(V, W, G)) :- wants_route(r, A, _, V, W, G), no_proposal(r, A).
+unable(r, A, no_corridor(X, Y)) :- new_leg(r, A, X, Y), not edge(X, Y).
+unable(r, A, closed(X, Y)) :- new_leg(r, A, X, Y), closed(r, X, Y), not inside(r, A, X, Y).
+unable(r, A, wrong_end(X, G)) :- concerned(r, A), heading(r, A, G), new_end(r, A, X), X != G.
+unable(r, A, not_flying) :- reroute_agent(r, _, A), not positioned(r, A).
 
 % blocked(R, A): agent A cannot be rerouted by order R.
 %   hide
-blocked(R, A) :- unable(R, A, _).
+blocked(r, A) :- unable(r, A, _).
 
 % refused(R, Why): order R is refused as a whole, because of Why; nothing changes.
 %   text: the order is refused: {Why}
-refused(R, no_corridor(X, Y)) :- route_leg(R, _, X, Y), not edge(X, Y).
-refused(R, closed(X, Y)) :- route_leg(R, _, X, Y), closed(R, X, Y).
-refused(R, repeats(X)) :- route(R, K, I, X), route(R, K, J, X), I < J.
-refused(R, wrong_end(X, G)) :- detour_route(R, K, G), route_end(R, K, X), X != G.
-refused(R, wrong_end(X, G)) :- reroute_agent(R, K, A), heading(R, A, G), route_end(R, K, X), X != G.
+refused(r, no_corridor(X, Y)) :- route_leg(r, _, X, Y), not edge(X, Y).
+refused(r, closed(X, Y)) :- route_leg(r, _, X, Y), closed(r, X, Y).
+refused(r, repeats(X)) :- route(r, K, I, X), route(r, K, J, X), I < J.
+refused(r, wrong_end(X, G)) :- detour_route(r, K, G), route_end(r, K, X), X != G.
+refused(r, wrong_end(X, G)) :- reroute_agent(r, K, A), heading(r, A, G), route_end(r, K, X), X != G.
 % void(R): order R is refused.
 %   hide
-void(R) :- refused(R, _).
+void(r) :- refused(r, _).
 
 % rerouted(R, A): order R reroutes agent A: its new route reaches it and is valid.
 %   text: order {R} reroutes agent {A}
 %   not: order {R} does not reroute agent {A}
-rerouted(R, A) :- delivered(R, A), has_new_route(R, A), not blocked(R, A), not void(R).
+rerouted(r, A) :- delivered(r, A), has_new_route(r, A), not blocked(r, A), not void(r).
 
-% detour_request(A, T): agent A receives a detour request effective at step T (the paper's atom).
+% detour_request(R, A, T): by order R, agent A receives a detour request effective at step T
+% (the paper's detour_request(A, T), with the order that made it).
 %   text: agent {A} receives a detour request for step {T}
-detour_request(A, T+1) :- rerouted(R, A), order_at(R, T).
-% change_route(A, T): agent A changes its route at step T (the paper's atom).
+detour_request(r, A, T+1) :- rerouted(r, A), order_at(r, T).
+% change_route(R, A, T): by order R, agent A changes its route at step T (the paper's change_route(A, T)).
 %   text: agent {A} changes its route at step {T}
-change_route(A, T+1) :- rerouted(R, A), order_at(R, T).
+change_route(r, A, T+1) :- rerouted(r, A), order_at(r, T).
 
+
+#program base.
 % ---------------------------------------------------------------- Display
 #show concerned/2.
 #show direct/2.
@@ -211,5 +223,5 @@ change_route(A, T+1) :- rerouted(R, A), order_at(R, T).
 #show rerouted/2.
 #show closed/3.
 #show speaks_through/2.
-#show detour_request/2.
-#show change_route/2.
+#show detour_request/3.
+#show change_route/3.

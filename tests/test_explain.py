@@ -124,8 +124,9 @@ def test_why_last_answer() -> None:
     reply = session.handle("Why?")
     assert reply.ok
     data = reply.to_json()
-    roots = [data["steps"][i - 1]["atom"] for i in data["roots"]]
-    assert sorted(roots) == [f"answer(1,{a})" for a in (1, 2, 4, 5)]
+    roots = [term(data["steps"][i - 1]["atom"]) for i in data["roots"]]
+    assert all(r.name == "answer" for r in roots)
+    assert sorted(r.arguments[1].number for r in roots) == [1, 2, 4, 5]
 
 
 def test_detail_gives_a_tree() -> None:

@@ -67,8 +67,14 @@ def test_result_6_uncovered_by_uatm1(session: Session) -> None:
 
 
 def model_atoms(session: Session, names: set[str]) -> set[Symbol]:
+    """The paper's ``detour_request(A, T)`` and ``change_route(A, T)``, from the
+    encodings' ``detour_request(R, A, T)`` and ``change_route(R, A, T)``."""
     assert session.last_model is not None
-    return {s for s in session.last_model.atoms if s.name in names}
+    return {
+        Function(s.name, s.arguments[1:])
+        for s in session.last_model.atoms
+        if s.name in names and len(s.arguments) == 3
+    }
 
 
 @pytest.mark.parametrize("sentence", DETOURS)
