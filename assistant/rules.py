@@ -226,9 +226,12 @@ class _Reader:
             return Var(t.name)
         if kind == ast.ASTType.SymbolicTerm:
             symbol = t.symbol
-            if symbol.type == SymbolType.Function and not symbol.arguments:
-                if symbol.name in self.params:
-                    return Var(symbol.name.upper())
+            if (
+                symbol.type == SymbolType.Function
+                and not symbol.arguments
+                and symbol.name in self.params
+            ):
+                return Var(symbol.name.upper())
             return Const(native(symbol))
         if kind == ast.ASTType.Function and not t.external:
             if not t.arguments and t.name in self.params:
