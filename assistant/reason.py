@@ -7,7 +7,7 @@ that answers and explanations are read from the same atoms.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Iterable, Iterator
 from functools import cache
 
 import clingo
@@ -28,36 +28,34 @@ def encoding_text(name: str) -> str:
 
 
 class Model:
-    """The answer set of one call.
+    """The answer set of the session's control, read where it is.
 
-    The atoms are kept as clingo symbols in a set (cheap); the atoms of one
-    predicate are found through the grounder's symbol table when first asked
-    for, so that no Python work is spent on predicates nobody reads.
+    Every part of the encodings is stratified over the parts grounded before it,
+    so the grounder derives the whole answer set as facts: membership is a
+    look-up in the grounder's symbol table and the atoms of one predicate are
+    read only when asked for. No Python work is spent on predicates nobody reads.
+    The view is live: it sees what later ground calls add.
     """
 
-    def __init__(
-        self,
-        atoms: frozenset[Symbol],
-        by_signature: Callable[[str, int], Iterable[Symbol]] | None = None,
-    ) -> None:
-        self.atoms = atoms
-        self._by_signature = by_signature
+    def __init__(self, ctl: clingo.Control) -> None:
+        self._ctl = ctl
         self._index: dict[tuple[str, int], list[Symbol]] = {}
+        self._version = -1
 
     def __contains__(self, atom: object) -> bool:
-        return atom in self.atoms
+        if not isinstance(atom, Symbol):
+            return False
+        found = self._ctl.symbolic_atoms[atom]
+        return found is not None and found.is_fact
+
+    @property
+    def atoms(self) -> frozenset[Symbol]:
+        """Every atom that holds (reads the whole symbol table: for tests and small models)."""
+        return frozenset(a.symbol for a in self._ctl.symbolic_atoms if a.is_fact)
 
     def of(self, name: str, arity: int) -> list[Symbol]:
         """The atoms of ``name/arity``, in the grounder's (deterministic) order."""
-        key = (name, arity)
-        found = self._index.get(key)
-        if found is None:
-            if self._by_signature is None:
-                found = [a for a in self.atoms if a.name == name and len(a.arguments) == arity]
-            else:
-                found = [a for a in self._by_signature(name, arity) if a in self.atoms]
-            self._index[key] = found
-        return found
+        return [a.symbol for a in self._ctl.symbolic_atoms.by_signature(name, arity) if a.is_fact]
 
     def rows(self, name: str, arity: int) -> Iterator[tuple[int, ...]]:
         """The integer arguments of the ``name/arity`` atoms (0 for a non-number)."""
@@ -137,22 +135,13 @@ class Reasoner:
         return self._ctl
 
     def solve(self) -> Model:
-        """The answer set of everything grounded so far."""
+        """The answer set of everything grounded so far (within the time limit)."""
         ctl = self._control()
-        found: list[frozenset[Symbol]] = []
-        with ctl.solve(
-            on_model=lambda m: found.append(frozenset(m.symbols(atoms=True))), async_=True
-        ) as handle:
+        with ctl.solve(async_=True) as handle:
             if not handle.wait(self.time_limit):
                 handle.cancel()
                 raise InputError(f"Unable: reasoning took longer than {self.time_limit:g} s")
             result = handle.get()
-        if not result.satisfiable or not found:
+        if not result.satisfiable:
             raise InputError("Unable: the facts of this session contradict each other")
-
-        def by_signature(name: str, arity: int) -> Iterator[Symbol]:
-            # The closure keeps ``ctl`` alive as long as the model is.
-            for atom in ctl.symbolic_atoms.by_signature(name, arity):
-                yield atom.symbol
-
-        return Model(found[-1], by_signature)
+        return Model(ctl)
