@@ -149,7 +149,7 @@ class Explainer:
     def __init__(
         self,
         program: Program,
-        facts: Iterable[Atom],
+        facts: Callable[[str, int], Iterable[Atom]],
         source: Source,
         describe: Describe | None = None,
         computed: Premises | None = None,

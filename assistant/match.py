@@ -17,7 +17,7 @@ is ``("", a, b)``).
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -152,11 +152,12 @@ class Evaluator:
     tabling: each call pattern is answered once (recursive calls are iterated
     to a fixpoint)."""
 
-    def __init__(self, program: Program, facts: Iterable[Atom]) -> None:
+    def __init__(self, program: Program, facts: Callable[[str, int], Iterable[Atom]]) -> None:
+        """``facts(name, arity)`` gives the given atoms of an input predicate; it is
+        asked once per predicate, when an explanation first needs it."""
         self.program = program
+        self._source = facts
         self._facts: dict[tuple[str, int], set[Atom]] = {}
-        for atom in facts:
-            self._facts.setdefault((atom[0], len(atom) - 1), set()).add(atom)
         self._by_arg: dict[tuple[str, int, int], dict[Value, list[Atom]]] = {}
         self._done: dict[Atom, set[Atom]] = {}
         self._partial: dict[Atom, set[Atom]] = {}
@@ -169,7 +170,12 @@ class Evaluator:
         return self.program.is_input(name, arity)
 
     def facts(self, name: str, arity: int) -> set[Atom]:
-        return self._facts.get((name, arity), set())
+        """The given atoms of an input predicate."""
+        key = (name, arity)
+        found = self._facts.get(key)
+        if found is None:
+            found = self._facts[key] = set(self._source(name, arity))
+        return found
 
     def holds(self, atom: Atom) -> bool:
         """Whether ``atom`` (possibly with ``ANY`` arguments) holds."""
@@ -221,7 +227,7 @@ class Evaluator:
 
     def _lookup(self, pattern: Atom) -> set[Atom]:
         name, arity = pattern[0], len(pattern) - 1
-        facts = self._facts.get((name, arity))
+        facts = self.facts(name, arity)
         if not facts:
             return set()
         bound = [(i, v) for i, v in enumerate(pattern[1:]) if v != ANY]

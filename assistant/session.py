@@ -97,7 +97,6 @@ class Session:
     _query_facts: list[InputFact] = field(default_factory=list)
     _dirty: bool = True
     _last_order: tuple[int, Model, list[InputFact]] | None = None
-    _native: list[Atom] | None = None
     pending: tuple[CommittedOrder, Reply] | None = None
     #: Called after every sentence, before its reply is shown: (session, reply,
     #: the utterance, or None when it was not understood). The journal is one.
@@ -311,14 +310,20 @@ class Session:
         scenario's and the session's facts."""
         inputs = [*self._facts(), *self._query_facts, *pending]
         origins = {atom_of(f.symbol): f.origin for f in inputs if f.origin}
-        facts = [*self._scenario_atoms(), *(atom_of(f.symbol) for f in inputs)]
+        model = self.state_model()
         routes: dict[tuple[Value, Value], set[tuple[int, int]]] = {}
         speakers: dict[Value, Value] = {}
-        for atom in facts:
+        for f in inputs:
+            atom = atom_of(f.symbol)
             if atom[0] == "proposal" and len(atom) == 5:
                 routes.setdefault((atom[1], atom[2]), set()).add((atom[3], atom[4]))
             elif atom[0] == "order_by" and len(atom) == 3:
                 speakers[atom[1]] = atom[2]
+        extra = [atom_of(f.symbol) for f in pending]
+
+        def facts(name: str, arity: int) -> list[Atom]:
+            given = [atom_of(s) for s in model.of(name, arity)]
+            return given + [a for a in extra if a[0] == name and len(a) == arity + 1]
 
         def source(atom: Atom) -> str | None:
             if atom[0] in ("proposal", "no_proposal"):
@@ -364,12 +369,6 @@ class Session:
 
         explainer = Explainer(load_program(ENCODINGS), facts, source, describe, computed)
         return explainer
-
-    def _scenario_atoms(self) -> list[Atom]:
-        """The scenario's atoms as plain values (made once)."""
-        if self._native is None:
-            self._native = [a for a in map(native, self.scenario.atoms) if isinstance(a, tuple)]
-        return self._native
 
     def _explained(
         self, utterance: Utterance, clause: Clause, expl: Explanation, lead: str

@@ -7,6 +7,7 @@ term or an atom (a constant ``c`` is ``("c",)``, a tuple ``(a, b)`` is
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 from clingo import Function, Number, String, Symbol, SymbolType
@@ -18,15 +19,29 @@ Atom = tuple[Any, ...]
 ANY: Atom = ("_",)
 
 
+_FLAT = re.compile(r"([a-z_][A-Za-z0-9_']*)\((-?\d+(?:,-?\d+)*)\)")
+
+
 def native(symbol: Symbol) -> Value:
-    """A clingo symbol as a plain Python value."""
+    """A clingo symbol as a plain Python value.
+
+    Reading a symbol's parts costs a call into clingo each; most atoms are a
+    name and integers, which one call (its text) gives faster.
+    """
+    flat = _FLAT.fullmatch(str(symbol))
+    if flat:
+        return (flat.group(1), *map(int, flat.group(2).split(",")))
+    return _native(symbol)
+
+
+def _native(symbol: Symbol) -> Value:
     kind = symbol.type
     if kind == SymbolType.Number:
         return symbol.number
     if kind == SymbolType.String:
         return symbol.string
     if kind == SymbolType.Function:
-        return (symbol.name, *(native(a) for a in symbol.arguments))
+        return (symbol.name, *(_native(a) for a in symbol.arguments))
     return ("#sup",) if kind == SymbolType.Supremum else ("#inf",)
 
 
