@@ -27,3 +27,5 @@ lint: $(STAMP)
 
 clean:
 	rm -rf $(VENV) build dist
+
+include mk/audit.mk

@@ -1,11 +1,900 @@
-"""The session journal: every turn, append-only, each line chained to the last."""
+"""The session journal: every turn, append-only, each line chained to the last.
+
+A journal is a file of JSON Lines.  The first line is a header (``format``
+``uatm-journal``, ``version`` 1, the program, the scenario's path and SHA-256,
+the speaker, the start step, and a summary of the network for reports); then
+one line per sentence (``type`` ``turn``): who said it and what, the clauses
+parsed, the facts an order added, the reply (``Reply.to_json()``), for a
+committed order its decision with the justification graph of its reroutes, the
+messages sent, and the step.  A ``resume`` line marks where ``uatm chat
+--resume`` went on with the session.
+
+Every line is one JSON object written as ``{"seq": N, "prev": H, ...,
+"sha": S}``: ``seq`` counts the lines from 0, ``prev`` is the SHA-256 of the
+previous line's bytes (``null`` for the header), and ``sha`` the SHA-256 of the
+line itself up to ``,"sha"`` (closed by ``}``).  So a changed line no longer
+matches its own hash or the next line's ``prev``, a removed line leaves a gap in
+``seq``, and a moved line comes out of order: ``read_journal`` names the first
+such line.  The chain guards against accidents and naive edits; it is not a
+signature (whoever can write the file can write a new chain).
+
+A turn is written, flushed and ``fsync``-ed by the session's observer, before
+its reply is shown.  ``attach`` is what the command line calls after it opened
+the session; ``rebuild`` replays a journal into a session (for ``--resume``).
+"""
 
 from __future__ import annotations
 
 import argparse
+import hashlib
+import inspect
+import json
+import os
+import re
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field, fields, is_dataclass
+from pathlib import Path
+from typing import Any
 
-from .session import Session
+from . import __version__
+from .errors import InputError, ScenarioError
+from .explain import Explanation
+from .facts import fn
+from .language import Span, Utterance
+from .reply import ORDER, Reply
+from .scenario import Scenario, load_scenario
+from .session import CommittedOrder, Session, chain
+
+FORMAT = "uatm-journal"
+VERSION = 1
+PROGRAM = f"uatm-assistant {__version__}"
+
+HEADER = "header"
+TURN = "turn"
+RESUME = "resume"
+
+_SHA_TAIL = re.compile(rb',"sha":"([0-9a-f]{64})"\}$')
+_SHA_TAIL_LENGTH = len(',"sha":"') + 64 + len('"}')
+
+
+# ------------------------------------------------------------------ places
+
+
+def state_dir() -> Path:
+    """``$XDG_STATE_HOME/uatm-assistant`` (default ``~/.local/state/uatm-assistant``)."""
+    base = os.environ.get("XDG_STATE_HOME") or str(Path.home() / ".local" / "state")
+    return Path(base) / "uatm-assistant"
+
+
+def default_path() -> Path:
+    """A new journal's place when no ``--journal`` is given:
+    ``journals/<time>-<pid>.jsonl`` (``-2``, ``-3``... when one session of the same
+    process started in the same second)."""
+    stamp = time.strftime("%Y%m%dT%H%M%SZ", time.gmtime())
+    folder = state_dir() / "journals"
+    path = folder / f"{stamp}-{os.getpid()}.jsonl"
+    k = 1
+    while path.exists():
+        k += 1
+        path = folder / f"{stamp}-{os.getpid()}-{k}.jsonl"
+    return path
+
+
+def now_iso() -> str:
+    """The current time, UTC, to the millisecond: ``2025-01-31T12:00:00.123Z``."""
+    t = time.time()
+    return time.strftime("%Y-%m-%dT%H:%M:%S", time.gmtime(t)) + f".{int(t % 1 * 1000):03d}Z"
+
+
+def file_sha256(path: Path) -> str:
+    """The SHA-256 of a file's bytes, in hex."""
+    digest = hashlib.sha256()
+    with path.open("rb") as handle:
+        for block in iter(lambda: handle.read(1 << 16), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def line_sha256(raw: bytes) -> str:
+    """The SHA-256 of one journal line (without its line break), in hex."""
+    return hashlib.sha256(raw).hexdigest()
+
+
+# ------------------------------------------------------------------ writing
+
+
+def encode_line(seq: int, prev: str | None, record: dict[str, Any]) -> bytes:
+    """One journal line (without the line break): ``seq``, ``prev``, the record, ``sha``."""
+    body = {"seq": seq, "prev": prev, **record}
+    text = json.dumps(body, ensure_ascii=True, separators=(",", ":"), default=_plain)
+    sha = line_sha256(text.encode("ascii"))
+    return (text[:-1] + f',"sha":"{sha}"' + "}").encode("ascii")
+
+
+def _plain(value: object) -> object:
+    """What ``json`` cannot write, written plainly (never an error in a journal)."""
+    if isinstance(value, (set, frozenset)):
+        return sorted(value, key=str)
+    return str(value)
+
+
+class Writer:
+    """Appends chained lines to one journal file; each line is fsync-ed."""
+
+    def __init__(self, path: Path, seq: int, prev: str | None) -> None:
+        self.path = path
+        self.seq = seq
+        self.prev = prev
+
+    @classmethod
+    def create(cls, path: Path, header: dict[str, Any]) -> Writer:
+        """A new journal at ``path`` (which must not hold one yet), its header written."""
+        if path.is_dir():
+            raise InputError(f"{path}: is a folder, not a journal file")
+        if path.exists() and path.stat().st_size > 0:
+            raise InputError(
+                f"{path}: already holds a journal; give another file, or go on with it: "
+                f"uatm chat --resume {path}"
+            )
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+        os.close(fd)
+        _sync_dir(path.parent)
+        writer = cls(path, 0, None)
+        writer.write(header)
+        return writer
+
+    def write(self, record: dict[str, Any]) -> None:
+        """Append one record as a line, flushed to the disk before returning."""
+        line = encode_line(self.seq, self.prev, record)
+        data = line + b"\n"
+        fd = os.open(self.path, os.O_WRONLY | os.O_APPEND)
+        try:
+            view = memoryview(data)
+            while view:
+                written = os.write(fd, view)
+                view = view[written:]
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+        self.seq += 1
+        self.prev = line_sha256(line)
+
+
+def _sync_dir(folder: Path) -> None:
+    """Make a new file's name durable (where the system allows it)."""
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+# ------------------------------------------------------------------ records
+
+
+def header_record(session: Session, command: str | None = None, **more: Any) -> dict[str, Any]:
+    """The first line of a journal of ``session``."""
+    path = session.scenario.path.resolve()
+    return {
+        "type": HEADER,
+        "format": FORMAT,
+        "version": VERSION,
+        "program": PROGRAM,
+        "started": now_iso(),
+        "pid": os.getpid(),
+        "command": command,
+        **more,
+        "scenario": {"path": str(path), "name": path.name, "sha256": file_sha256(path)},
+        "speaker": session.speaker,
+        "start": session.start,
+        "now": session.now,
+        "time_limit": session.time_limit,
+        "network": network_of(session.scenario),
+    }
+
+
+def network_of(scenario: Scenario) -> dict[str, Any]:
+    """What a report draws: vertiports, corridors and their waypoints, coverage,
+    and where the agents are and go at the first step."""
+
+    def ints(name: str, arity: int) -> list[tuple[int, ...]]:
+        out = []
+        for atom in scenario.atoms_of(name, arity):
+            args = atom.arguments
+            if all(a.type.name == "Number" for a in args):
+                out.append(tuple(a.number for a in args))
+        return out
+
+    corridors = []
+    for u, v in sorted(scenario.edges):
+        wps = scenario.waypoints(u, v)
+        corridors.append(
+            {
+                "from": u,
+                "to": v,
+                "waypoints": len(wps),
+                "first": wps[0] if wps else None,
+                "last": wps[-1] if wps else None,
+            }
+        )
+    covered: dict[tuple[int, int, int], list[int]] = {}
+    for u, v, m, p in ints("covered_wp", 4):
+        covered.setdefault((m, u, v), []).append(p)
+    coverage = [
+        {"uatm": m, "from": u, "to": v, "ranges": _runs(ps)}
+        for (m, u, v), ps in sorted(covered.items())
+    ]
+    start = scenario.first_step
+    positions = [
+        {"agent": a, "step": t, "from": u, "to": v, "waypoint": p}
+        for a, t, u, v, p in ints("loc", 5)
+        if t == start
+    ]
+    legs: dict[int, set[tuple[int, int]]] = {}
+    for a, t, u, v in ints("plan", 4):
+        if t == start:
+            legs.setdefault(a, set()).add((u, v))
+    return {
+        "vertiports": sorted(scenario.vertiports),
+        "uatms": sorted(scenario.uatms),
+        "agents": sorted(scenario.agents),
+        "corridors": corridors,
+        "coverage": coverage,
+        "covers": [{"uatm": m, "vertiport": v} for m, v in ints("cover", 2)],
+        "step": start,
+        "positions": sorted(positions, key=lambda p: p["agent"]),
+        "plans": [{"agent": a, "route": list(chain(ls))} for a, ls in sorted(legs.items())],
+    }
+
+
+def _runs(values: list[int]) -> list[list[int]]:
+    """Sorted runs of consecutive numbers: ``[[1, 15], [18, 20]]``."""
+    out: list[list[int]] = []
+    for p in sorted(set(values)):
+        if out and p == out[-1][1] + 1:
+            out[-1][1] = p
+        else:
+            out.append([p, p])
+    return out
+
+
+def readable(value: Any) -> Any:
+    """A parsed clause (a frozen dataclass) as a small dict: its kind and fields."""
+    if isinstance(value, Span):
+        return [value.start, value.end]
+    if is_dataclass(value) and not isinstance(value, type):
+        out: dict[str, Any] = {"kind": type(value).__name__}
+        for f in fields(value):
+            out[f.name] = readable(getattr(value, f.name))
+        return out
+    if isinstance(value, (tuple, list)):
+        return [readable(v) for v in value]
+    return value
+
+
+def decision_record(session: Session, order: CommittedOrder, reply: Reply) -> dict[str, Any]:
+    """A committed order: what it decided, why (the justification graph of its
+    ``rerouted`` atoms in the session's answer set), where the agents were."""
+    d = order.decision
+    out: dict[str, Any] = {
+        "order": d.order,
+        "turn": order.turn,
+        "words": order.text,
+        "speaker": _order_speaker(order),
+        "through": _through(session, order),
+        "step": d.step,
+        "readback": reply.extra.get("readback"),
+        "confirmed": reply.extra.get("pending") is False,
+        "closed": [list(c) for c in d.closed],
+        "concerned": list(d.concerned),
+        "reroutes": [r.to_json() for r in d.reroutes],
+        "unreachable": list(d.unreachable),
+        "unable": [u.to_json() for u in d.unable],
+    }
+    try:
+        model = session.state_model()
+        concerned = set(d.concerned)
+        out["positions"] = [
+            {"agent": a, "from": u, "to": v, "waypoint": p}
+            for r, a, u, v, p in model.rows("at", 5)
+            if r == d.order and a in concerned
+        ]
+        before: dict[int, set[tuple[int, int]]] = {}
+        for r, a, u, v in model.rows("plan_in", 4):
+            if r == d.order - 1 and a in concerned:
+                before.setdefault(a, set()).add((u, v))
+        out["old_routes"] = {str(a): list(chain(ls)) for a, ls in sorted(before.items())}
+        atoms = [fn("rerouted", d.order, r.agent) for r in d.reroutes]
+        if atoms:
+            expl = explainer_of(session).why(*atoms)
+            out["justification"] = justification_record(expl, [str(a) for a in atoms])
+        else:
+            out["justification"] = None
+    except Exception as error:  # the journal must be written whatever the explainer does
+        out["justification"] = {"error": f"{type(error).__name__}: {error}"}
+    return out
+
+
+def explainer_of(session: Session) -> Any:
+    """The session's explainer as it stands (``Session.explainer`` takes the
+    answer set in some versions and nothing in others)."""
+    make: Callable[..., Any] = session.explainer
+    try:
+        names = set(inspect.signature(make).parameters)
+    except (TypeError, ValueError):
+        names = set()
+    if "model" in names:
+        return make(session.state_model())
+    return make()
+
+
+def justification_record(expl: Explanation, atoms: list[str]) -> dict[str, Any]:
+    """An explanation as the journal keeps it (``Explanation.to_json()`` and its roots)."""
+    return {
+        "atoms": atoms,
+        "roots": list(expl.roots),
+        "others": expl.others,
+        "steps": expl.to_json(),
+    }
+
+
+def _order_speaker(order: CommittedOrder) -> int | None:
+    for f in order.facts:
+        if f.symbol.name == "order_by" and len(f.symbol.arguments) == 2:
+            return int(f.symbol.arguments[1].number)
+    return None
+
+
+def _through(session: Session, order: CommittedOrder) -> int | None:
+    if order.decision.reroutes:
+        return order.decision.reroutes[0].via[0]
+    speaker = _order_speaker(order)
+    return session.uatm_of(speaker) if speaker is not None else None
+
+
+def derived_messages(decision: dict[str, Any]) -> list[dict[str, Any]]:
+    """The messages an order sent, derived from each reroute's ``via``: the
+    manager to its UATM, that UATM to the agents it reaches directly, and for
+    the others a relay to the UATM that covers them, which sends them the route."""
+    speaker, through = decision.get("speaker"), decision.get("through")
+    if speaker is None or through is None:
+        return []
+    step = decision["step"]
+    msgs: list[dict[str, Any]] = [
+        {
+            "from": f"manager:{speaker}",
+            "to": f"uatm:{through}",
+            "kind": "order",
+            "agent": None,
+            "route": None,
+            "step": step - 1,
+            "text": decision["words"],
+        }
+    ]
+    reroutes = decision["reroutes"]
+    for r in sorted(reroutes, key=lambda r: (len(r["via"]) > 1, r["agent"])):
+        via, a, route = r["via"], r["agent"], r["route"]
+        stops = " -> ".join(f"vp{x}" for x in route)
+        if len(via) > 1:
+            for x, y in zip(via, via[1:]):
+                msgs.append(
+                    {
+                        "from": f"uatm:{x}",
+                        "to": f"uatm:{y}",
+                        "kind": "relay",
+                        "agent": a,
+                        "route": route,
+                        "step": r["step"],
+                        "text": f"relay to agent {a}: {stops}",
+                    }
+                )
+        msgs.append(
+            {
+                "from": f"uatm:{via[-1]}",
+                "to": f"agent:{a}",
+                "kind": "route",
+                "agent": a,
+                "route": route,
+                "step": r["step"],
+                "text": f"new route from step {r['step']}: {stops}",
+            }
+        )
+    for m in msgs:
+        m["derived"] = True
+    return msgs
+
+
+def state_of(session: Session) -> dict[str, Any]:
+    """What a replay must reproduce after each turn."""
+    return {
+        "speaker": session.speaker,
+        "turn": session.turn,
+        "now": session.now,
+        "orders": [o.decision.order for o in session.orders],
+        "pending": session.pending is not None,
+    }
+
+
+class Recorder:
+    """The session observer that journals every turn."""
+
+    def __init__(self, writer: Writer, session: Session) -> None:
+        self.writer = writer
+        self.speaker = session.speaker
+        self.turn = session.turn
+        self.warned = False
+
+    def __call__(self, session: Session, reply: Reply, utterance: Utterance | None) -> None:
+        committed = (
+            session.turn != self.turn
+            and reply.kind == ORDER
+            and "undone" not in reply.extra
+            and bool(session.orders)
+            and session.orders[-1].turn == session.turn
+        )
+        order = session.orders[-1] if committed else None
+        decision = decision_record(session, order, reply) if order is not None else None
+        record: dict[str, Any] = {
+            "type": TURN,
+            "time": now_iso(),
+            "turn": session.turn,
+            "speaker": self.speaker,
+            "input": utterance.text if utterance is not None else reply.input,
+            "confirm": reply.extra.get("pending") is True,
+            "addressee": readable(utterance.addressee) if utterance is not None else None,
+            "clauses": readable(list(utterance.clauses)) if utterance is not None else [],
+            "facts": [str(f.symbol) for f in order.facts] if order is not None else [],
+            "reply": reply.to_json(),
+            "decision": decision,
+            "messages": derived_messages(decision) if decision is not None else [],
+            "acks": [],
+            "step": session.now,
+            "state": state_of(session),
+        }
+        self.speaker = session.speaker
+        self.turn = session.turn
+        try:
+            self.writer.write(record)
+        except OSError as error:
+            print(
+                f"uatm: the journal {self.writer.path} cannot be written "
+                f"({error.strerror or error}); this turn is not journaled",
+                file=sys.stderr,
+            )
+
+
+# ------------------------------------------------------------------ reading
+
+
+class JournalError(Exception):
+    """A file that cannot be read as a journal at all (exit status 2)."""
+
+    def __init__(self, message: str, line: int = 0) -> None:
+        super().__init__(message)
+        self.message = message
+        self.line = line
+
+
+@dataclass(frozen=True)
+class Problem:
+    """Something wrong with one line: ``broken`` (not a JSON object), ``incomplete``
+    (cut short), ``changed``, ``removed`` (lines missing before it), ``reordered``."""
+
+    line: int
+    kind: str
+    message: str
+
+    @property
+    def syntax(self) -> bool:
+        """Whether the line cannot be read at all (as opposed to a broken chain)."""
+        return self.kind in ("broken", "incomplete")
+
+    def to_json(self) -> dict[str, Any]:
+        return {"line": self.line, "kind": self.kind, "message": self.message}
+
+
+@dataclass
+class Line:
+    """One line of a journal file: its number (from 1), bytes, and record if readable."""
+
+    number: int
+    raw: bytes
+    record: dict[str, Any] | None
+    complete: bool = True
+
+
+@dataclass
+class JournalFile:
+    """A journal read and checked."""
+
+    path: Path
+    lines: list[Line]
+    problems: list[Problem] = field(default_factory=list)
+
+    @property
+    def header(self) -> dict[str, Any]:
+        record = self.lines[0].record
+        assert record is not None
+        return record
+
+    @property
+    def intact(self) -> bool:
+        return not self.problems
+
+    def marked(self, number: int) -> list[Problem]:
+        """The problems of line ``number``."""
+        return [p for p in self.problems if p.line == number]
+
+    def turns(self) -> list[Line]:
+        """The readable turn lines, in file order."""
+        return [ln for ln in self.lines if ln.record is not None and ln.record.get("type") == TURN]
+
+
+def read_journal(path: Path) -> JournalFile:
+    """Read and check a journal; raise ``JournalError`` when it is not one at all
+    (missing, empty, no header, an unknown version).  Lines that cannot be read
+    and breaks in the chain are ``problems``, in line order."""
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise JournalError(f"{path}: no such journal") from None
+    except IsADirectoryError:
+        raise JournalError(f"{path}: is a folder, not a journal") from None
+    except OSError as error:
+        raise JournalError(f"{path}: cannot be read ({error.strerror or error})") from None
+    if not data:
+        raise JournalError(f"{path}: the file is empty, not a journal")
+    chunks = data.split(b"\n")
+    ends_complete = chunks[-1] == b""
+    if ends_complete:
+        chunks.pop()
+    lines: list[Line] = []
+    problems: list[Problem] = []
+    for i, raw in enumerate(chunks, start=1):
+        complete = ends_complete or i < len(chunks)
+        record, why = _parse_line(raw)
+        if record is None:
+            if not complete:
+                problems.append(
+                    Problem(i, "incomplete", f"line {i} is incomplete (its write was cut short)")
+                )
+            else:
+                problems.append(Problem(i, "broken", f"line {i} is not a JSON object: {why}"))
+        lines.append(Line(i, raw, record, complete))
+    first = lines[0].record
+    if first is None:
+        raise JournalError(f"{path}:1: not a journal: {problems[0].message}", 1)
+    if first.get("type") != HEADER or first.get("format") != FORMAT:
+        if first.get("type") in (TURN, RESUME) and "seq" in first:
+            raise JournalError(
+                f"{path}:1: the header is missing: line 1 is entry {first.get('seq')} "
+                "(the first line was removed or moved)",
+                1,
+            )
+        raise JournalError(f"{path}:1: not a uatm journal (no {FORMAT} header)", 1)
+    version = first.get("version")
+    if version != VERSION:
+        raise JournalError(
+            f"{path}:1: journal version {version!r} is unknown (this uatm reads version {VERSION})",
+            1,
+        )
+    problems.extend(_chain_problems(lines))
+    problems.sort(key=lambda p: (p.line, p.syntax is False))
+    return JournalFile(path, lines, problems)
+
+
+def _parse_line(raw: bytes) -> tuple[dict[str, Any] | None, str]:
+    if not raw.strip():
+        return None, "the line is empty"
+    try:
+        value = json.loads(raw.decode("utf-8"))
+    except UnicodeDecodeError as error:
+        return None, f"byte {error.start + 1} is not UTF-8"
+    except json.JSONDecodeError as error:
+        return None, f"{error.msg} at character {error.pos + 1}"
+    if not isinstance(value, dict):
+        return None, f"a JSON {type(value).__name__}, not an object"
+    return value, ""
+
+
+def _self_hash_ok(raw: bytes) -> bool:
+    match = _SHA_TAIL.search(raw)
+    if match is None:
+        return False
+    body = raw[:-_SHA_TAIL_LENGTH] + b"}"
+    return line_sha256(body) == match.group(1).decode("ascii")
+
+
+def _chain_problems(lines: list[Line]) -> list[Problem]:
+    """The first break of each kind along the chain, line by line."""
+    out: list[Problem] = []
+    flagged: set[int] = set()
+    seqs = [ln.record.get("seq") if ln.record is not None else None for ln in lines]
+    expected = 0
+    previous: Line | None = None
+    previous_suspect = False  # the previous line's own bytes are known to be wrong
+
+    def flag(number: int, kind: str, message: str) -> None:
+        if number not in flagged:
+            flagged.add(number)
+            out.append(Problem(number, kind, message))
+
+    for index, line in enumerate(lines):
+        record = line.record
+        if record is None:
+            expected += 1
+            previous, previous_suspect = line, True
+            continue
+        n = line.number
+        seq = record.get("seq")
+        own = _self_hash_ok(line.raw)
+        if not own:
+            flag(n, "changed", f"line {n} was changed: it no longer matches its own hash")
+        elif not isinstance(seq, int) or isinstance(seq, bool):
+            flag(n, "changed", f"line {n} was changed: it has no entry number")
+        elif seq > expected:
+            later = expected in seqs[index + 1 :]
+            if later:
+                flag(
+                    n,
+                    "reordered",
+                    f"line {n} is out of order: it holds entry {seq}, entry {expected} comes later",
+                )
+            else:
+                missing = (
+                    f"entry {expected}" if seq == expected + 1 else f"entries {expected}-{seq - 1}"
+                )
+                flag(n, "removed", f"a line was removed before line {n} ({missing} missing)")
+        elif seq < expected:
+            flag(
+                n,
+                "reordered",
+                f"line {n} is out of order: it holds entry {seq}, which belongs before line {n}",
+            )
+        elif previous is None:
+            if record.get("prev") is not None:
+                flag(n, "changed", f"line {n} was changed: the header has a previous hash")
+        elif record.get("prev") != line_sha256(previous.raw) and not previous_suspect:
+            flag(
+                previous.number,
+                "changed",
+                f"line {previous.number} was changed: line {n} holds a different hash of it",
+            )
+        if isinstance(seq, int) and not isinstance(seq, bool):
+            expected = seq + 1
+        else:
+            expected += 1
+        previous, previous_suspect = line, not own
+    return out
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """What ``uatm audit verify`` says: the exit status and one line."""
+
+    code: int
+    message: str
+
+
+def verify(path: Path) -> Verdict:
+    """Check a journal's chain: 0 and a summary, 1 naming the first line changed,
+    removed or reordered, 2 for a file that cannot be read as a journal."""
+    try:
+        jf = read_journal(path)
+    except JournalError as error:
+        return Verdict(2, error.message)
+    syntax = [p for p in jf.problems if p.syntax]
+    if syntax:
+        return Verdict(2, f"{path}:{syntax[0].line}: {syntax[0].message}")
+    if jf.problems:
+        first = jf.problems[0]
+        more = len(jf.problems) - 1
+        also = f" ({more} more line{'s' if more > 1 else ''} marked)" if more else ""
+        return Verdict(1, f"{path}:{first.line}: chain broken: {first.message}{also}")
+    return Verdict(0, f"{path}: {summary(jf)}")
+
+
+def summary(jf: JournalFile) -> str:
+    """One line about an intact journal."""
+    h = jf.header
+    turns = jf.turns()
+    orders = sum(1 for t in turns if t.record is not None and t.record.get("decision"))
+    resumed = sum(1 for ln in jf.lines if ln.record is not None and ln.record.get("type") == RESUME)
+    speaker = h.get("speaker")
+    who = f", speaker vp{speaker}" if speaker is not None else ""
+    again = f", resumed {resumed} time{'s' if resumed > 1 else ''}" if resumed else ""
+    return (
+        f"chain intact: {len(jf.lines)} lines, {len(turns)} turns, {orders} "
+        f"order{'s' if orders != 1 else ''} committed; scenario "
+        f"{h.get('scenario', {}).get('name')}{who}; started {h.get('started')}{again}"
+    )
+
+
+# ------------------------------------------------------------------ resuming
+
+
+def rebuild(
+    session: Session, path: Path, on_warning: Callable[[str], None] | None = None
+) -> JournalFile:
+    """Make ``session`` the journaled session: the scenario of the header (its file
+    unchanged), its speaker and start, and every journaled sentence said again
+    through ``session.handle`` (an order read back and confirmed the same way);
+    each reply must equal the journaled one.  Raises ``InputError``.
+
+    A last line cut short by a crash (its reply was never shown) is left out,
+    with a warning; the caller truncates it before appending.
+    """
+    try:
+        jf = read_journal(path)
+    except JournalError as error:
+        raise InputError(f"cannot resume: {error.message}") from None
+    problems = [
+        p
+        for p in jf.problems
+        if not (p.kind == "incomplete" and p.line == len(jf.lines) and p.line > 1)
+    ]
+    if problems:
+        first = problems[0]
+        raise InputError(
+            f"cannot resume from {path}: line {first.line}: {first.message} "
+            f"(see: uatm audit verify {path})"
+        )
+    if len(problems) != len(jf.problems) and on_warning is not None:
+        on_warning(
+            f"{path}:{len(jf.lines)}: the last line was cut short when it was written; "
+            "leaving it out (its reply was never shown)"
+        )
+    h = jf.header
+    scenario = _journal_scenario(session, h)
+    fresh = Session(scenario, speaker=h.get("speaker"), time_limit=session.time_limit)
+    observers = session.observers
+    vars(session).update(vars(fresh))
+    session.observers = observers
+    if session.start != h.get("start"):
+        raise InputError(
+            f"cannot resume from {path}: the scenario starts at step {session.start}, "
+            f"the journal at step {h.get('start')}"
+        )
+    for line in jf.turns():
+        if not line.complete:
+            continue
+        record = line.record
+        assert record is not None
+        text = str(record.get("input", ""))
+        reply = session.handle(text, confirm=bool(record.get("confirm")))
+        got = json.loads(json.dumps(reply.to_json(), default=_plain))
+        if comparable(got) != comparable(record.get("reply")) or state_of(session) != record.get(
+            "state"
+        ):
+            program = h.get("program")
+            note = (
+                f" (the journal was written by {program}; this is {PROGRAM})"
+                if program != PROGRAM
+                else ""
+            )
+            raise InputError(
+                f"cannot resume from {path}: line {line.number}: {text!r} now gets a different "
+                f"reply than the journal holds{note}"
+            )
+    return jf
+
+
+def comparable(reply: Any) -> Any:
+    """A journaled reply as a replay must give it again: all of it, but of an
+    explanation's graph (``steps``, ``roots``, ``because``) only the steps shown.
+    Among derivations of the same size the explainer may take another one from
+    run to run; the steps it passes through (``hidden``) and their numbers may
+    differ, what it says may not."""
+    if not isinstance(reply, dict):
+        return reply
+    out = {k: v for k, v in reply.items() if k not in ("steps", "roots", "because")}
+    for key in ("steps", "because"):
+        steps = reply.get(key)
+        if isinstance(steps, list):
+            out[key] = [
+                (s.get("text"), s.get("holds"), s.get("source"))
+                for s in steps
+                if isinstance(s, dict) and not s.get("hidden")
+            ]
+    return out
+
+
+def _journal_scenario(session: Session, header: dict[str, Any]) -> Scenario:
+    info = header.get("scenario") or {}
+    path = Path(str(info.get("path", "")))
+    try:
+        digest = file_sha256(path)
+    except OSError as error:
+        raise InputError(
+            f"cannot resume: the journal's scenario {path} cannot be read "
+            f"({error.strerror or error})"
+        ) from None
+    if digest != info.get("sha256"):
+        raise InputError(
+            f"cannot resume: the scenario {path} has changed since the journal was written "
+            f"(SHA-256 {digest[:12]}..., the journal says {str(info.get('sha256'))[:12]}...)"
+        )
+    if session.scenario.path.resolve() == path.resolve():
+        return session.scenario
+    try:
+        loaded = load_scenario(path)
+    except ScenarioError as error:
+        raise InputError(f"cannot resume: {error}") from None
+    for warning in loaded.warnings:
+        print(f"warning: {warning}", file=sys.stderr)
+    return loaded
+
+
+def _appender(jf: JournalFile) -> Writer:
+    """A writer that goes on with the chain of ``jf`` (a cut-short last line dropped)."""
+    lines = [ln for ln in jf.lines if ln.complete]
+    size = sum(len(ln.raw) + 1 for ln in lines)
+    if len(lines) != len(jf.lines):
+        os.truncate(jf.path, size)
+    last = lines[-1]
+    assert last.record is not None
+    return Writer(jf.path, int(last.record["seq"]) + 1, line_sha256(last.raw))
+
+
+# ------------------------------------------------------------------ the CLI
 
 
 def attach(session: Session, args: argparse.Namespace) -> None:
-    """Journal ``session`` as the command line asks (``--journal``, ``--resume``)."""
+    """Journal ``session`` as the command line asks (``--journal``, ``--resume``).
+
+    Without ``--journal`` the journal goes to the state folder; when that cannot be
+    written, the session goes on unjournaled, with a warning.  With ``--resume``
+    the session is first rebuilt from the journal, which then goes on.
+    Raises ``InputError`` (or ``OSError`` for an explicit ``--journal``).
+    """
+    journal: Path | None = getattr(args, "journal", None)
+    resume: Path | None = getattr(args, "resume", None)
+    if resume is not None:
+        if journal is not None and journal.resolve() != resume.resolve():
+            raise InputError(
+                "--resume goes on writing the journal it resumes; leave out --journal",
+                suggestion=f"uatm chat --resume {resume}",
+            )
+        if getattr(args, "scenario", None) is not None or getattr(args, "speaker", None):
+            print(
+                "uatm: warning: --resume takes the scenario and speaker from the journal",
+                file=sys.stderr,
+            )
+        jf = rebuild(session, resume, lambda w: print(f"uatm: warning: {w}", file=sys.stderr))
+        writer = _appender(jf)
+        writer.write(
+            {
+                "type": RESUME,
+                "time": now_iso(),
+                "program": PROGRAM,
+                "pid": os.getpid(),
+                "turns": len([ln for ln in jf.turns() if ln.complete]),
+                "state": state_of(session),
+            }
+        )
+        session.observers.append(Recorder(writer, session))
+        return
+    command = getattr(args, "command", None)
+    more: dict[str, Any] = {}
+    transcript = getattr(args, "file", None)
+    if command == "replay" and transcript is not None:
+        more["transcript"] = str(transcript)
+    if journal is not None:
+        writer = Writer.create(journal, header_record(session, command, **more))
+    else:
+        place = default_path()
+        try:
+            writer = Writer.create(place, header_record(session, command, **more))
+        except (OSError, InputError) as error:
+            reason = error.strerror if isinstance(error, OSError) else str(error)
+            print(f"uatm: warning: no journal ({place}: {reason})", file=sys.stderr)
+            return
+    session.observers.append(Recorder(writer, session))

@@ -98,3 +98,10 @@ def tiny(tmp_path: Path) -> Path:
     path = tmp_path / "tiny.lp"
     path.write_text(TINY, encoding="utf-8")
     return path
+
+
+@pytest.fixture(autouse=True)
+def _own_state_folder(tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Journals and history of in-process runs go to a folder of the test's own,
+    never to the user's state folder."""
+    monkeypatch.setenv("XDG_STATE_HOME", str(tmp_path_factory.mktemp("state")))
