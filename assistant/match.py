@@ -334,27 +334,27 @@ class Instance:
     negative: tuple[Atom, ...]
 
 
-def instances(rule: Rule, atom: Atom, ev: Evaluator, limit: int = 50) -> Iterator[Instance]:
-    """Ground instances of ``rule`` with head ``atom`` whose bodies hold."""
+def instances(rule: Rule, atom: Atom, ev: Evaluator, limit: int = 50) -> list[Instance]:
+    """Ground instances of ``rule`` with head ``atom`` whose bodies hold, in a
+    fixed order (by their premises), whatever the hashing of this process."""
     b: Binding = {}
     if not unify_head(rule.head, atom, b):
-        return
-    count = 0
+        return []
+    found: list[Instance] = []
     for full in solve(list(rule.body), b, ev):
         if evaluate(rule.head, full) != atom:
             continue
-        pos = tuple(
-            ground(lit.atom, full) for lit in rule.body if isinstance(lit, Lit) and not lit.negated
-        )
+        pos = tuple(ground(lit.atom, full) for lit in rule.body if isinstance(lit, Lit) and not lit.negated)
         neg = tuple(
             ground(lit.atom, full)
             for lit in rule.body
             if isinstance(lit, Lit) and lit.negated and not variables(lit) - full.keys()
         )
-        yield Instance(rule, dict(full), pos, neg)
-        count += 1
-        if count >= limit:
-            return
+        found.append(Instance(rule, dict(full), pos, neg))
+        if len(found) >= limit:
+            break
+    found.sort(key=lambda i: [text(p) for p in i.positive + i.negative])
+    return found
 
 
 @dataclass(frozen=True)
@@ -376,6 +376,7 @@ def failures(rule: Rule, atom: Atom, ev: Evaluator, limit: int = 8) -> list[Fail
         return []
     found: list[Failure] = []
     _fail(list(rule.body), b, (), rule, ev, found, limit)
+    found.sort(key=lambda f: [text(h) for h in f.held])
     return found
 
 
@@ -422,7 +423,7 @@ def _fail(
         else:
             _fail(rest, b, held, rule, ev, out, limit)
         return
-    found = list(ev.answers(call))
+    found = sorted(ev.answers(call), key=text)
     if not found:
         out.append(Failure(rule, dict(b), held, lit))
         return

@@ -324,3 +324,22 @@ def test_numbers_are_general() -> None:
                 walk(lit.left)
                 walk(lit.right)
     assert numbers <= {0, 1}
+
+
+def test_explanations_do_not_depend_on_hashing() -> None:
+    """The same question gets the same justification graph in every process."""
+    import subprocess
+    import sys
+
+    sentences = ["UATM 1, the corridor from vp2 to vp3 is congested.", "Why was agent 3 rerouted?"]
+    outputs = set()
+    for seed in ("1", "2", "3"):
+        done = subprocess.run(
+            [sys.executable, "-m", "assistant.cli", "ask", "--as", "vp3", "--json", *sentences],
+            capture_output=True,
+            text=True,
+            env={**__import__("os").environ, "PYTHONHASHSEED": seed},
+            check=True,
+        )
+        outputs.add(done.stdout.splitlines()[-1])
+    assert len(outputs) == 1
