@@ -344,7 +344,9 @@ def instances(rule: Rule, atom: Atom, ev: Evaluator, limit: int = 50) -> list[In
     for full in solve(list(rule.body), b, ev):
         if evaluate(rule.head, full) != atom:
             continue
-        pos = tuple(ground(lit.atom, full) for lit in rule.body if isinstance(lit, Lit) and not lit.negated)
+        pos = tuple(
+            ground(lit.atom, full) for lit in rule.body if isinstance(lit, Lit) and not lit.negated
+        )
         neg = tuple(
             ground(lit.atom, full)
             for lit in rule.body

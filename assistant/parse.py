@@ -6,11 +6,17 @@ dataclasses of ``assistant.language``.  Anything it does not understand raises
 an ``InputError`` (never another exception) that says where (the 1-based
 column of the first word not understood), what could have come there, spelled
 as a manager types it (``"agent"``, ``"UATM"``, ``"vp<number>"``, ``"a
-number"``, ``"?"``), and a whole sentence that would have been understood.
+number"``, ``"?"``), and a whole sentence that would have been understood: the
+closest one found by a search over the parser's states (a word replaced by a
+close keyword, a missing word put in, a stray word left out), or ``Help`` when
+nothing close enough is found.  ``parse(text, names=Names(...))`` fills the
+numbers of such a sentence with names the scenario has.
 
-``EXAMPLES`` holds one sentence per sentence form; each parses.  ``parser()``
-is the one LALR parser, built once; ``words_for()`` spells its terminals as
-words (for completion and help).
+``forms()`` reads the sentence forms from the grammar: each ``//? description |
+example`` comment above a rule (``EXAMPLES`` holds their examples, in order).
+``parser()`` is the one LALR parser, built once; ``words_for()`` spells its
+terminals as words.  ``initial_state()``, ``advance()`` and ``accepted()`` run
+its parse table on states alone (no tree), cached, for completion and repairs.
 
 Every clause carries the ``Span`` of its own words: offsets into the original
 text.  Before lexing, a few look-alike characters are replaced one for one
@@ -21,21 +27,18 @@ the character offset plus one, counting a line break as one character.
 
 from __future__ import annotations
 
+import heapq
 import re
-from collections.abc import Iterable, Iterator
-from functools import cache
+from collections.abc import Collection, Iterable, Iterator
+from dataclasses import dataclass, field
+from functools import cache, lru_cache
 from typing import Any
 
-from lark import Lark, Token, Transformer, Tree, v_args
-from lark.exceptions import (
-    LarkError,
-    UnexpectedInput,
-    UnexpectedToken,
-    VisitError,
-)
+from lark import Lark, Token, Transformer, v_args
+from lark.exceptions import LarkError, UnexpectedCharacters, UnexpectedInput, VisitError
 from lark.lark import PostLex
-from lark.lexer import PatternStr
-from lark.parsers.lalr_interactive_parser import InteractiveParser
+from lark.lexer import LexerThread, PatternStr
+from lark.parsers.lalr_analysis import Shift
 from lark.tree import Meta
 
 from .errors import InputError
@@ -47,12 +50,26 @@ from .language import (
     AskWhere,
     ChangeRoute,
     Clause,
+    ClearedLanding,
+    ClearedTakeoff,
+    Confirm,
     DetourRoute,
     DetourVia,
+    FollowUp,
+    Help,
+    Hold,
     Identify,
+    NextStep,
+    ReportClear,
     ReportCongested,
+    Resume,
+    RunTo,
+    RunUntilLands,
+    SayAgain,
+    ShowMessages,
     Span,
     UatmRef,
+    Undo,
     Utterance,
     WhyCovered,
     WhyLast,
@@ -62,30 +79,81 @@ from .language import (
 )
 from .resources import grammar_path
 
-__all__ = ["EXAMPLES", "MAX_ID", "MAX_LENGTH", "build_parser", "parse", "parser", "words_for"]
+__all__ = [
+    "EXAMPLES",
+    "MAX_ID",
+    "MAX_LENGTH",
+    "NUMBER_KIND",
+    "Form",
+    "Names",
+    "State",
+    "accepted",
+    "advance",
+    "build_parser",
+    "default_number",
+    "forms",
+    "initial_state",
+    "lex",
+    "normalized",
+    "parse",
+    "parser",
+    "read_forms",
+    "spelling",
+    "words_for",
+]
+
+# --- The sentence forms, from the grammar's comments ------------------------------
+
+_FORM_RE = re.compile(r"^//\?\s*(?P<description>[^|]+?)\s*\|\s*(?P<example>.+?)\s*$")
+_RULE_RE = re.compile(r"^\??(?P<rule>[a-z_][a-z0-9_]*)\s*(\.\d+)?\s*:")
+
+
+@dataclass(frozen=True)
+class Form:
+    """One sentence form: the grammar rule it is an example of, what it is for, an example."""
+
+    rule: str
+    description: str
+    example: str
+
+
+def read_forms(grammar: str) -> tuple[Form, ...]:
+    """The ``//? description | example`` comments of a grammar, each with the rule below it.
+
+    A form comment must be followed (after more form comments or plain
+    comments) by a rule definition; otherwise ``ValueError``.
+    """
+    found: list[Form] = []
+    waiting: list[tuple[str, str, int]] = []
+    for number, line in enumerate(grammar.splitlines(), 1):
+        stripped = line.strip()
+        form = _FORM_RE.match(stripped)
+        if form is not None:
+            waiting.append((form["description"], form["example"], number))
+            continue
+        if stripped.startswith("//?"):
+            raise ValueError(f"line {number}: a form is '//? description | example'")
+        if not stripped or stripped.startswith("//"):
+            continue
+        rule = _RULE_RE.match(stripped)
+        if waiting and rule is None:
+            raise ValueError(f"line {waiting[0][2]}: a form comment must stand above a rule")
+        if rule is not None:
+            found += [Form(rule["rule"], d, e) for d, e, _ in waiting]
+        waiting = []
+    if waiting:
+        raise ValueError(f"line {waiting[0][2]}: a form comment must stand above a rule")
+    return tuple(found)
+
+
+@cache
+def forms() -> tuple[Form, ...]:
+    """The sentence forms of ``grammar/manager.lark``, in the order of the file."""
+    return read_forms(grammar_path().read_text(encoding="utf-8"))
+
 
 #: One sentence per sentence form, in the order a ``Help`` command shows them.
-EXAMPLES: tuple[str, ...] = (
-    "This is the manager of vp3.",
-    "Which agents are covered by UATM 1?",
-    "Which agents heading to vp3 are not covered by UATM 1?",
-    "Where is agent 3?",
-    "What is the route of agent 3?",
-    "UATM 1, the corridor from vp2 to vp3 is congested.",
-    "UATM 1, detour all agents heading to vp3 via vp7.",
-    "UATM 1, detour all agents heading to vp3 via vp1, vp2, vp7, vp3.",
-    "UATM 1, the corridor from vp2 to vp3 is congested; detour all agents heading to vp3 via vp7.",
-    "Agent 3, change your route to vp1, vp2, vp7, vp3.",
-    "Why was agent 3 rerouted?",
-    "Why was agent 8 not rerouted?",
-    "Why is agent 2 covered by UATM 1?",
-    "Why is agent 3 not covered by UATM 1?",
-    "Why did UATM 2 relay the new route to agent 3?",
-    "Why did UATM 1 reach agent 1?",
-    "Why did UATM 1 not reach agent 10?",
-    "Why was agent 3 rerouted in detail?",
-    "Why?",
-)
+EXAMPLES: tuple[str, ...] = tuple(form.example for form in forms())
 
 #: The largest id: clingo's integers are 32-bit.
 MAX_ID = 2**31 - 1
@@ -101,8 +169,38 @@ _LOOKALIKES = str.maketrans(
     }
 )
 
-# Words a manager may use for ours; the error says which word to say instead.
-_SYNONYMS = {"drone": "agent", "drones": "agents", "uav": "agent", "uavs": "agents"}
+# Words a manager may use for ours: (the word to say, why), by the terminal it stands for.
+_SYNONYMS: dict[str, tuple[str, str]] = {
+    "drone": ("AGENT", "drones are agents here"),
+    "drones": ("AGENTS", "drones are agents here"),
+    "uav": ("AGENT", "drones are agents here"),
+    "uavs": ("AGENTS", "drones are agents here"),
+    "cleared": ("CLEAR", '"cleared" is only for take-off and landing'),
+    "affirmative": ("AFFIRM", "the readback is confirmed with a word of ICAO phraseology"),
+    "roger": ("CORRECT", '"roger" only says you heard; "correct" confirms the readback'),
+    "ok": ("CORRECT", "the readback is confirmed with a word of ICAO phraseology"),
+    "okay": ("CORRECT", "the readback is confirmed with a word of ICAO phraseology"),
+}
+_NUMBER_WORDS = {
+    w: n
+    for n, w in enumerate(
+        [
+            "zero",
+            "one",
+            "two",
+            "three",
+            "four",
+            "five",
+            "six",
+            "seven",
+            "eight",
+            "nine",
+            "ten",
+            "eleven",
+            "twelve",
+        ]
+    )
+}
 
 # Terminals spelled as words; string keywords are spelled by their own text.
 _SPELLING = {
@@ -113,11 +211,69 @@ _SPELLING = {
     "_AND": "and",
     "$END": "the end of the sentence",
 }
+# Terminals written into a repaired sentence, when their pattern is no plain string.
+_WRITTEN = {"_PLEASE": "please", "_AND": "and"}
 _END_MARKS = (".", "?", "!", "the end of the sentence")
+_PUNCTUATION = {",", ";", ".", "?", "!", "'s"}
 _SHOWN = 30  # characters of a word quoted in a message
 _REPAIRABLE = 1_000  # longer sentences get no repaired suggestion
-_COMPARED_WORDS = 60  # words compared with the examples
-_WORDS_RE = re.compile(r"[a-z]+|[0-9]+|[^\sa-z0-9]", re.IGNORECASE | re.ASCII)
+_REPAIRABLE_TOKENS = 80
+
+
+@dataclass(frozen=True)
+class Names:
+    """The names a scenario has: its suggestions use only these numbers."""
+
+    agents: frozenset[int] = field(default_factory=frozenset)
+    vertiports: frozenset[int] = field(default_factory=frozenset)
+    uatms: frozenset[int] = field(default_factory=frozenset)
+    steps: frozenset[int] = field(default_factory=frozenset)
+
+    @classmethod
+    def of(
+        cls,
+        agents: Collection[int] = (),
+        vertiports: Collection[int] = (),
+        uatms: Collection[int] = (),
+        steps: Collection[int] = (),
+    ) -> Names:
+        """Names from any collections of ints."""
+        return cls(frozenset(agents), frozenset(vertiports), frozenset(uatms), frozenset(steps))
+
+    def of_kind(self, kind: str) -> frozenset[int]:
+        """The ids of one kind: ``agent``, ``uatm``, ``vp``, ``step`` (others: none)."""
+        return {
+            "agent": self.agents,
+            "uatm": self.uatms,
+            "vp": self.vertiports,
+            "step": self.steps,
+        }.get(kind, frozenset())
+
+
+# The kind of a number, by the terminal just before it.
+NUMBER_KIND = {
+    "AGENT": "agent",
+    "UATM": "uatm",
+    "VP": "vp",
+    "VERTIPORT": "vp",
+    "STEP": "step",
+    "WAYPOINT": "waypoint",
+}
+_DEFAULT_NUMBER = {"agent": 3, "uatm": 1, "vp": 3, "step": 2, "waypoint": 9}
+
+
+def default_number(kind: str, names: Names | None = None) -> int:
+    """A number for a sentence the manager did not finish: one the scenario has."""
+    default = _DEFAULT_NUMBER.get(kind, 1)
+    pool = names.of_kind(kind) if names is not None else frozenset()
+    if pool and default not in pool:
+        return min(pool)
+    return default
+
+
+def normalized(text: str) -> str:
+    """``text`` with look-alike characters replaced one for one, as the lexer reads it."""
+    return text.translate(_LOOKALIKES)
 
 
 class _KeepWords(PostLex):
@@ -149,6 +305,31 @@ def parser() -> Lark:
     return build_parser()
 
 
+def lex(text: str) -> Iterator[Token]:
+    """The tokens of ``text``, by the parser's own lexer (``Lark.lex`` would build a
+    new lexer at each call); raises lark's ``UnexpectedCharacters``."""
+    thread = LexerThread.from_text(parser().parser.lexer, text)
+    tokens: Iterator[Token] = thread.lex(None)  # type: ignore[no-untyped-call]
+    return tokens
+
+
+@cache
+def _terminal_text() -> dict[str, str]:
+    """Each terminal as it is written in a sentence (keywords, punctuation)."""
+    written = dict(_WRITTEN)
+    for terminal in parser().terminals:
+        if isinstance(terminal.pattern, PatternStr):
+            written[terminal.name] = terminal.pattern.value
+    written["VP"] = "vp"
+    return written
+
+
+def spelling(terminal: str) -> str | None:
+    """How a terminal is written in a sentence (``"agent"``, ``","``, ``"vp"``),
+    or None for a number, a free word or the end."""
+    return _terminal_text().get(terminal)
+
+
 def words_for(terminals: Iterable[str]) -> tuple[str, ...]:
     """The terminals spelled as a manager types them, without repeats, in order.
 
@@ -177,31 +358,82 @@ def words_for(terminals: Iterable[str]) -> tuple[str, ...]:
     return tuple(sorted(words, key=rank))
 
 
+# --- The parse table, run on states alone ---------------------------------------------
+
+#: A parser state: the LALR state stack.
+State = tuple[int, ...]
+
+
+@cache
+def _table() -> tuple[dict[int, dict[str, tuple[Any, Any]]], int, int]:
+    conf = parser().parse_interactive("").parser_state.parse_conf
+    return conf.states, conf.start_state, conf.end_state
+
+
+def initial_state() -> State:
+    """The state before the first word."""
+    return (_table()[1],)
+
+
+@lru_cache(maxsize=65_536)
+def advance(state: State, terminal: str) -> State | None:
+    """The state after one more terminal (``$END`` for the end), or None if the
+    parser would not take it there."""
+    states, _, end = _table()
+    stack = list(state)
+    while True:
+        action = states[stack[-1]].get(terminal)
+        if action is None:
+            return None
+        kind, arg = action
+        if kind is Shift:
+            if terminal == "$END":
+                return None
+            stack.append(arg)
+            return tuple(stack)
+        size = len(arg.expansion)
+        if size:
+            del stack[-size:]
+        stack.append(states[stack[-1]][arg.origin.name][1])
+        if terminal == "$END" and stack[-1] == end:
+            return tuple(stack)
+
+
+@lru_cache(maxsize=16_384)
+def accepted(state: State) -> frozenset[str]:
+    """The terminals that can come next (``$END`` when the sentence may end here);
+    what lark's ``InteractiveParser.accepts()`` says, without copying parsers."""
+    states = _table()[0]
+    return frozenset(t for t in states[state[-1]] if t.isupper() and advance(state, t) is not None)
+
+
 # --- Building the dataclasses ------------------------------------------------------
 
 
 class _BadNumber(Exception):
     """A number that is no id; raised inside the transformer."""
 
-    def __init__(self, token: Token, message: str) -> None:
+    def __init__(self, token: Token, message: str, kind: str) -> None:
         super().__init__(message)
         self.token = token
         self.message = message
+        self.kind = kind
 
 
 def _span(meta: Meta) -> Span:
     return Span(meta.start_pos, meta.end_pos)
 
 
-def _id(token: Token) -> int:
-    """The id a number token spells; checks its size before converting it."""
+def _number(token: Token, kind: str, least: int = 1) -> int:
+    """The number a token spells; checks its size before converting it."""
     digits = str(token).lstrip("0")
     if len(digits) > len(str(MAX_ID)) or (digits and int(digits) > MAX_ID):
         shown = str(token) if len(token) <= 20 else f"{token[:12]}... ({len(token)} digits)"
-        raise _BadNumber(token, f"the number {shown} is too large: ids go up to {MAX_ID}")
-    if not digits:
-        raise _BadNumber(token, f"{token} is not an id: ids start at 1")
-    return int(digits)
+        what = "ids go" if least else "numbers go"
+        raise _BadNumber(token, f"the number {shown} is too large: {what} up to {MAX_ID}", kind)
+    if not digits and least:
+        raise _BadNumber(token, f"{token} is not an id: ids start at 1", kind)
+    return int(digits or "0")
 
 
 @v_args(inline=True, meta=True)
@@ -220,13 +452,13 @@ class _Build(Transformer[Token, Utterance]):
 
     # names and numbers
     def agent(self, meta: Meta, number: Token) -> int:
-        return _id(number)
+        return _number(number, "agent")
 
     def uatm(self, meta: Meta, number: Token) -> int:
-        return _id(number)
+        return _number(number, "uatm")
 
     def vp(self, meta: Meta, number: Token) -> int:
-        return _id(number)
+        return _number(number, "vp")
 
     def heading(self, meta: Meta, vp: int) -> int:
         return vp
@@ -288,6 +520,9 @@ class _Build(Transformer[Token, Utterance]):
     def report_congested(self, meta: Meta, frm: int, to: int) -> ReportCongested:
         return ReportCongested(frm, to, _span(meta))
 
+    def report_clear(self, meta: Meta, frm: int, to: int) -> ReportClear:
+        return ReportClear(frm, to, _span(meta))
+
     def detour(self, meta: Meta, target: int, via: int, *more: int) -> DetourVia | DetourRoute:
         if more:
             return DetourRoute(target, (via, *more), _span(meta))
@@ -295,6 +530,111 @@ class _Build(Transformer[Token, Utterance]):
 
     def change_route(self, meta: Meta, route: tuple[int, ...]) -> ChangeRoute:
         return ChangeRoute(route, _span(meta))
+
+    def cleared_takeoff(self, meta: Meta) -> ClearedTakeoff:
+        return ClearedTakeoff(_span(meta))
+
+    def cleared_landing(self, meta: Meta, vp: int) -> ClearedLanding:
+        return ClearedLanding(vp, _span(meta))
+
+    def hold(self, meta: Meta, waypoint: Token | None) -> Hold:
+        at = None if waypoint is None else _number(waypoint, "waypoint", least=0)
+        return Hold(at, _span(meta))
+
+    def resume(self, meta: Meta) -> Resume:
+        return Resume(_span(meta))
+
+    # time
+    def next_step(self, meta: Meta) -> NextStep:
+        return NextStep(_span(meta))
+
+    def run_to(self, meta: Meta, step: Token) -> RunTo:
+        return RunTo(_number(step, "step", least=0), _span(meta))
+
+    def run_until(self, meta: Meta, agent: int) -> RunUntilLands:
+        return RunUntilLands(agent, _span(meta))
+
+    def show_messages(self, meta: Meta, step: Token | None) -> ShowMessages:
+        at = None if step is None else _number(step, "step", least=0)
+        return ShowMessages(at, _span(meta))
+
+    # the conversation
+    def say_again(self, meta: Meta) -> SayAgain:
+        return SayAgain(_span(meta))
+
+    def undo(self, meta: Meta) -> Undo:
+        return Undo(_span(meta))
+
+    def help(self, meta: Meta) -> Help:
+        return Help(_span(meta))
+
+    def confirm_yes(self, meta: Meta) -> Confirm:
+        return Confirm(True, _span(meta))
+
+    def confirm_no(self, meta: Meta) -> Confirm:
+        return Confirm(False, _span(meta))
+
+    def follow_agent(self, meta: Meta, agent: int) -> FollowUp:
+        return FollowUp(agent, None, None, _span(meta))
+
+    def follow_uatm(self, meta: Meta, uatm: int) -> FollowUp:
+        return FollowUp(None, uatm, None, _span(meta))
+
+    def follow_vp(self, meta: Meta, vp: int) -> FollowUp:
+        return FollowUp(None, None, vp, _span(meta))
+
+
+# --- Tokens, even of text the lexer does not know ------------------------------------
+
+
+def _token(kind: str, text: str, start: int, end: int) -> Token:
+    return Token(kind, text[start:end], start_pos=start, end_pos=end)
+
+
+def _bad_run(text: str, start: int) -> int:
+    """The end of a run of characters the lexer does not know: the rest of that
+    word (without the punctuation after it, if it has letters or digits)."""
+    end = start
+    while end < len(text) and end - start < _REPAIRABLE and not text[end].isspace():
+        end += 1
+    if any(c.isalnum() for c in text[start:end]):
+        while end > start + 1 and text[end - 1] in ",;.?!":
+            end -= 1
+    return max(end, start + 1)
+
+
+def _tokens(text: str) -> list[Token]:
+    """The tokens of ``text``; a run of characters the lexer does not know is one
+    ``WORD`` (with the letters glued before it), and ``3.5`` is one ``DECIMAL``."""
+    tokens: list[Token] = []
+    pos = 0
+    while pos < len(text):
+        try:
+            for token in lex(text[pos:]):
+                start = (token.start_pos or 0) + pos
+                tokens.append(_token(token.type, text, start, start + len(token)))
+            break
+        except UnexpectedCharacters as error:
+            start = pos + (error.pos_in_stream or 0)
+            end = _bad_run(text, start)
+            if tokens and tokens[-1].end_pos == start and str(tokens[-1]).isalpha():
+                start = tokens.pop().start_pos or 0
+            tokens.append(_token("WORD", text, start, end))
+            pos = end
+    merged: list[Token] = []
+    for token in tokens:
+        if (
+            token.type == "INT"
+            and len(merged) >= 2
+            and merged[-1].type == "DOT"
+            and merged[-2].type == "INT"
+            and merged[-2].end_pos == merged[-1].start_pos
+            and merged[-1].end_pos == token.start_pos
+        ):
+            merged[-2:] = [_token("DECIMAL", text, merged[-2].start_pos or 0, token.end_pos or 0)]
+        else:
+            merged.append(token)
+    return merged
 
 
 # --- Parsing and errors ----------------------------------------------------------------
@@ -309,16 +649,20 @@ class _Failure(Exception):
         column: int,
         expected: tuple[str, ...] = (),
         word: tuple[int, int] | None = None,
-        lark_error: UnexpectedInput | None = None,
-        accepts: frozenset[str] = frozenset(),
+        tokens: list[Token] | None = None,
+        index: int = 0,
+        state: State | None = None,
+        number_kind: str | None = None,
     ) -> None:
         super().__init__(message)
         self.message = message
         self.column = column
         self.expected = expected
         self.word = word  # offsets of the word not understood
-        self.lark_error = lark_error
-        self.accepts = accepts
+        self.tokens = tokens  # the sentence's tokens, for repairs
+        self.index = index  # the token not understood (len(tokens): the end)
+        self.state = state  # the parser's state before it
+        self.number_kind = number_kind  # for a bad number: its kind
 
 
 def _quoted(word: str) -> str:
@@ -328,52 +672,99 @@ def _quoted(word: str) -> str:
     return f'"{shown}"'
 
 
-def _word_at(text: str, pos: int) -> tuple[int, int]:
-    """Offsets of the run of non-space characters that starts at ``pos``."""
-    end = pos
-    while end < len(text) and end - pos < _REPAIRABLE and not text[end].isspace():
-        end += 1
-    return pos, max(end, pos + 1)
-
-
 def _next_number(text: str, pos: int) -> str:
     match = re.match(r"\s*([0-9]{1,10})(?![0-9])", text[pos : pos + 40])
     return match.group(1) if match else "3"
 
 
-def _accepts(interactive: InteractiveParser) -> frozenset[str]:
-    """The terminals that can come next (lark's ``accepts`` is untyped)."""
-    accepted: set[str] = interactive.accepts()  # type: ignore[no-untyped-call]
-    return frozenset(accepted)
+def _first_failure(tokens: list[Token]) -> tuple[int, State]:
+    """The index of the first token the parser does not take, and its state before it."""
+    state = initial_state()
+    for index, token in enumerate(tokens):
+        after = advance(state, token.type)
+        if after is None:
+            return index, state
+        state = after
+    return len(tokens), state
 
 
-def _syntax_failure(text: str, error: UnexpectedInput) -> _Failure:
-    try:
-        accepts = _accepts(error.interactive_parser)
-    except (AttributeError, LarkError):
-        accepts = frozenset()
+_ADDRESSEES = {"UATM": "AGENT", "AGENT": "UATM"}
+
+
+def _other_addressee(tokens: list[Token], index: int) -> str | None:
+    """``AGENT`` when ``tokens[index]`` starts an order a UATM was given that only an
+    agent takes (``UATM 1, hold``), ``UATM`` the other way round; else None."""
+    if len(tokens) < 2 or tokens[0].type not in _ADDRESSEES or tokens[1].type != "INT":
+        return None
+    start = 3 if len(tokens) > 2 and tokens[2].type == "COMMA" else 2
+    if index != start:
+        return None
+    other = _ADDRESSEES[tokens[0].type]
+    addressed = _run(initial_state(), (other, "INT", "COMMA"))
+    if addressed is None or tokens[index].type not in accepted(addressed):
+        return None
+    return other
+
+
+def _run(state: State, terminals: Iterable[str]) -> State | None:
+    for terminal in terminals:
+        after = advance(state, terminal)
+        if after is None:
+            return None
+        state = after
+    return state
+
+
+def _hint(text: str, tokens: list[Token], index: int, accepts: frozenset[str]) -> str | None:
+    """A specific hint for a common near-miss at ``tokens[index]``, if it is one."""
+    token = tokens[index]
+    said = str(token).lower()
+    other = _other_addressee(tokens, index)
+    if other == "AGENT":
+        return f'"{token}" is an order to an agent: say "Agent <number>, {token} ..."'
+    if other == "UATM":
+        return 'reports and detours go to a UATM: say "UATM <number>, ..."'
+    if token.type == "COMMA" and ("SEMICOLON" in accepts or "_AND" in accepts):
+        return 'join two orders with ";" or "and"'
+    synonym = _SYNONYMS.get(said)
+    if synonym is not None and synonym[0] in accepts:
+        terminal, why = synonym
+        instead = spelling(terminal) or ""
+        if terminal == "AGENT":
+            instead = f"{instead} {_next_number(text, token.end_pos or 0)}"
+        return f'say "{instead}" ({why})'
+    if token.type == "DECIMAL":
+        return "say a whole number"
+    if "CLEARED" in accepts and said in ("take", "takeoff", "take-off", "land"):
+        if said == "land":
+            return 'say "cleared to land at vp<number>" (ICAO phraseology)'
+        return 'say "cleared for take-off" (ICAO phraseology)'
+    if said in ("take", "takeoff", "take-off") and "LAND" in accepts:
+        return 'say "cleared for take-off"; "cleared to" is for "cleared to land"'
+    if "COMMA" in accepts and token.type in ("DOT", "SEMICOLON", "WORD") and said in ".;:":
+        addressed = index >= 2 and tokens[index - 2].type in ("UATM", "AGENT")
+        if addressed:
+            return f'put a comma after the addressee: "{text[: tokens[index - 1].end_pos]}, ..."'
+    return None
+
+
+def _syntax_failure(text: str) -> _Failure:
+    """The first word not understood in ``text``, which the parser refused."""
+    tokens = _tokens(text)
+    index, state = _first_failure(tokens)
+    accepts = accepted(state)
     expected = words_for(accepts)
-    if isinstance(error, UnexpectedToken) and error.token.type == "$END":
+    if index == len(tokens):
         column = len(text.rstrip()) + 1
-        return _Failure("the sentence ends too early", column, expected, None, error, accepts)
-    if isinstance(error, UnexpectedToken):
-        start = error.token.start_pos or 0
-        end = error.token.end_pos or start + len(error.token)
-        if error.token.type == "WORD":  # and the look-alike letters glued to it
-            while end < len(text) and end - start < _REPAIRABLE and text[end].isalpha():
-                end += 1
-        word = (start, end)
-    else:
-        start = error.pos_in_stream or 0
-        word = _word_at(text, start)
-    said = text[word[0] : word[1]]
-    message = f"I did not understand {_quoted(said)} here"
-    synonym = _SYNONYMS.get(said.lower())
-    if synonym is not None:
-        number = _next_number(text, word[1]) if synonym == "agent" else ""
-        instead = f"{synonym} {number}".strip()
-        message = f'{message}: say "{instead}" (drones are agents here)'
-    return _Failure(message, start + 1, expected, word, error, accepts)
+        return _Failure("the sentence ends too early", column, expected, None, tokens, index, state)
+    token = tokens[index]
+    start = token.start_pos or 0
+    word = (start, token.end_pos or start + len(token))
+    message = f"I did not understand {_quoted(text[word[0] : word[1]])} here"
+    hint = _hint(text, tokens, index, accepts)
+    if hint is not None:
+        message = f"{message}: {hint}"
+    return _Failure(message, start + 1, expected, word, tokens, index, state)
 
 
 def _understand(text: str) -> Utterance:
@@ -385,23 +776,21 @@ def _understand(text: str) -> Utterance:
         )
     clean = text.translate(_LOOKALIKES)
     if not clean.strip():
-        raise _Failure(
-            "the sentence is empty", 1, words_for(_accepts(parser().parse_interactive("")))
-        )
+        raise _Failure("the sentence is empty", 1, words_for(accepted(initial_state())))
     try:
         tree = parser().parse(clean)
-    except UnexpectedInput as error:
-        raise _syntax_failure(clean, error) from None
+    except UnexpectedInput:
+        raise _syntax_failure(clean) from None
     except LarkError as error:  # not raised by lark's LALR parser for text, but never leak
         raise _Failure(f"I did not understand this sentence ({error})", 1) from None
     try:
         return _Build(text).transform(tree)
     except VisitError as error:
         if isinstance(error.orig_exc, _BadNumber):
-            token = error.orig_exc.token
-            start = token.start_pos or 0
-            word = (start, token.end_pos or start + len(token))
-            raise _Failure(error.orig_exc.message, start + 1, ("a number",), word) from None
+            bad = error.orig_exc
+            start = bad.token.start_pos or 0
+            word = (start, bad.token.end_pos or start + len(bad.token))
+            raise _Failure(bad.message, start + 1, (), word, number_kind=bad.kind) from None
         raise
 
 
@@ -413,17 +802,20 @@ def _understood(text: str) -> bool:
     return True
 
 
-def parse(text: str) -> Utterance:
-    """The meaning of one sentence; ``InputError`` if it is not understood."""
+def parse(text: str, names: Names | None = None) -> Utterance:
+    """The meaning of one sentence; ``InputError`` if it is not understood.
+
+    ``names`` (the scenario's) only shape the suggested sentence of an error.
+    """
     try:
         return _understand(text)
     except _Failure as failure:
         raise InputError(
-            failure.message, failure.column, failure.expected, _suggest(text, failure)
+            failure.message, failure.column, failure.expected, _suggest(text, failure, names)
         ) from None
 
 
-# --- Suggestions -------------------------------------------------------------------------
+# --- Suggestions: the closest sentence the parser takes ----------------------------------
 
 
 def _distance(a: Iterable[Any], b: Iterable[Any]) -> int:
@@ -439,98 +831,261 @@ def _distance(a: Iterable[Any], b: Iterable[Any]) -> int:
 
 
 def _spelled_like(keyword: str, said: str) -> str:
-    if keyword.islower() and said[:1].isupper():
+    """``keyword`` capitalised like ``said`` ("Whre" -> "Where"; "UAV" -> "agent")."""
+    if keyword.islower() and said[:1].isupper() and not said[1:2].isupper():
         return keyword.capitalize()
     return keyword
 
 
-def _repairs(text: str, failure: _Failure) -> Iterator[str]:
-    """Sentences that differ from ``text`` in the word not understood."""
-    if failure.word is None:
-        return
-    start, end = failure.word
-    said = text[start:end]
-    before, after = text[:start], text[end:]
-    synonym = _SYNONYMS.get(said.lower())
-    if synonym is not None:
-        yield before + _spelled_like(synonym, said) + after
-    keywords = {w for w in words_for(failure.accepts) if w.isalpha()}
-    close = sorted((_distance(said.lower(), k.lower()), k) for k in keywords)
-    for distance, keyword in close:
-        if distance <= max(1, len(said) // 3):
-            yield before + _spelled_like(keyword, said) + after
-    yield (before.rstrip() + " " + after.lstrip()).strip()
+@dataclass(frozen=True)
+class _Piece:
+    """One token of a repaired sentence: ``orig`` is the index of the token it
+    keeps or replaces in the sentence (-1 for a word put in)."""
+
+    terminal: str
+    text: str
+    orig: int
+    close: bool = True  # kept, or replaced by a close word
 
 
-@cache
-def _malformed_examples() -> dict[str, tuple[str, ...]]:
-    """For each example, the example cut before each of its words, then a stray word.
-
-    ``UnexpectedInput.match_examples`` finds an example whose cut fails in the
-    parser state the manager's sentence failed in: the form they were saying.
-    """
-    table = {}
-    for example in EXAMPLES:
-        starts = [token.start_pos or 0 for token in parser().lex(example)]
-        table[example] = tuple(example[:start] + " xyzzy" for start in starts)
-    return table
-
-
-def _words(text: str) -> list[str]:
-    return [w.lower() for w in _WORDS_RE.findall(text[:_REPAIRABLE])][:_COMPARED_WORDS]
-
-
-def _by_closeness(text: str) -> list[str]:
-    """The examples, closest to ``text`` first (edit distance over words)."""
-    said = _words(text)
-    return sorted(EXAMPLES, key=lambda example: _distance(said, _words(example)))
+_DELETE = 1.0  # leaving a word out
+_CUT = 1.05  # leaving out the rest, once the sentence is complete (a bit more than one word)
+_INSERT = {
+    "INT": 0.3,
+    "COMMA": 0.3,
+    "NOT": 1.6,  # never turn a question round lightly
+    "VERTIPORT": 1.1,  # "vp3" rather than "vertiport 3"
+    "DOT": 0.2,
+    "QMARK": 0.2,
+    "BANG": 0.2,
+}
+_NEVER_INSERTED = {"_PLEASE", "_AND", "$END", "__ANON_0", "SEMICOLON"}
+_NEVER_TAKEN = {"WORD", "DECIMAL"}  # tokens no rule uses
+_MAX_EDITS = 6
+_MAX_POPS = 1_200
 
 
-@cache
-def _cut_failure(cut: str) -> tuple[UnexpectedToken | None, frozenset[str]]:
-    """How the parser fails on a cut example (worked out once per cut)."""
-    try:
-        parser().parse(cut)
-    except UnexpectedToken as failed:
-        return failed, _accepts(failed.interactive_parser)
-    return None, frozenset()
+def _replacement(token: Token, terminal: str) -> tuple[float, bool] | None:
+    """The cost of writing ``terminal`` for ``token``, and whether they are close."""
+    return _word_cost(str(token).lower(), token.type, terminal)
 
 
-def _form_of(error: UnexpectedInput, accepts: frozenset[str], examples: list[str]) -> str | None:
-    """The example whose form the sentence failed in, by ``match_examples``.
-
-    A cut counts only where the parser could go on with the same terminals as
-    in the sentence (lark's own ``use_accepts`` check logs with a format that
-    fails on LALR parser states, so ``parse_cut`` does it).
-    """
-
-    def parse_cut(cut: str) -> Tree[Token]:
-        failed, cut_accepts = _cut_failure(cut)
-        if failed is not None and cut_accepts == accepts:
-            raise failed.with_traceback(None)
-        return Tree("elsewhere", [])
-
-    malformed = _malformed_examples()
-    try:
-        return error.match_examples(
-            parse_cut, [(example, malformed[example]) for example in examples], use_accepts=False
-        )
-    except (LarkError, AssertionError):
+@lru_cache(maxsize=16_384)
+def _word_cost(said: str, kind: str, terminal: str) -> tuple[float, bool] | None:
+    if terminal == "INT":
+        if kind == "DECIMAL" or said in _NUMBER_WORDS:
+            return 0.1, True
+        return 1.0, False
+    target = spelling(terminal)
+    if target is None:
         return None
+    synonym = _SYNONYMS.get(said)
+    if synonym is not None and synonym[0] == terminal:
+        return 0.1, True
+    if not any(c.isalnum() for c in said) or not target[-1].isalnum():
+        # punctuation for punctuation; a mark for a word is a deletion and an insertion
+        both = not any(c.isalnum() for c in said) and not target[-1].isalnum()
+        return (0.3, False) if both else None
+    distance = _distance(said, target.lower())
+    if distance <= max(1, len(target) // 3):
+        return 0.2 + 0.1 * distance, True
+    if terminal in ("_PLEASE", "_AND"):
+        return None
+    return _INSERT.get(terminal, 1.0), False
 
 
-def _suggest(text: str, failure: _Failure) -> str:
+def _number_for(pieces: tuple[_Piece, ...], names: Names | None) -> int:
+    kind = NUMBER_KIND.get(pieces[-1].terminal, "") if pieces else ""
+    return default_number(kind, names)
+
+
+def _unchanged(tokens: list[Token], piece: _Piece) -> bool:
+    return piece.orig >= 0 and str(tokens[piece.orig]) == piece.text
+
+
+def _render(text: str, tokens: list[Token], pieces: tuple[_Piece, ...]) -> str:
+    """The repaired sentence: the manager's own words and spacing where kept."""
+    out: list[str] = []
+    previous: _Piece | None = None
+    for piece in pieces:
+        if previous is not None:
+            if (
+                _unchanged(tokens, previous)
+                and _unchanged(tokens, piece)
+                and (piece.orig == previous.orig + 1)
+            ):
+                out.append(text[tokens[previous.orig].end_pos : tokens[piece.orig].start_pos])
+            elif (
+                piece.text in _PUNCTUATION
+                or previous.text.lower() == "vp"
+                and piece.terminal == "INT"
+            ):
+                pass
+            else:
+                out.append(" ")
+        out.append(piece.text)
+        previous = piece
+    return "".join(out).strip()
+
+
+def _lowered_after_insertions(pieces: tuple[_Piece, ...]) -> tuple[_Piece, ...]:
+    """A capitalised first word that no longer comes first, in lower case."""
+    for i, piece in enumerate(pieces):
+        if piece.orig >= 0:
+            if i and piece.text[:1].isupper() and piece.text[1:].islower():
+                lowered = _Piece(piece.terminal, piece.text.lower(), piece.orig, piece.close)
+                return (*pieces[:i], lowered, *pieces[i + 1 :])
+            return pieces
+    return pieces
+
+
+def _repair(text: str, failure: _Failure, names: Names | None) -> str | None:
+    """The cheapest sentence the parser takes that keeps most of ``text``'s words.
+
+    Dijkstra over (token index, parser state): at the token the parser does not
+    take, that token may be replaced by a terminal the state accepts (cheap when
+    spelled alike), a terminal may be put in before it, or it may be left out;
+    once the sentence could end, the rest may be cut.  None when the best
+    sentence keeps fewer than half of the words.
+    """
+    tokens = failure.tokens
+    if tokens is None or failure.state is None or len(tokens) > _REPAIRABLE_TOKENS:
+        return None
+    pieces0 = tuple(_Piece(t.type, str(t), i) for i, t in enumerate(tokens[: failure.index]))
+    total = len(tokens)
+    wordy = [any(c.isalnum() for c in str(t)) for t in tokens]
+    left = [sum(wordy[i:]) for i in range(total + 1)]  # words from each index on
+    # (cost, order, done, index, state, pieces, edits, kept)
+    Node = tuple[float, int, bool, int, State, tuple[_Piece, ...], int, int]
+    heap: list[Node] = [(0.0, 0, False, failure.index, failure.state, pieces0, 0, 0)]
+    heap[0] = (*heap[0][:7], left[0] - left[failure.index])
+    best: dict[tuple[int, State], float] = {}
+    counter = 0
+    pops = 0
+
+    def push(
+        cost: float,
+        index: int,
+        state: State,
+        pieces: tuple[_Piece, ...],
+        edits: int,
+        kept: int,
+        done: bool = False,
+    ) -> None:
+        nonlocal counter
+        if edits > _MAX_EDITS or 2 * (kept + left[index]) < left[0]:
+            return  # too many edits, or too few of the manager's words left
+        if not done:
+            key = (index, state)
+            if best.get(key, float("inf")) <= cost:
+                return
+            best[key] = cost
+        counter += 1
+        heapq.heappush(heap, (cost, counter, done, index, state, pieces, edits, kept))
+
+    while heap and pops < _MAX_POPS:
+        cost, _, done, index, state, pieces, edits, kept = heapq.heappop(heap)
+        pops += 1
+        if done:
+            repaired = _render(text, tokens, _lowered_after_insertions(pieces))
+            if _understood(repaired):
+                return repaired
+            continue
+        while index < total:  # what the parser takes as it is, it keeps
+            after = advance(state, tokens[index].type)
+            if after is None:
+                break
+            pieces = (*pieces, _Piece(tokens[index].type, str(tokens[index]), index))
+            state, index, kept = after, index + 1, kept + wordy[index]
+        accepts = accepted(state)
+        if "$END" in accepts and pieces:
+            if index == total:
+                push(cost, index, state, pieces, edits, kept, done=True)
+                continue
+            push(cost + _CUT, total, state, pieces, edits + 1, kept, done=True)
+        if index < total:
+            token = tokens[index]
+            push(cost + _DELETE, index + 1, state, pieces, edits + 1, kept)
+            for terminal in sorted(accepts - {"$END"}):
+                replaced = _replacement(token, terminal)
+                after = advance(state, terminal)
+                if replaced is None or after is None:
+                    continue
+                if terminal == "INT":
+                    value = str(token)
+                    if token.type == "DECIMAL":
+                        written = value.split(".")[0]
+                    else:
+                        written = str(_NUMBER_WORDS.get(value.lower(), _number_for(pieces, names)))
+                else:
+                    written = _spelled_like(spelling(terminal) or "", str(token))
+                piece = _Piece(terminal, written, index, replaced[1])
+                close = kept + (replaced[1] and wordy[index])
+                push(cost + replaced[0], index + 1, after, (*pieces, piece), edits + 1, close)
+        if index < total and tokens[index].type in _NEVER_TAKEN:
+            continue  # no word put in before it makes the parser take it
+        for terminal in sorted(accepts - _NEVER_INSERTED):
+            after = advance(state, terminal)
+            if after is None:
+                continue
+            if terminal == "INT":
+                written = str(_number_for(pieces, names))
+            else:
+                written = spelling(terminal) or ""
+            if not pieces and terminal in ("UATM", "AGENT"):  # an addressee: "UATM 1, "
+                number = str(default_number(NUMBER_KIND[terminal], names))
+                numbered = advance(after, "INT")
+                addressed = advance(numbered, "COMMA") if numbered is not None else None
+                if addressed is not None:
+                    trio = (
+                        _Piece(terminal, written, -1),
+                        _Piece("INT", number, -1),
+                        _Piece("COMMA", ",", -1),
+                    )
+                    push(cost + 1.3, index, addressed, trio, edits + 1, kept)
+                continue
+            if not pieces and written.islower():
+                written = written.capitalize()
+            insert = _INSERT.get(terminal, 1.0)
+            piece = _Piece(terminal, written, -1)
+            push(cost + insert, index, after, (*pieces, piece), edits + 1, kept)
+    return None
+
+
+def _rewrites(text: str) -> Iterator[str]:
+    """Whole-phrase fixes of near-misses the word-by-word search cannot make."""
+    yield re.sub(r"(?i)\b(?:cleared\s+(?:to|for)\s+)?take[\s-]?off\b", "cleared for take-off", text)
+    yield re.sub(
+        r"(?i)\b(?:cleared\s+(?:to|for)\s+)?land(?:ing)?\s+at\b", "cleared to land at", text
+    )
+    yield re.sub(r"(?i)\bcleared\s+for\s+landing\b", "cleared to land", text)
+
+
+def _suggest(text: str, failure: _Failure, names: Names | None = None) -> str:
     """A whole sentence that would be understood, as close to ``text`` as found."""
     if not text.strip():
         return EXAMPLES[0]
-    closest = _by_closeness(text)
-    if len(text) <= _REPAIRABLE:
-        clean = text.translate(_LOOKALIKES)
-        for repaired in _repairs(clean, failure):
-            if repaired != clean and _understood(repaired):
-                return repaired
-        if failure.lark_error is not None:
-            form = _form_of(failure.lark_error, failure.accepts, closest)
-            if form is not None:
-                return form
-    return closest[0]
+    if len(text) > _REPAIRABLE:
+        return "Help"
+    clean = text.translate(_LOOKALIKES)
+    if failure.number_kind is not None and failure.word is not None:
+        start, end = failure.word
+        number = str(default_number(failure.number_kind, names))
+        repaired = clean[:start] + number + clean[end:]
+        if _understood(repaired):
+            return repaired
+    for rewritten in _rewrites(clean):
+        if rewritten != clean and _understood(rewritten):
+            return rewritten
+    if failure.tokens is None:
+        failure = _syntax_failure(clean)
+    tokens = failure.tokens or []
+    if len(tokens) >= 2 and tokens[0].type in _ADDRESSEES and tokens[1].type == "INT":
+        other = _ADDRESSEES[tokens[0].type]  # an agent's order given to a UATM, or back
+        addressee = "Agent" if other == "AGENT" else "UATM"
+        named = default_number(NUMBER_KIND[other], names)
+        swapped = f"{addressee} {named}{clean[tokens[1].end_pos :]}".strip()
+        if _understood(swapped):
+            return swapped
+    found = _repair(clean, failure, names)
+    return found if found is not None else "Help"

@@ -2,6 +2,11 @@
 
 Nothing a person typed or a reply says is read as rich markup: every piece is
 printed as ``Text``, so ``[bold]`` or ``:smile:`` in a sentence stay as typed.
+
+In the interactive chat an error is shown as the sentence with a caret under the
+first word not understood, then what was expected and a sentence to try
+(``error_text``); a readback waiting for ``correct`` is shown in cyan.  Piped
+chats, ``ask`` and ``replay`` keep the one-line error, as transcripts hold it.
 """
 
 from __future__ import annotations
@@ -10,18 +15,23 @@ import os
 import sys
 from typing import TextIO
 
+from rich.cells import cell_len
 from rich.console import Console
 from rich.text import Text
 
+from .errors import InputError
 from .reply import ERROR, EXPLANATION, Reply
 from .transcript import Outcome
 
 __all__ = [
     "Console",
     "colour_off",
+    "caret_line",
     "console",
+    "error_text",
     "reply_text",
     "show_echo",
+    "show_error",
     "show_exchange",
     "show_note",
     "show_reply",
@@ -54,6 +64,8 @@ def reply_text(reply: Reply) -> Text:
     in an explanation the lead line is bold and the numbered steps plain."""
     if reply.kind == ERROR:
         return Text(reply.text, style="bold red")
+    if reply.extra.get("pending"):
+        return Text(reply.text, style="cyan")
     if reply.kind == EXPLANATION and reply.ok:
         lead, newline, steps = reply.text.partition("\n")
         text = Text()
@@ -67,6 +79,56 @@ def reply_text(reply: Reply) -> Text:
 def show_reply(out: Console, reply: Reply) -> None:
     """Print one reply."""
     out.print(reply_text(reply))
+
+
+def _shown(sentence: str) -> str:
+    """The sentence on one line, each character that does not print as one space."""
+    return "".join(c if c.isprintable() else " " for c in sentence)
+
+
+def caret_line(sentence: str, column: int) -> str:
+    """Spaces and carets: the carets under the word at ``column`` (1-based) of
+    ``sentence``, or one caret just after its end; wide characters count double."""
+    shown = _shown(sentence)
+    start = min(max(column - 1, 0), len(shown))
+    end = start
+    while end < len(shown) and not shown[end].isspace():
+        end += 1
+    carets = max(1, cell_len(shown[start:end]))
+    return " " * cell_len(shown[:start]) + "^" * carets
+
+
+def _listed(words: tuple[str, ...]) -> str:
+    quoted = [f'"{w}"' for w in words]
+    return quoted[0] if len(quoted) == 1 else ", ".join(quoted[:-1]) + " or " + quoted[-1]
+
+
+def error_text(sentence: str, error: InputError) -> Text:
+    """An error as the interactive chat shows it: the sentence, a caret under the
+    word not understood with the message beside it, the words expected there, and
+    a sentence to try.  Without a column: the message, then the suggestion."""
+    text = Text()
+    indent = "  "
+    if error.column and sentence.strip():
+        text.append(indent + _shown(sentence) + "\n")
+        text.append(indent + caret_line(sentence, error.column), style="bold red")
+        text.append(" " + error.message, style="bold red")
+    else:
+        text.append(error.message, style="bold red")
+    if error.expected:
+        text.append("\n" + indent + "expected " + _listed(error.expected), style="yellow")
+    if error.suggestion:
+        text.append("\n" + indent + "did you mean: ")
+        text.append(error.suggestion, style="bold")
+    return text
+
+
+def show_error(out: Console, sentence: str, reply: Reply) -> None:
+    """Print an error reply with a caret under ``sentence`` (other replies as ever)."""
+    if reply.kind == ERROR and reply.error is not None:
+        out.print(error_text(sentence, reply.error))
+    else:
+        show_reply(out, reply)
 
 
 def show_echo(out: Console, sentence: str) -> None:

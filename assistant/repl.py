@@ -1,8 +1,20 @@
 """The interactive chat: prompt_toolkit with history, or plain lines from a pipe.
 
 An error never ends the session; Ctrl-C clears the line (or stops the
-reasoning under way), Ctrl-D (or ``quit``) leaves.  The history is kept at
-``$XDG_STATE_HOME/uatm-assistant/history``.
+reasoning under way), Ctrl-D (or ``quit``) leaves.  The history is kept per
+user at ``$XDG_STATE_HOME/uatm-assistant/history``.
+
+At the prompt, an order is first read back (``session.handle(text,
+confirm=True)``) and takes effect only on ``correct`` / ``affirm`` / ``yes``
+(``negative`` / ``cancel`` drops it); the prompt says so while it waits.  Tab
+completes the next word from the grammar and the scenario's own names (listed
+below the line, as readline does), and the words that must come next are shown
+in grey (Right arrow takes them).  An error is shown with a caret under the
+first word not understood.  Colours are off with ``NO_COLOR`` or when the
+output is not a terminal.
+
+From a pipe, each line is a sentence, echoed before its reply; orders are
+committed at once and errors are one line, as in transcripts.
 
 ``run_chat(session, input=..., output=...)`` takes prompt_toolkit's ``Input``
 and ``Output`` (a pipe input and a ``DummyOutput`` in tests); without them it
@@ -17,15 +29,20 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from clingo import SymbolType
+
 from .errors import InputError
-from .render import Console, console, show_echo, show_note, show_reply
+from .parse import Names
+from .render import Console, colour_off, console, show_echo, show_error, show_note, show_reply
 from .reply import Reply, error_reply
 from .session import Session
 
 if TYPE_CHECKING:
     from prompt_toolkit.history import History
     from prompt_toolkit.input import Input
-    from prompt_toolkit.output import Output
+    from prompt_toolkit.output import ColorDepth, Output
+
+    from .complete import SentenceCompleter
 
 QUIT = {"quit", "exit", "bye"}
 GREETING = "uatm-assistant: type a sentence, 'quit' or Ctrl-D to leave."
@@ -51,23 +68,57 @@ def readable(text: str) -> str:
         return text.encode("utf-8", "replace").decode("utf-8")
 
 
-def safe_handle(session: Session, text: str) -> Reply:
+def safe_handle(session: Session, text: str, confirm: bool = False) -> Reply:
     """``session.handle``, but an unexpected failure becomes a one-line error reply.
 
     The session's own errors are replies already; this catches the assistant's
     bugs, so that one bad sentence never ends a chat or prints a traceback.
+    With ``confirm``, an order is read back and waits for ``correct``.
     """
     text = readable(text)
     try:
-        return session.handle(text)
+        return session.handle(text, confirm=True) if confirm else session.handle(text)
     except Exception as exc:  # a bug must not end the chat
         message = f"internal error ({type(exc).__name__}: {' '.join(str(exc).split())})"
         return error_reply(text, InputError(message + "; please report it"))
 
 
 def prompt_of(session: Session) -> str:
-    """The prompt: who is speaking (``vp3> ``), or ``manager> `` before they said."""
-    return f"vp{session.speaker}> " if session.speaker is not None else "manager> "
+    """The prompt: who is speaking (``vp3> ``), or ``manager> `` before they said;
+    ``vp3 (correct/negative)> `` while a readback waits."""
+    who = f"vp{session.speaker}" if session.speaker is not None else "manager"
+    if getattr(session, "pending", None) is not None:
+        return f"{who} (correct/negative)> "
+    return f"{who}> "
+
+
+def names_of(session: Session) -> Names:
+    """The scenario's agents, vertiports, UATMs and steps, for completion."""
+    scenario = session.scenario
+    steps: set[int] = set()
+    for atom in scenario.atoms_of("step", 1):
+        argument = atom.arguments[0]
+        if argument.type == SymbolType.Number:
+            steps.add(argument.number)
+    return Names.of(scenario.agents, scenario.vertiports, scenario.uatms, steps)
+
+
+def completer_of(session: Session) -> SentenceCompleter:
+    """Tab completion with the names of the session's scenario."""
+    from .complete import SentenceCompleter  # prompt_toolkit only for the prompt
+
+    names = names_of(session)
+    return SentenceCompleter(names.agents, names.vertiports, names.uatms, names.steps)
+
+
+def colour_depth(output: Output | None) -> ColorDepth | None:
+    """No colour at the prompt with ``NO_COLOR``, or when standard output is not
+    a terminal (and no output was given); otherwise prompt_toolkit's choice."""
+    from prompt_toolkit.output import ColorDepth
+
+    if colour_off() or (output is None and not sys.stdout.isatty()):
+        return ColorDepth.DEPTH_1_BIT
+    return None
 
 
 def run_chat(
@@ -126,9 +177,20 @@ def _history() -> History:
 def _run_prompt(session: Session, input: Input | None, output: Output | None, out: Console) -> int:
     from prompt_toolkit import PromptSession
     from prompt_toolkit.application import create_app_session
+    from prompt_toolkit.shortcuts import CompleteStyle
+
+    from .complete import NextWordsSuggest
 
     with create_app_session(input=input, output=output):
-        prompt: PromptSession[str] = PromptSession(history=_history())
+        completer = completer_of(session)
+        prompt: PromptSession[str] = PromptSession(
+            history=_history(),
+            completer=completer,
+            auto_suggest=NextWordsSuggest.like(completer),
+            complete_style=CompleteStyle.READLINE_LIKE,
+            complete_while_typing=False,
+            color_depth=colour_depth(output),
+        )
         show_note(out, GREETING)
         while True:
             try:
@@ -142,8 +204,8 @@ def _run_prompt(session: Session, input: Input | None, output: Output | None, ou
             if is_quit(text):
                 return 0
             try:
-                reply = safe_handle(session, text)
+                reply = safe_handle(session, text, confirm=True)
             except KeyboardInterrupt:
                 show_note(out, "(interrupted)")
                 continue
-            show_reply(out, reply)
+            show_error(out, readable(text), reply)

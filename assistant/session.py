@@ -16,6 +16,7 @@ from pathlib import Path
 from clingo import Number, Symbol
 
 from . import english as en
+from .conversation import follow_up, help_lines
 from .errors import InputError
 from .explain import Explainer, Explanation, numbered, tree_lines
 from .facts import InputFact, Origin, fn, order_facts, query_form, session_facts
@@ -26,13 +27,24 @@ from .language import (
     AskWhere,
     ChangeRoute,
     Clause,
+    ClearedLanding,
+    ClearedTakeoff,
     Confirm,
     DetourRoute,
     DetourVia,
+    FollowUp,
+    Help,
+    Hold,
     Identify,
+    NextStep,
     Order,
+    ReportClear,
     ReportCongested,
+    Resume,
+    RunTo,
+    RunUntilLands,
     SayAgain,
+    ShowMessages,
     Span,
     UatmRef,
     Undo,
@@ -49,9 +61,20 @@ from .reply import ANSWER, EXPLANATION, ORDER, Reply, Reroute, Unable, error_rep
 from .routes import Network, plan_route
 from .rules import load_program
 from .scenario import Scenario
-from .values import ANY, Atom, Value, atom_of, native, to_symbol
+from .values import ANY, Atom, Value, atom_of, to_symbol
 
 ORDER_CLAUSES = (ReportCongested, DetourVia, DetourRoute, ChangeRoute)
+TRIP_CLAUSES = (
+    ClearedTakeoff,
+    ClearedLanding,
+    Hold,
+    Resume,
+    ReportClear,
+    NextStep,
+    RunTo,
+    RunUntilLands,
+    ShowMessages,
+)
 WHY_CLAUSES = (WhyRerouted, WhyCovered, WhyRelayed, WhyReached, WhyLast)
 
 
@@ -96,6 +119,7 @@ class Session:
     _queries: int = 0
     _query_facts: list[InputFact] = field(default_factory=list)
     _dirty: bool = True
+    _last_question: Utterance | None = None
     _last_order: tuple[int, Model, list[InputFact]] | None = None
     pending: tuple[CommittedOrder, Reply] | None = None
     #: Called after every sentence, before its reply is shown: (session, reply,
@@ -162,11 +186,27 @@ class Session:
             return replace(self.last_reply, input=utterance.text)
         if isinstance(first, Undo):
             return self.undo(utterance.text)
+        if isinstance(first, Help):
+            text = "You can say:\n" + "\n".join(help_lines())
+            return Reply(utterance.text, True, ANSWER, text)
+        if isinstance(first, FollowUp):
+            again = follow_up(self._last_question, first)
+            self._check_names(again)
+            reply = self._dispatch(again)
+            return replace(reply, input=utterance.text)
+        if isinstance(first, TRIP_CLAUSES):
+            raise InputError(
+                "Unable: take-off, landing, holding and the steps of time are not simulated yet; "
+                "this session stays at its first step",
+                suggestion="Which agents are covered by UATM 1?",
+            )
         if all(isinstance(c, ORDER_CLAUSES) for c in clauses):
             return self._order(utterance, [c for c in clauses if isinstance(c, ORDER_CLAUSES)])
         if len(clauses) != 1:
             raise InputError("one question or statement at a time, please")
         clause = clauses[0]
+        if isinstance(clause, (AskCovered, AskWhere, AskRoute)):
+            self._last_question = utterance
         if isinstance(clause, Identify):
             return self._identify(utterance, clause)
         if isinstance(clause, AskCovered):
@@ -794,6 +834,19 @@ def names(clause: Clause) -> list[tuple[str, int]]:
         return [("vertiport", clause.target), *(("vertiport", x) for x in clause.route)]
     if isinstance(clause, ChangeRoute):
         return [("vertiport", x) for x in clause.route]
+    if isinstance(clause, ClearedLanding):
+        return [("vertiport", clause.vp)]
+    if isinstance(clause, ReportClear):
+        return [("vertiport", clause.frm), ("vertiport", clause.to)]
+    if isinstance(clause, RunUntilLands):
+        return [("agent", clause.agent)]
+    if isinstance(clause, FollowUp):
+        if clause.agent is not None:
+            return [("agent", clause.agent)]
+        if clause.uatm is not None:
+            return [("UATM", clause.uatm)]
+        if clause.vp is not None:
+            return [("vertiport", clause.vp)]
     return []
 
 

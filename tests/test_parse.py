@@ -1,4 +1,12 @@
-"""The parse stage: sentences to the dataclasses of ``assistant.language``."""
+"""The parse stage: sentences to the dataclasses of ``assistant.language``.
+
+Besides the meaning of each form and its variants, the errors and their
+suggestions: the grammar's own examples (``//?`` comments) parse into their rule,
+an explicit-ambiguity Earley parse of the whole example corpus finds no ambiguous
+sentence, every sentence of ``transcripts/`` parses (or fails where its reply
+says), and the corpus of ``tests/corpus/`` (valid sentences and near-misses)
+gives the meaning or the error it lists.
+"""
 
 from __future__ import annotations
 
@@ -6,13 +14,16 @@ import dataclasses
 import logging
 import re
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from lark import Lark
+from lark import Lark, Token, Tree
 
+from assistant import language
 from assistant.errors import InputError
 from assistant.language import (
     Addressee,
@@ -22,12 +33,26 @@ from assistant.language import (
     AskWhere,
     ChangeRoute,
     Clause,
+    ClearedLanding,
+    ClearedTakeoff,
+    Confirm,
     DetourRoute,
     DetourVia,
+    FollowUp,
+    Help,
+    Hold,
     Identify,
+    NextStep,
+    ReportClear,
     ReportCongested,
+    Resume,
+    RunTo,
+    RunUntilLands,
+    SayAgain,
+    ShowMessages,
     Span,
     UatmRef,
+    Undo,
     Utterance,
     WhyCovered,
     WhyLast,
@@ -35,7 +60,26 @@ from assistant.language import (
     WhyRelayed,
     WhyRerouted,
 )
-from assistant.parse import EXAMPLES, MAX_ID, build_parser, parse, parser, words_for
+from assistant.parse import (
+    EXAMPLES,
+    MAX_ID,
+    Form,
+    Names,
+    accepted,
+    advance,
+    build_parser,
+    forms,
+    initial_state,
+    normalized,
+    parse,
+    parser,
+    read_forms,
+    words_for,
+)
+from assistant.resources import grammar_path
+
+ROOT = Path(__file__).resolve().parent.parent
+CORPUS = ROOT / "tests" / "corpus"
 
 S = Span(0, 0)  # spans are checked on their own; the meaning tests ignore them
 
@@ -46,6 +90,7 @@ def _meaning(utterance: Utterance) -> tuple[Addressee | None, tuple[Clause, ...]
 
 
 U1, U2, A3 = UatmRef(1), UatmRef(2), AgentRef(3)
+A2, A4, A5 = AgentRef(2), AgentRef(4), AgentRef(5)
 
 # (sentence, addressee, clauses): each base form of the language.
 BASE: list[tuple[str, Addressee | None, tuple[Clause, ...]]] = [
@@ -87,6 +132,25 @@ BASE: list[tuple[str, Addressee | None, tuple[Clause, ...]]] = [
     ("Why did UATM 1 reach agent 1?", None, (WhyReached(1, 1, False, False, S),)),
     ("Why did UATM 1 not reach agent 10?", None, (WhyReached(1, 10, True, False, S),)),
     ("Why?", None, (WhyLast(False, S),)),
+    ("UATM 1, the corridor from vp2 to vp3 is clear.", U1, (ReportClear(2, 3, S),)),
+    ("Agent 5, cleared for take-off.", A5, (ClearedTakeoff(S),)),
+    ("Agent 2, cleared to land at vp3.", A2, (ClearedLanding(3, S),)),
+    ("Agent 4, hold.", A4, (Hold(None, S),)),
+    ("Agent 4, hold at waypoint 9.", A4, (Hold(9, S),)),
+    ("Agent 4, resume.", A4, (Resume(S),)),
+    ("Next step.", None, (NextStep(S),)),
+    ("Run to step 8.", None, (RunTo(8, S),)),
+    ("Run until agent 5 lands.", None, (RunUntilLands(5, S),)),
+    ("Show the messages of step 2.", None, (ShowMessages(2, S),)),
+    ("Show the messages.", None, (ShowMessages(None, S),)),
+    ("Say again.", None, (SayAgain(S),)),
+    ("Undo.", None, (Undo(S),)),
+    ("Help.", None, (Help(S),)),
+    ("Correct.", None, (Confirm(True, S),)),
+    ("Negative.", None, (Confirm(False, S),)),
+    ("And agent 4?", None, (FollowUp(4, None, None, S),)),
+    ("What about UATM 2?", None, (FollowUp(None, 2, None, S),)),
+    ("And vp5?", None, (FollowUp(None, None, 5, S),)),
 ]
 
 # Sentences that say the same as a base form in other words.
@@ -156,6 +220,31 @@ OTHER_WORDS: list[tuple[str, Addressee | None, tuple[Clause, ...]]] = [
     ("Where is agent 003?", None, (AskWhere(3, S),)),
     (f"Where is agent {MAX_ID}?", None, (AskWhere(MAX_ID, S),)),
     ("  Where\tis\nagent\u00a03  ?  ", None, (AskWhere(3, S),)),
+    ("Agent 5, cleared for takeoff.", A5, (ClearedTakeoff(S),)),
+    ("Agent 5, cleared for take off.", A5, (ClearedTakeoff(S),)),
+    ("Agent 5, cleared for TAKE-OFF!", A5, (ClearedTakeoff(S),)),
+    ("Agent 4, resume your route.", A4, (Resume(S),)),
+    ("Agent 4, hold at waypoint 0.", A4, (Hold(0, S),)),
+    ("Agent 4, hold at waypoint 9; resume.", A4, (Hold(9, S), Resume(S))),
+    ("Agent 2, cleared to land at vertiport 3, please.", A2, (ClearedLanding(3, S),)),
+    ("Run until agent 5 has landed.", None, (RunUntilLands(5, S),)),
+    ("Run to step 0.", None, (RunTo(0, S),)),
+    ("Show messages for step 3.", None, (ShowMessages(3, S),)),
+    ("Show the messages at step 1", None, (ShowMessages(1, S),)),
+    ("Say again?", None, (SayAgain(S),)),
+    ("Affirm", None, (Confirm(True, S),)),
+    ("yes!", None, (Confirm(True, S),)),
+    ("Cancel.", None, (Confirm(False, S),)),
+    ("No.", None, (Confirm(False, S),)),
+    ("How about agent 7?", None, (FollowUp(7, None, None, S),)),
+    ("and vertiport 5", None, (FollowUp(None, None, 5, S),)),
+    ("Please, what about UATM 3?", None, (FollowUp(None, 3, None, S),)),
+    (
+        "UATM 1, the corridor from vp2 to vp3 is clear and "
+        "the corridor from vp2 to vp7 is congested.",
+        U1,
+        (ReportClear(2, 3, S), ReportCongested(2, 7, S)),
+    ),
 ]
 
 
@@ -239,6 +328,12 @@ SPANS = [
         ],
     ),
     ("Agent3 change your route to vp1,vp2.", ["change your route to vp1,vp2"]),
+    ("Agent 5, cleared for take-off, please.", ["cleared for take-off"]),
+    ("Agent 4, hold at waypoint 9; resume.", ["hold at waypoint 9", "resume"]),
+    ("Show the messages of step 2.", ["Show the messages of step 2"]),
+    ("  And agent 4 ?", ["And agent 4"]),
+    ("What about UATM 2, please?", ["What about UATM 2"]),
+    ("Say again.", ["Say again"]),
     (
         "UATM\u00a01,\u00a0detour all agents heading to vp3 via vp7",
         ["detour all agents heading to vp3 via vp7"],
@@ -289,10 +384,16 @@ ERRORS = [
     ("Why was agent 3 rerouted in detial?", 29, {"detail"}, '"detial"'),
     ("Where is agent 3? frobnicate", 19, set(), '"frobnicate"'),
     ('agent 3). #include "/etc/passwd".', 8, {","}, '")."'),
-    ("Where is agent 99999999999?", 16, {"a number"}, "too large"),
-    ("Where is agent 2147483648?", 16, {"a number"}, "too large"),
-    ("UATM 1, detour all agents heading to vp3 via vp0.", 48, {"a number"}, "ids start at 1"),
-    ("Where is agent 0?", 16, {"a number"}, "ids start at 1"),
+    ("Where is agent 99999999999?", 16, set(), "too large"),
+    ("Where is agent 2147483648?", 16, set(), "too large"),
+    ("UATM 1, detour all agents heading to vp3 via vp0.", 48, set(), "ids start at 1"),
+    ("Where is agent 0?", 16, set(), "ids start at 1"),
+    ("Where is agent 3.5?", 16, {"a number"}, "a whole number"),
+    ("Run to step 99999999999.", 13, set(), "numbers go up to"),
+    ("UATM 1, the corridor from vp2 to vp3 is cleared.", 41, {"clear"}, 'say "clear"'),
+    ("Agent 5, take off.", 10, {"cleared"}, 'say "cleared for take-off"'),
+    ("UATM 1, hold.", 9, {"detour"}, "an order to an agent"),
+    ("UATM 1. detour all agents heading to vp3 via vp7.", 7, {","}, "comma after the addressee"),
     ("", 1, {"which", "UATM", "agent"}, "empty"),
     (" \t\n ", 1, {"which", "UATM", "agent"}, "empty"),
     ("\x00", 1, {"which"}, r'"\x00"'),
@@ -335,12 +436,48 @@ def test_error(text: str, column: int, expected: set[str], message: str) -> None
             "UATM 1, the corridor from vp2 to vp3 is congested.",
         ),
         ("", EXAMPLES[0]),
+        # the known weaknesses of the first suggestions
+        ("flibber", "Help"),
+        ("Wich agents are covered", "Which agents are covered by UATM 1"),
+        ("Where is agent 3.5?", "Where is agent 3?"),
+        ("Where is agent three?", "Where is agent 3?"),
+        (
+            "the corridor from vp2 to vp3 is congested.",
+            "UATM 1, the corridor from vp2 to vp3 is congested.",
+        ),
+        ("Agent 5, take off.", "Agent 5, cleared for take-off."),
+        ("UATM 1, hold.", "Agent 3, hold."),
+        ("Run to 8", "Run to step 8"),
     ],
 )
 def test_suggestion(text: str, suggestion: str) -> None:
     with pytest.raises(InputError) as caught:
         parse(text)
     assert caught.value.suggestion == suggestion
+
+
+def test_too_large_a_number_expects_no_number() -> None:
+    """A number was there: saying a number is expected would be no help."""
+    with pytest.raises(InputError) as caught:
+        parse("Where is agent 99999999999999999999?")
+    assert caught.value.expected == ()
+    assert caught.value.one_line() == (
+        "column 16: the number 99999999999999999999 is too large: ids go up to "
+        "2147483647; try: Where is agent 3?"
+    )
+
+
+def test_suggestions_use_the_scenario_names() -> None:
+    names = Names.of(agents=[7, 8], vertiports=[5, 6], uatms=[4])
+    with pytest.raises(InputError) as caught:
+        parse("Which agents are covered by UATM?", names)
+    assert caught.value.suggestion == "Which agents are covered by UATM 4?"
+    with pytest.raises(InputError) as caught:
+        parse("Where is agent?", names)
+    assert caught.value.suggestion == "Where is agent 7?"
+    with pytest.raises(InputError) as caught:
+        parse("UATM 4, detour all agents heading to vp via vp6.", names)
+    assert caught.value.suggestion == "UATM 4, detour all agents heading to vp5 via vp6."
 
 
 def test_thousands_of_digits_are_not_converted() -> None:
@@ -462,24 +599,95 @@ def test_every_example_parses(example: str) -> None:
     assert parse(example).clauses
 
 
-def test_one_example_per_form() -> None:
-    kinds = {type(clause) for example in EXAMPLES for clause in parse(example).clauses}
-    assert kinds == {
-        Identify,
-        AskCovered,
-        AskWhere,
-        AskRoute,
-        ReportCongested,
-        DetourVia,
-        DetourRoute,
-        ChangeRoute,
-        WhyRerouted,
-        WhyCovered,
-        WhyRelayed,
-        WhyReached,
-        WhyLast,
+def _rules(tree: Tree[Token]) -> set[str]:
+    return {str(sub.data) for sub in tree.iter_subtrees()}
+
+
+@pytest.mark.parametrize("form", forms(), ids=lambda form: form.description)
+def test_each_example_parses_into_its_rule(form: Form) -> None:
+    """The example written above a rule in the grammar is a sentence of that rule."""
+    assert form.rule in _rules(parser().parse(form.example))
+
+
+# The rules that build a clause, and the clause each builds.
+CLAUSE_RULES: dict[str, tuple[type, ...]] = {
+    "identify": (Identify,),
+    "ask_covered": (AskCovered,),
+    "ask_where": (AskWhere,),
+    "ask_route": (AskRoute,),
+    "why_rerouted": (WhyRerouted,),
+    "why_covered": (WhyCovered,),
+    "why_relayed": (WhyRelayed,),
+    "why_reached": (WhyReached,),
+    "why_last": (WhyLast,),
+    "report_congested": (ReportCongested,),
+    "report_clear": (ReportClear,),
+    "detour": (DetourVia, DetourRoute),
+    "change_route": (ChangeRoute,),
+    "cleared_takeoff": (ClearedTakeoff,),
+    "cleared_landing": (ClearedLanding,),
+    "hold": (Hold,),
+    "resume": (Resume,),
+    "next_step": (NextStep,),
+    "run_to": (RunTo,),
+    "run_until": (RunUntilLands,),
+    "show_messages": (ShowMessages,),
+    "say_again": (SayAgain,),
+    "undo": (Undo,),
+    "help": (Help,),
+    "confirm_yes": (Confirm,),
+    "confirm_no": (Confirm,),
+    "follow_agent": (FollowUp,),
+    "follow_uatm": (FollowUp,),
+    "follow_vp": (FollowUp,),
+}
+
+
+def test_every_clause_rule_has_an_example_of_each_of_its_clauses() -> None:
+    grammar = grammar_path().read_text(encoding="utf-8")
+    defined = set(re.findall(r"^\??([a-z_][a-z0-9_]*)\s*:", grammar, re.MULTILINE))
+    assert set(CLAUSE_RULES) <= defined
+    built: dict[str, set[type]] = {rule: set() for rule in CLAUSE_RULES}
+    for form in forms():
+        for clause in parse(form.example).clauses:
+            for rule in _rules(parser().parse(form.example)) & set(CLAUSE_RULES):
+                if type(clause) in CLAUSE_RULES[rule]:
+                    built[rule].add(type(clause))
+    assert {rule: set(kinds) for rule, kinds in CLAUSE_RULES.items()} == built
+
+
+def test_every_clause_of_the_language_is_built() -> None:
+    declared = {
+        cls
+        for cls in vars(language).values()
+        if isinstance(cls, type)
+        and dataclasses.is_dataclass(cls)
+        and "span" in {f.name for f in dataclasses.fields(cls)}
     }
+    built = {kind for kinds in CLAUSE_RULES.values() for kind in kinds}
+    assert declared == built
+
+
+def test_forms_are_read_from_comments_above_rules() -> None:
+    grammar = (
+        "//? a | Where is agent 3?\n// a plain comment\n//? b | Where's agent 4?\nask_where: x\n"
+    )
+    assert [(f.rule, f.description, f.example) for f in read_forms(grammar)] == [
+        ("ask_where", "a", "Where is agent 3?"),
+        ("ask_where", "b", "Where's agent 4?"),
+    ]
+    with pytest.raises(ValueError, match="line 1"):
+        read_forms("//? a | Help.\n\n%import common.INT\n")
+    with pytest.raises(ValueError, match="line 1"):
+        read_forms("//? no bar\nhelp: x\n")
+    with pytest.raises(ValueError, match="line 2"):
+        read_forms("help: x\n//? a | Help.\n")
+
+
+def test_examples_are_the_forms_in_order_and_distinct() -> None:
+    assert tuple(f.example for f in forms()) == EXAMPLES
     assert len(set(EXAMPLES)) == len(EXAMPLES)
+    assert EXAMPLES[0] == "This is the manager of vp3."
 
 
 def test_the_parser_is_built_once_and_is_lalr() -> None:
@@ -497,8 +705,205 @@ def test_lalr_grammar_has_no_conflicts(caplog: pytest.LogCaptureFixture) -> None
     assert conflicts == []
 
 
+def test_table_states_agree_with_lark() -> None:
+    """``advance``/``accepted`` run the parse table as lark's interactive parser does."""
+    for example in EXAMPLES:
+        interactive = parser().parse_interactive()
+        state = initial_state()
+        for token in parser().lex(example):
+            assert accepted(state) == frozenset(interactive.accepts())
+            interactive.feed_token(token)
+            after = advance(state, token.type)
+            assert after is not None and after == tuple(interactive.parser_state.state_stack)
+            state = after
+        assert "$END" in accepted(state)
+        assert advance(state, "WORD") is None
+        assert advance(state, "$END") is not None
+
+
 def test_a_conflict_would_be_seen(caplog: pytest.LogCaptureFixture) -> None:
     """The check above can fail: a grammar with a shift/reduce conflict is logged."""
     caplog.set_level(logging.DEBUG, logger="lark")
     Lark('start: e\ne: e "+" e | "1"\n', parser="lalr", debug=True)
     assert any("conflict" in r.getMessage().lower() for r in caplog.records)
+
+
+# --- No ambiguity, over the whole example corpus ------------------------------------------
+
+
+def _corpus(name: str) -> Iterator[tuple[int, str, list[str]]]:
+    """(line, sentence, the lines after it up to a blank line) of a corpus file."""
+    lines = (CORPUS / name).read_text(encoding="utf-8").splitlines()
+    for number, line in enumerate(lines, 1):
+        if line.startswith("> "):
+            block = []
+            for after in lines[number:]:
+                if not after.strip():
+                    break
+                block.append(after)
+            yield number, line[2:], block
+
+
+def _transcript_sentences() -> list[tuple[str, str, str]]:
+    """(file, sentence, the first line of its expected reply) of every transcript."""
+    found = []
+    for path in sorted((ROOT / "transcripts").glob("*.txt")):
+        lines = path.read_text(encoding="utf-8").splitlines()
+        for number, line in enumerate(lines):
+            if line.startswith("> "):
+                reply = lines[number + 1] if number + 1 < len(lines) else ""
+                found.append((path.name, line[2:], reply))
+    return found
+
+
+def _valid_sentences() -> list[str]:
+    """The example corpus: the grammar's examples, the valid sentences of the corpus,
+    the test cases above and the sentences of the transcripts that parse."""
+    sentences = list(EXAMPLES) + [case[0] for case in [*BASE, *OTHER_WORDS]]
+    for name in ("valid.txt", "near_misses.txt"):
+        sentences += [s for _, s, block in _corpus(name) if block[:1] and block[0][:2] == "= "]
+    for _, sentence, reply in _transcript_sentences():
+        if not reply.startswith("column "):
+            sentences.append(sentence)
+    return list(dict.fromkeys(sentences))
+
+
+def test_the_example_corpus_is_large() -> None:
+    assert len(_valid_sentences()) >= 300
+
+
+def test_earley_finds_no_ambiguous_sentence() -> None:
+    """An Earley parser with explicit ambiguity, on the same grammar and tokens, finds
+    one tree for every sentence of the example corpus: no ``_ambig`` node."""
+    earley = Lark(
+        grammar_path().read_text(encoding="utf-8"),
+        parser="earley",
+        lexer="basic",
+        ambiguity="explicit",
+        g_regex_flags=re.ASCII,
+    )
+    ambiguous = []
+    for sentence in _valid_sentences():
+        tree = earley.parse(normalized(sentence))
+        if any(sub.data == "_ambig" for sub in tree.iter_subtrees()):
+            ambiguous.append(sentence)
+    assert ambiguous == []
+
+
+def test_earley_would_see_an_ambiguity() -> None:
+    """The check above can fail: an ambiguous grammar gives an ``_ambig`` node."""
+    earley = Lark('start: e\ne: e "+" e | "1"\n', parser="earley", ambiguity="explicit")
+    tree = earley.parse("1+1+1")
+    assert any(sub.data == "_ambig" for sub in tree.iter_subtrees())
+
+
+# --- The transcripts ------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("name", "sentence", "reply"),
+    _transcript_sentences(),
+    ids=[f"{name}: {sentence}" for name, sentence, _ in _transcript_sentences()],
+)
+def test_every_transcript_sentence_parses(name: str, sentence: str, reply: str) -> None:
+    """Every sentence of the transcripts parses, except the bad input of
+    ``errors.txt`` whose reply is an error at a column: that column is the parser's."""
+    try:
+        parse(sentence)
+    except InputError as error:
+        assert reply.startswith(f"column {error.column}: "), (sentence, error.one_line())
+
+
+def test_the_transcripts_have_sentences() -> None:
+    names = {name for name, _, _ in _transcript_sentences()}
+    assert {"paper.txt", "errors.txt"} <= names
+
+
+# --- The corpus: valid sentences and near-misses --------------------------------------------
+
+
+@dataclass(frozen=True)
+class Expected:
+    """What a corpus sentence must give: a meaning, or an error."""
+
+    meaning: str | None = None
+    column: int | None = None
+    message: str | None = None
+    suggestion: str | None = None
+    expected: tuple[str, ...] | None = None
+
+
+def _expected(block: list[str]) -> Expected:
+    meaning = column = message = suggestion = words = None
+    for line in block:
+        tag, _, rest = line.partition(" ")
+        if tag == "=":
+            meaning = rest
+        elif tag == "!":
+            match = re.fullmatch(r"column (\d+): (.+)", rest)
+            assert match, line
+            column, message = int(match.group(1)), match.group(2)
+        elif tag == "?":
+            suggestion = rest
+        elif tag == "~":
+            words = () if rest == "(none)" else tuple(re.findall(r'"([^"]+)"', rest))
+        else:
+            raise AssertionError(f"a corpus line starts with =, !, ? or ~: {line!r}")
+    assert (meaning is None) != (column is None), block
+    return Expected(meaning, column, message, suggestion, words)
+
+
+def _clause_repr(clause: Clause) -> str:
+    fields = [f for f in dataclasses.fields(clause) if f.name != "span"]
+    shown = ", ".join(f"{f.name}={getattr(clause, f.name)!r}" for f in fields)
+    return f"{type(clause).__name__}({shown})"
+
+
+def meaning_of(utterance: Utterance) -> str:
+    """``[addressee: ]clause; clause``, as the corpus writes a meaning."""
+    clauses = "; ".join(_clause_repr(c) for c in utterance.clauses)
+    return f"{utterance.addressee!r}: {clauses}" if utterance.addressee else clauses
+
+
+CORPUS_CASES = [
+    pytest.param(sentence, _expected(block), id=f"{name}:{line}: {sentence}")
+    for name in ("valid.txt", "near_misses.txt")
+    for line, sentence, block in _corpus(name)
+]
+
+
+def test_the_corpus_is_large_and_has_both_kinds() -> None:
+    assert len(CORPUS_CASES) >= 200
+    kinds = [case.values[1].meaning is None for case in CORPUS_CASES]
+    assert sum(kinds) >= 60 and len(kinds) - sum(kinds) >= 200
+
+
+@pytest.mark.parametrize(("sentence", "expected"), CORPUS_CASES)
+def test_corpus(sentence: str, expected: Expected) -> None:
+    if expected.meaning is not None:
+        utterance = parse(sentence)
+        assert utterance.text == sentence
+        assert meaning_of(utterance) == expected.meaning
+        return
+    with pytest.raises(InputError) as caught:
+        parse(sentence)
+    error = caught.value
+    assert error.column == expected.column, error.one_line()
+    assert expected.message is not None and expected.message in error.message, error.one_line()
+    if expected.suggestion is not None:
+        assert error.suggestion == expected.suggestion, error.one_line()
+    if expected.expected is not None:
+        if expected.expected:
+            assert set(expected.expected) <= set(error.expected), error.one_line()
+        else:
+            assert error.expected == (), error.one_line()
+    _check_error(error, sentence)
+
+
+def test_meaning_of_is_the_corpus_format() -> None:
+    utterance = parse(
+        "UATM 1, the corridor from vp2 to vp3 is clear; detour all agents heading to vp3 via vp1, vp2."
+    )
+    assert meaning_of(utterance) == (
+        "UatmRef(id=1): ReportClear(frm=2, to=3); DetourRoute(target=3, route=(1, 2))"
+    )

@@ -137,6 +137,52 @@ def test_show_exchange_with_diff() -> None:
     assert "- line 4:" in text
 
 
+def test_caret_under_the_word_not_understood() -> None:
+    assert render.caret_line("Whre is agent 3?", 1) == "^^^^"
+    assert render.caret_line("Which agents are coverd by UATM 1?", 18) == " " * 17 + "^" * 6
+    assert render.caret_line("Where is agent", 15) == " " * 14 + "^"  # just after the end
+    assert render.caret_line("Where\tis  x", 12) == " " * 11 + "^"  # a tab is one column
+    assert render.caret_line("\u4f4d\u7f6e is x", 4) == " " * 5 + "^^"  # wide characters
+
+
+def test_error_text_with_caret_expected_and_suggestion() -> None:
+    error = InputError('I did not understand "coverd" here', 18, ("covered", "not"), "Which ...")
+    out = plain()
+    out.print(render.error_text("Which agents are coverd by UATM 1?", error))
+    assert out.export_text().splitlines() == [
+        "  Which agents are coverd by UATM 1?",
+        '                   ^^^^^^ I did not understand "coverd" here',
+        '  expected "covered" or "not"',
+        "  did you mean: Which ...",
+    ]
+    styled = render.error_text("x", error)
+    assert any(span.style == "bold red" for span in styled.spans)
+
+
+def test_error_text_without_a_column() -> None:
+    out = plain()
+    out.print(render.error_text("UATM 1, hold.", InputError("I do not know who is speaking")))
+    assert out.export_text() == "I do not know who is speaking\n"
+
+
+def test_show_error_with_a_caret_and_other_replies_as_ever() -> None:
+    assert ERROR.error is not None
+    out = plain()
+    render.show_error(out, "Whre is agent 3?", ERROR)
+    lines = out.export_text().splitlines()
+    assert lines[:2] == ["  Whre is agent 3?", "  ^^^^ " + ERROR.error.message]
+    out = plain()
+    render.show_error(out, "Which agents are covered by UATM 1?", ANSWER)
+    assert out.export_text() == ANSWER.text + "\n"
+
+
+def test_readback_waiting_is_cyan() -> None:
+    waiting = Reply("x", True, "order", "Readback: ... Correct?", extra={"pending": True})
+    assert render.reply_text(waiting).style == "cyan"
+    done = Reply("x", True, "order", "UATM 1: ...", extra={"pending": False})
+    assert render.reply_text(done).style == ""
+
+
 def imports_of(path: Path) -> set[str]:
     tree = ast.parse(path.read_text(encoding="utf-8"))
     found: set[str] = set()

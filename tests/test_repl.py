@@ -148,9 +148,12 @@ def test_prompt_chat(paper: Scenario, state_home: Path) -> None:
     assert code == 0
     assert out[0] == repl.GREETING
     assert out[1] == "Roger, manager of vp3; your orders go through UATM 1."
-    assert out[2].startswith('column 1: I did not understand "Whre" here')
-    assert out[3] == WHERE_REPLY
-    assert len(out) == 4
+    # an error at the prompt: the sentence, a caret under the word, expected, a suggestion
+    assert out[2:4] == ["  Whre is agent 3?", '  ^^^^ I did not understand "Whre" here']
+    assert out[4].startswith('  expected "affirm", "agent", ')
+    assert out[5] == "  did you mean: Where is agent 3?"
+    assert out[6] == WHERE_REPLY
+    assert len(out) == 7
     assert session.speaker == 3
     assert history(state_home) == [
         "This is the manager of vp3.",
@@ -212,20 +215,21 @@ def test_prompt_survives_interrupted_reasoning_and_bugs(
     real = Session.handle
     calls: list[str] = []
 
-    def flaky(self: Session, text: str) -> Reply:
+    def flaky(self: Session, text: str, confirm: bool = False) -> Reply:
         calls.append(text)
+        assert confirm  # the prompt reads orders back before they take effect
         if text == "slow":
             raise KeyboardInterrupt  # Ctrl-C while reasoning
         if text == "buggy":
             raise ValueError("oops")
-        return real(self, text)
+        return real(self, text, confirm=confirm)
 
     monkeypatch.setattr(Session, "handle", flaky)
     code, out = chat(session, "slow", ENTER, "buggy", ENTER, COVERED, ENTER, CTRL_D)
     assert code == 0
     assert calls == ["slow", "buggy", COVERED]
     assert out[1] == "(interrupted)"
-    assert out[2] == "internal error (ValueError: oops); please report it"
+    assert out[2] == "internal error (ValueError: oops); please report it"  # no column: no caret
     assert out[3] == COVERED_REPLY
 
 

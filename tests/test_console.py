@@ -1,0 +1,437 @@
+"""The console a vertiport manager uses: the prompt_toolkit chat driven through a pipe
+input, with what it prints checked; completion and grey hints; errors with a caret;
+readback before commit; ``Help`` and follow-up questions (``assistant.conversation``).
+
+Tests that need the screen (the completion list, colours) render the prompt on a
+VT100 output written into a string, as a terminal would receive it.
+"""
+
+from __future__ import annotations
+
+import io
+import re
+import threading
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+from prompt_toolkit.buffer import Buffer
+from prompt_toolkit.completion import CompleteEvent
+from prompt_toolkit.data_structures import Size
+from prompt_toolkit.document import Document
+from prompt_toolkit.input import create_pipe_input
+from prompt_toolkit.output import ColorDepth, DummyOutput, Output
+from prompt_toolkit.output.vt100 import Vt100_Output
+
+from assistant import repl
+from assistant.complete import NextWordsSuggest, SentenceCompleter, candidates, hint
+from assistant.conversation import follow_up, help_lines
+from assistant.errors import InputError
+from assistant.language import AskCovered, AskRoute, AskWhere, FollowUp, Span, WhyRelayed
+from assistant.parse import EXAMPLES, Names, forms, parse, parser
+from assistant.render import console
+from assistant.resources import default_scenario
+from assistant.scenario import Scenario, load_scenario
+from assistant.session import Session
+
+CTRL_C, CTRL_D, ENTER, TAB, RIGHT = "\x03", "\x04", "\r", "\t", "\x1b[C"
+COVERED = "Which agents are covered by UATM 1?"
+COVERED_REPLY = "UATM 1 covers agents 1, 2, 4 and 5."
+CONGESTED = "UATM 1, the corridor from vp2 to vp3 is congested."
+S = Span(0, 0)  # spans are compared on their own
+ANSI = re.compile(r"\x1b\[[0-9;?]*[A-Za-z]|\x1b\][^\x07]*\x07|\x1b[=>]")
+
+
+@pytest.fixture(scope="module")
+def paper() -> Scenario:
+    return load_scenario(default_scenario())
+
+
+@pytest.fixture(autouse=True)
+def state_home(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    monkeypatch.setenv("XDG_STATE_HOME", str(tmp_path / "state"))
+    monkeypatch.delenv("NO_COLOR", raising=False)
+    return tmp_path / "state"
+
+
+class Screen:
+    """A terminal of 100 columns whose output is kept as text."""
+
+    def __init__(self) -> None:
+        self.file = io.StringIO()
+        self.output = Vt100_Output(self.file, lambda: Size(rows=30, columns=100), term="xterm")
+
+    @property
+    def raw(self) -> str:
+        return self.file.getvalue()
+
+    @property
+    def lines(self) -> list[str]:
+        """What was written, without escape sequences, one item per line."""
+        return [line.rstrip() for line in ANSI.sub("", self.raw).replace("\r", "\n").split("\n")]
+
+
+def chat(
+    session: Session,
+    *keys: str,
+    output: Output | None = None,
+    later: Callable[[Callable[[str], None]], None] | None = None,
+) -> tuple[int, list[str]]:
+    """Run the chat on ``keys`` (``later`` sends more keys from a thread); the exit
+    status and the lines printed as replies."""
+    buffer = io.StringIO()
+    with create_pipe_input() as pipe:
+        for key in keys:
+            pipe.send_text(key)
+        thread = threading.Thread(target=later, args=(pipe.send_text,)) if later else None
+        if thread:
+            thread.start()
+        code = repl.run_chat(
+            session, input=pipe, output=output or DummyOutput(), out=console(buffer)
+        )
+        if thread:
+            thread.join()
+    return code, buffer.getvalue().splitlines()
+
+
+def slowly(*keys: str, pause: float = 0.3) -> Callable[[Callable[[str], None]], None]:
+    """Send each key after a pause: the grey hint is computed between keystrokes."""
+
+    def send_all(send: Callable[[str], None]) -> None:
+        for key in keys:
+            time.sleep(pause)
+            send(key)
+
+    return send_all
+
+
+# ------------------------------------------------------------------- completion
+
+
+def test_completion_list_on_the_screen_is_the_scenario_uatms(paper: Scenario) -> None:
+    screen = Screen()
+    code, out = chat(
+        Session(paper),
+        "Which agents are covered by UATM ",
+        TAB,
+        CTRL_C,
+        CTRL_D,
+        output=screen.output,
+    )
+    assert code == 0 and out == [repl.GREETING]
+    listed = [line.split() for line in screen.lines if re.fullmatch(r"[\d ]+", line.strip())]
+    assert ["1", "2", "3"] in listed  # listed below the line, as readline does
+
+
+def test_completer_offers_exactly_the_scenario_names(paper: Scenario, tiny: Path) -> None:
+    def offered(completer: SentenceCompleter, text: str) -> list[str]:
+        event = CompleteEvent(completion_requested=True)
+        return [c.text for c in completer.get_completions(Document(text), event)]
+
+    completer = repl.completer_of(Session(paper))
+    assert offered(completer, "Which agents are covered by UATM ") == ["1", "2", "3"]
+    assert offered(completer, "Where is agent 1") == ["1", *(str(n) for n in range(10, 20))]
+    assert offered(completer, "This is the manager of ") == [
+        "vertiport",
+        *(f"vp{n}" for n in range(1, 8)),
+    ]
+    steps = sorted(atom.arguments[0].number for atom in paper.atoms_of("step", 1))
+    assert offered(completer, "Run to step ") == [str(n) for n in steps] != []
+    small = repl.completer_of(Session(load_scenario(tiny)))
+    assert offered(small, "Which agents are covered by UATM ") == ["1", "2"]
+    assert offered(small, "UATM 1, detour all agents heading to vp") == [
+        f"vp{n}" for n in range(1, 5)
+    ]
+
+
+def test_completion_spells_words_as_typed() -> None:
+    names = Names.of(range(1, 4), range(1, 4), range(1, 3))
+    partial, found = candidates("", names)
+    words = [c.text for c in found]
+    assert partial == "" and {"Which", "Where", "UATM", "Agent", "Help", "And"} <= set(words)
+    assert not [w for w in words if w.startswith("_") or w.isupper() and w != "UATM"]
+    assert [c.text for c in candidates("wh", names)[1]] == ["what", "where", "which", "why"]
+    assert [c.text for c in candidates("Wh", names)[1]] == ["What", "Where", "Which", "Why"]
+    assert [c.text for c in candidates("Agent 5, cleared for take-", names)[1]] == ["take-off"]
+    assert [c.text for c in candidates("What'", names)[1]] == ["'s"]
+    assert candidates("Where is agent 3? ", names)[1] == ()  # nothing comes after the end
+    assert candidates("Whre is ", names)[1] == ()  # nothing after a word not understood
+    assert candidates("Where is agent #", names)[1] == ()  # nor after a character unknown
+
+
+def test_grey_hint_of_the_next_words() -> None:
+    names = Names.of(range(1, 21), range(1, 8), range(1, 4))
+    assert hint("Which", names) == " agents"
+    assert hint("Which ", names) == "agents"
+    assert hint("Whi", names) == "ch agents"
+    assert hint("Which agents are covered", names) == " by UATM"  # three UATMs: no number
+    one = Names.of(range(1, 21), range(1, 8), [1])
+    assert hint("Which agents are covered", one) == " by UATM 1"
+    assert hint("UATM 1, detour all", names) == " agents heading to"
+    assert hint("Agent 3, change your route to vp1", names) == ","
+    assert hint("Where is agent 3", names) == ""  # the sentence may end here
+    assert hint("Agent 4, hold", names) == ""  # "hold" is a whole order
+    assert hint("Wh", names) == ""  # four words start so
+    suggest = NextWordsSuggest(names)
+    found = suggest.get_suggestion(Buffer(), Document("Run to"))
+    assert found is not None and found.text == " step"
+    assert suggest.get_suggestion(Buffer(), Document("Run to", cursor_position=3)) is None
+
+
+def test_tab_completes_a_word_in_the_chat(paper: Scenario) -> None:
+    code, out = chat(Session(paper), "Which agents are cov", TAB, " by UATM 1?", ENTER, CTRL_D)
+    assert code == 0
+    assert out[1:] == [COVERED_REPLY]
+
+
+def test_right_arrow_takes_the_grey_hint(paper: Scenario) -> None:
+    code, out = chat(
+        Session(paper),
+        "Which agents are covered",
+        later=slowly(RIGHT, " 1?", ENTER, CTRL_D),
+    )
+    assert code == 0
+    assert out[1:] == [COVERED_REPLY]
+
+
+def test_completion_is_fast() -> None:
+    """Well under a millisecond a keystroke (``benchmarks/completion.py`` measures it)."""
+    completer = SentenceCompleter(range(1, 21), range(1, 8), range(1, 4))
+    suggest = NextWordsSuggest.like(completer)
+    lines = [example[:i] for example in EXAMPLES for i in range(1, len(example) + 1)]
+    parser()
+    started = time.perf_counter()
+    for line in lines:
+        document = Document(line)
+        list(completer.get_completions(document, CompleteEvent()))
+        suggest.get_suggestion(Buffer(), document)
+    per_keystroke = (time.perf_counter() - started) / len(lines)
+    assert per_keystroke < 0.005
+
+
+# ------------------------------------------------------------------------ errors
+
+
+def test_error_with_a_caret_in_the_chat(paper: Scenario) -> None:
+    code, out = chat(
+        Session(paper),
+        "Whre is agent 3?",
+        ENTER,
+        "Which agents are coverd by UATM 1?",
+        ENTER,
+        CTRL_D,
+    )
+    assert code == 0
+    assert out[1:5] == [
+        "  Whre is agent 3?",
+        '  ^^^^ I did not understand "Whre" here',
+        '  expected "affirm", "agent", "cancel", "correct", "help", "how", "negative", "next", '
+        '"no", "run", "say", "show", "this", "UATM", "undo", "what", "where", "which", "why", '
+        '"yes", "and" or "please"',
+        "  did you mean: Where is agent 3?",
+    ]
+    assert out[5:] == [
+        "  Which agents are coverd by UATM 1?",
+        '                   ^^^^^^ I did not understand "coverd" here',
+        '  expected "covered" or "not"',
+        "  did you mean: Which agents are covered by UATM 1?",
+    ]
+
+
+def test_error_of_the_session_gets_a_caret_too(paper: Scenario) -> None:
+    code, out = chat(Session(paper), "Where is agent 42?", ENTER, CTRL_D)
+    assert code == 0
+    assert out[1] == "  Where is agent 42?"
+    assert out[2].startswith("                 ^^^ there is no agent 42 in this scenario")
+    assert out[3] == "  did you mean: Where is agent 20?"
+
+
+# ---------------------------------------------------------------------- readback
+
+
+def test_order_is_read_back_and_committed_on_correct(paper: Scenario) -> None:
+    session = Session(paper)
+    screen = Screen()
+    code, out = chat(
+        session,
+        "This is the manager of vp3.",
+        ENTER,
+        CONGESTED,
+        ENTER,
+        "correct",
+        ENTER,
+        CTRL_D,
+        output=screen.output,
+    )
+    assert code == 0
+    assert out[2].startswith("Readback: the corridor from vp2 to vp3 closed; ")
+    assert out[2].endswith(" Correct?")
+    assert out[3].startswith("UATM 1: the corridor from vp2 to vp3 is closed to new routes.")
+    assert len(out) == 4
+    assert len(session.orders) == 1 and session.pending is None
+    assert any(line.startswith("vp3 (correct/negative)> correct") for line in screen.lines)
+
+
+def test_order_is_dropped_on_negative(paper: Scenario) -> None:
+    session = Session(paper)
+    code, out = chat(
+        session,
+        "This is the manager of vp3.",
+        ENTER,
+        CONGESTED,
+        ENTER,
+        "negative",
+        ENTER,
+        "What is the route of agent 3?",
+        ENTER,
+        CTRL_D,
+    )
+    assert code == 0
+    assert out[2].endswith(" Correct?")
+    assert session.orders == [] and session.pending is None
+    assert out[-1] == "Agent 3's route is vp1 -> vp2 -> vp3."
+
+
+def test_prompt_waits_for_the_readback(paper: Scenario) -> None:
+    session = Session(paper, speaker=3)
+    assert repl.prompt_of(session) == "vp3> "
+    reply = repl.safe_handle(session, CONGESTED, confirm=True)
+    assert reply.extra["pending"] is True and session.orders == []
+    assert repl.prompt_of(session) == "vp3 (correct/negative)> "
+    repl.safe_handle(session, "Affirm.")
+    assert repl.prompt_of(session) == "vp3> " and len(session.orders) == 1
+
+
+# ----------------------------------------------------------------- the terminal
+
+
+def test_ctrl_c_clears_the_line_and_ctrl_d_leaves(paper: Scenario, state_home: Path) -> None:
+    code, out = chat(Session(paper), "Where is ag", CTRL_C, COVERED, ENTER, CTRL_D, COVERED, ENTER)
+    assert code == 0
+    assert out == [repl.GREETING, COVERED_REPLY]
+    history = (state_home / "uatm-assistant" / "history").read_text(encoding="utf-8")
+    assert COVERED in history and "Where is ag\n" not in history
+
+
+def _coloured(raw: str) -> bool:
+    return bool(re.search(r"\x1b\[[0-9;]*(3[0-9]|9[0-7]|38;[25];[0-9;]+)m", raw))
+
+
+def test_no_color_turns_the_prompt_colours_off(
+    paper: Scenario, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    keys = slowly("Which", CTRL_C, CTRL_D)
+    screen = Screen()
+    chat(Session(paper), output=screen.output, later=keys)
+    assert _coloured(screen.raw)  # the grey hint " agents"
+    assert "agents" in "".join(screen.lines)
+    monkeypatch.setenv("NO_COLOR", "1")
+    screen = Screen()
+    chat(Session(paper), output=screen.output, later=keys)
+    assert "agents" in "".join(screen.lines)
+    assert not _coloured(screen.raw)
+
+
+def test_colour_depth(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("NO_COLOR", "1")
+    assert repl.colour_depth(DummyOutput()) == ColorDepth.DEPTH_1_BIT
+    monkeypatch.delenv("NO_COLOR")
+    assert repl.colour_depth(DummyOutput()) is None
+    assert repl.colour_depth(None) == ColorDepth.DEPTH_1_BIT  # pytest's stdout: no terminal
+
+
+# --------------------------------------------------------- Help and follow-ups
+
+
+def test_help_lines_are_the_grammar_forms() -> None:
+    lines = help_lines()
+    assert len(lines) == len(forms()) >= 30
+    for line, form in zip(lines, forms(), strict=True):
+        description, _, example = line.partition(": ")
+        assert (description, example) == (form.description, form.example)
+        assert form.rule in {str(t.data) for t in parser().parse(example).iter_subtrees()}
+        assert parse(example).clauses
+    assert "take-off clearance: Agent 5, cleared for take-off." in lines
+    assert "these forms: Help." in lines
+
+
+def _follow(text: str) -> FollowUp:
+    (clause,) = parse(text).clauses
+    assert isinstance(clause, FollowUp)
+    return clause
+
+
+@pytest.mark.parametrize(
+    ("previous", "follow", "text", "clause"),
+    [
+        ("Where is agent 3?", "And agent 4?", "Where is agent 4?", AskWhere(4, S)),
+        (
+            "What is agent 3's route?",
+            "How about agent 12",
+            "What is agent 12's route?",
+            AskRoute(12, S),
+        ),
+        (
+            "Which agents heading to vp3 are not covered by UATM 1?",
+            "What about UATM 2?",
+            "Which agents heading to vp3 are not covered by UATM 2?",
+            AskCovered(2, True, 3, S),
+        ),
+        (
+            "Which agents heading to vertiport 3 are covered by UATM 1?",
+            "And vp5?",
+            "Which agents heading to vertiport 5 are covered by UATM 1?",
+            AskCovered(1, False, 5, S),
+        ),
+        (
+            "Why did UATM 2 relay the new route to agent 3 in detail?",
+            "And agent 6?",
+            "Why did UATM 2 relay the new route to agent 6 in detail?",
+            WhyRelayed(2, 6, True, S),
+        ),
+    ],
+)
+def test_follow_up(previous: str, follow: str, text: str, clause: object) -> None:
+    again = follow_up(parse(previous), _follow(follow))
+    assert again.text == text and again.addressee is None
+    (got,) = again.clauses
+    assert type(got) is type(clause)
+    assert {k: v for k, v in vars(got).items() if k != "span"} == {
+        k: v for k, v in vars(clause).items() if k != "span"
+    }
+    assert got.span.of(again.text) == text.rstrip("?")
+
+
+@pytest.mark.parametrize(
+    ("previous", "follow", "message", "suggestion"),
+    [
+        (
+            "Which agents are covered by UATM 1?",
+            "And agent 5?",
+            'the last question, "Which agents are covered by UATM 1?", is not about an agent',
+            "Where is agent 5?",
+        ),
+        (
+            "Which agents are covered by UATM 1?",
+            "And vp5?",
+            "is not about agents heading to a vertiport",
+            "Which agents heading to vp5 are covered by UATM 1?",
+        ),
+        ("Where is agent 3?", "What about UATM 2?", "is not about a UATM", None),
+        ("Why?", "And agent 5?", "the last sentence was no question", "Where is agent 5?"),
+        ("This is the manager of vp3.", "And vp4?", "was no question", None),
+        (CONGESTED, "And agent 4?", "there is no question to ask again", "Where is agent 4?"),
+        (None, "What about UATM 2?", "there is no question", None),
+    ],
+)
+def test_follow_up_that_does_not_apply(
+    previous: str | None, follow: str, message: str, suggestion: str | None
+) -> None:
+    with pytest.raises(InputError) as caught:
+        follow_up(parse(previous) if previous else None, _follow(follow))
+    assert message in caught.value.message
+    assert caught.value.suggestion
+    assert parse(caught.value.suggestion).clauses
+    if suggestion is not None:
+        assert caught.value.suggestion == suggestion
