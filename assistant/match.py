@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
+from functools import cache
 from typing import Any
 
 from .rules import Body, Cmp, Const, Fn, Lit, Program, Rule, Term, Var
@@ -89,19 +90,17 @@ def evaluate(term: Term, b: Mapping[str, Value]) -> Value | None:
     return quotient if term.op == "/" else left - right * quotient
 
 
-def variables(term: Term | Body) -> set[str]:
-    """The names of the variables in a term or literal."""
+@cache
+def variables(term: Term | Body) -> frozenset[str]:
+    """The names of the variables in a term or literal (terms are immutable: cached)."""
     if isinstance(term, Var):
-        return {term.name}
+        return frozenset({term.name})
     if isinstance(term, Const):
-        return set()
+        return frozenset()
     if isinstance(term, Fn):
-        out: set[str] = set()
-        for a in term.args:
-            out |= variables(a)
-        return out
-    if isinstance(term, Lit):
-        return variables(term.atom)
+        return frozenset().union(*(variables(a) for a in term.args))
+    if isinstance(term, (Lit, Cmp)):
+        return term.names
     return variables(term.left) | variables(term.right)
 
 
@@ -266,7 +265,7 @@ def _call(atom: Fn, b: Mapping[str, Value]) -> Atom:
 def _ready(lit: Body, b: Mapping[str, Value]) -> int:
     """How eager we are to take ``lit`` next (higher first; -1: not yet)."""
     if isinstance(lit, Cmp):
-        unbound = (variables(lit.left) | variables(lit.right)) - b.keys()
+        unbound = lit.names - b.keys()
         if not unbound:
             return 100
         if lit.op == "=" and (
@@ -275,7 +274,7 @@ def _ready(lit: Body, b: Mapping[str, Value]) -> int:
         ):
             return 90
         return -1
-    free = variables(lit) - b.keys()
+    free = lit.names - b.keys()
     if lit.negated:
         # Negated atoms last: the positive ones bind the domain first, which
         # also keeps a recursion through negation (plan_in(R) -> rerouted(R)

@@ -72,19 +72,21 @@ Term = Var | Const | Fn | Op
 
 @dataclass(frozen=True)
 class Lit:
-    """A body literal: an atom, negated when ``negated``."""
+    """A body literal: an atom, negated when ``negated``; ``names``: its variables."""
 
     atom: Fn
     negated: bool
+    names: frozenset[str] = field(default=frozenset(), compare=False)
 
 
 @dataclass(frozen=True)
 class Cmp:
-    """A comparison ``left op right`` (``op`` one of = != < <= > >=)."""
+    """A comparison ``left op right`` (``op`` one of = != < <= > >=); ``names``: its variables."""
 
     op: str
     left: Term
     right: Term
+    names: frozenset[str] = field(default=frozenset(), compare=False)
 
 
 Body = Lit | Cmp
@@ -209,12 +211,11 @@ class _Reader:
             term = self.term(atom.symbol, where)
             if not isinstance(term, Fn) or lit.sign == ast.Sign.DoubleNegation:
                 raise UnsupportedRule(f"{where}: unsupported literal {lit}")
-            return Lit(term, lit.sign == ast.Sign.Negation)
+            return Lit(term, lit.sign == ast.Sign.Negation, _names(term))
         if atom.ast_type == ast.ASTType.Comparison and len(atom.guards) == 1 and lit.sign == 0:
             guard = atom.guards[0]
-            return Cmp(
-                _CMPS[guard.comparison], self.term(atom.term, where), self.term(guard.term, where)
-            )
+            left, right = self.term(atom.term, where), self.term(guard.term, where)
+            return Cmp(_CMPS[guard.comparison], left, right, _names(left) | _names(right))
         raise UnsupportedRule(f"{where}: unsupported literal {lit}")
 
     def term(self, t: ast.AST, where: str) -> Term:
@@ -242,6 +243,17 @@ class _Reader:
         if kind == ast.ASTType.UnaryOperation and t.operator_type == ast.UnaryOperator.Minus:
             return Op("-", Const(0), self.term(t.argument, where))
         raise UnsupportedRule(f"{where}: unsupported term {t}")
+
+
+def _names(term: Term) -> frozenset[str]:
+    """The variables of a term."""
+    if isinstance(term, Var):
+        return frozenset({term.name})
+    if isinstance(term, Fn):
+        return frozenset().union(*(_names(a) for a in term.args))
+    if isinstance(term, Op):
+        return _names(term.left) | _names(term.right)
+    return frozenset()
 
 
 _DOC_HEAD = re.compile(r"^%\s*([a-z_][A-Za-z0-9_]*)\(([^)]*)\):\s*(.*)$")
