@@ -24,15 +24,22 @@ class InputError(Exception):
 
     def one_line(self) -> str:
         """The whole error on one line: where, what was expected, a suggestion."""
-        message = self.message.rstrip(".") if self.expected or self.suggestion else self.message
+        message = _line(self.message)
+        if self.expected or self.suggestion:
+            message = message.rstrip(".")
         parts = [f"column {self.column}: {message}" if self.column else message]
         if self.expected:
             words = [f'"{w}"' for w in self.expected]
             listed = words[0] if len(words) == 1 else ", ".join(words[:-1]) + " or " + words[-1]
             parts.append("expected " + listed)
         if self.suggestion:
-            parts.append(f"try: {self.suggestion}")
+            parts.append(f"try: {_line(self.suggestion)}")
         return "; ".join(parts)
+
+
+def _line(text: str) -> str:
+    """Text on one line: line breaks and other white space folded to one space."""
+    return " ".join(text.split())
 
 
 @dataclass

@@ -102,8 +102,12 @@ class Reasoner:
         self._ctl = ctl
         self._ground([("base", []), ("state", [Number(0)])], base)
         for number, facts in orders:
+            # Two calls, as when the order was given: grounded together, order(r)
+            # and decide(r) would put plan_in(r - 1) and plan_in(r) in one
+            # component, and the grounder could not evaluate it completely.
             r = Number(number)
-            self._ground([("order", [r]), ("decide", [r]), ("state", [r])], facts)
+            self._ground([("order", [r])], facts)
+            self._ground([("decide", [r]), ("state", [r])], ())
 
     def order(self, number: int, facts: Iterable[InputFact]) -> Model:
         """Ground order ``number``'s first part and solve."""

@@ -1,0 +1,191 @@
+"""Bad input and numbers (issue 7): property tests of ``Session.handle``.
+
+Over random text, mutated valid sentences, ASP look-alikes and 1 MB lines, the
+reply is always a ``Reply`` (an error of the project's own, one line, or an
+answer), never an exception; no file outside the project and Python is opened
+while a sentence is handled; and after an error the session's state and its
+journal are as before, but for the one turn record of the error
+(``fuzz_support.Harness``).  Ids beyond the scenario get an error naming them;
+ids beyond clingo's integers, or thousands of digits long, a quick clear error.
+
+The budget is small for ``make test``; ``UATM_FUZZ_EXAMPLES=N`` gives each
+property test N examples (``make fuzz`` runs the same generators much longer).
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import time
+from collections.abc import Iterator
+
+import pytest
+from fuzz_support import ASP, SEEDS, Harness, asp_input, huge_line, mutate, random_text
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from assistant.parse import MAX_ID
+from assistant.reply import ERROR, Reply
+from assistant.resources import default_scenario
+from assistant.scenario import load_scenario
+from assistant.session import Session
+
+EXAMPLES = int(os.environ.get("UATM_FUZZ_EXAMPLES", "150"))
+
+fuzz = settings(
+    max_examples=EXAMPLES,
+    deadline=None,
+    suppress_health_check=[
+        HealthCheck.too_slow,
+        HealthCheck.data_too_large,
+        HealthCheck.function_scoped_fixture,
+    ],
+)
+
+
+@pytest.fixture(scope="module")
+def harness() -> Iterator[Harness]:
+    """One journaled session for the module, renewed when it grows."""
+    h = Harness()
+    yield h
+    for path in h.folder.glob("*"):
+        path.unlink()
+    h.folder.rmdir()
+
+
+# --- Bad input ----------------------------------------------------------------------
+
+
+@fuzz
+@given(text=st.text(max_size=300))
+def test_any_text(harness: Harness, text: str) -> None:
+    harness.check(text)
+
+
+@fuzz
+@given(rng=st.randoms(use_true_random=False))
+def test_random_characters(harness: Harness, rng: random.Random) -> None:
+    harness.check(random_text(rng))
+
+
+@fuzz
+@given(sentence=st.sampled_from(SEEDS), rng=st.randoms(use_true_random=False))
+def test_mutated_sentences(harness: Harness, sentence: str, rng: random.Random) -> None:
+    harness.check(mutate(rng, sentence))
+
+
+@fuzz
+@given(rng=st.randoms(use_true_random=False))
+def test_asp_lookalikes_in_sentences(harness: Harness, rng: random.Random) -> None:
+    harness.check(asp_input(rng))
+
+
+@pytest.mark.parametrize("fragment", ASP)
+def test_asp_lookalikes(harness: Harness, fragment: str) -> None:
+    for text in (fragment, f"Where is agent 3? {fragment}", f"Where is agent {fragment}?"):
+        reply = harness.check(text)
+        assert reply.kind == ERROR, (text, reply.text)
+
+
+def test_seeds_are_answered(harness: Harness) -> None:
+    """The sentences mutated are checked unmutated too."""
+    for sentence in SEEDS:
+        harness.check(sentence)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_one_megabyte_lines(harness: Harness, seed: int) -> None:
+    text = huge_line(random.Random(seed))
+    assert len(text) >= 1_000_000
+    began = time.perf_counter()
+    reply = harness.check(text)
+    assert reply.kind == ERROR
+    assert time.perf_counter() - began < 2
+
+
+@pytest.mark.parametrize(
+    "text",
+    ["Where is agent 42\n?", "Where is agent 99999999999999999999\r?", "Where is\x0cagent three?"],
+)
+def test_error_with_line_break_is_one_line(harness: Harness, text: str) -> None:
+    reply = harness.session.handle(text)
+    assert reply.kind == ERROR
+    assert len(reply.text.splitlines()) == 1, reply.text
+
+
+# --- Numbers -------------------------------------------------------------------------
+
+
+def _forms(n: str) -> dict[str, str]:
+    """Sentences naming ``n`` as an agent, a vertiport and a UATM, by kind."""
+    return {
+        "agent": f"Where is agent {n}?",
+        "agent route": f"What is the route of agent {n}?",
+        "agent why": f"Why was agent {n} rerouted?",
+        "agent addressee": f"Agent {n}, change your route to vp1, vp2, vp7, vp3.",
+        "UATM": f"Which agents are covered by UATM {n}?",
+        "UATM addressee": f"UATM {n}, the corridor from vp2 to vp3 is congested.",
+        "vertiport": f"UATM 1, the corridor from vp2 to vp{n} is congested.",
+    }
+
+
+def _pool(harness: Harness, kind: str) -> frozenset[int]:
+    sc = harness.scenario
+    word = kind.split()[0]
+    return {"agent": sc.agents, "UATM": sc.uatms, "vertiport": sc.vertiports}[word]
+
+
+def test_agent_99_is_named(harness: Harness) -> None:
+    reply = harness.check("Where is agent 99?")
+    assert reply.kind == ERROR
+    assert "no agent 99" in reply.text
+
+
+@fuzz
+@given(data=st.data(), kind=st.sampled_from(sorted(_forms("1"))))
+def test_ids_beyond_the_scenario(harness: Harness, data: st.DataObject, kind: str) -> None:
+    pool = _pool(harness, kind)
+    n = data.draw(st.integers(max(pool) + 1, MAX_ID), label="id")
+    reply = harness.check(_forms(str(n))[kind])
+    assert reply.kind == ERROR
+    word = kind.split()[0]
+    assert f"no {word} {n} " in reply.text, reply.text
+
+
+@fuzz
+@given(
+    data=st.data(),
+    kind=st.sampled_from(sorted(_forms("1"))),
+    digits=st.integers(len(str(MAX_ID)), 6000),
+)
+def test_ids_beyond_clingo(harness: Harness, data: st.DataObject, kind: str, digits: int) -> None:
+    if digits == len(str(MAX_ID)):
+        number = str(data.draw(st.integers(MAX_ID + 1, 10**10 - 1), label="id"))
+    else:
+        number = data.draw(st.sampled_from("123456789"), label="first") + "9" * (digits - 1)
+    began = time.perf_counter()
+    reply = harness.check(_forms(number)[kind])
+    assert time.perf_counter() - began < 1
+    assert reply.kind == ERROR
+    assert "too large" in reply.text and str(MAX_ID) in reply.text, reply.text
+
+
+def test_five_thousand_digits(harness: Harness) -> None:
+    began = time.perf_counter()
+    reply = harness.check("Where is agent " + "9" * 5000 + "?")
+    assert time.perf_counter() - began < 1
+    assert reply.kind == ERROR
+    assert "too large: ids go up to 2147483647" in reply.text
+    assert len(reply.text) < 400
+
+
+def test_why_relay_after_an_order_doing_nothing() -> None:
+    session = Session(load_scenario(default_scenario()))
+    for sentence in (
+        "This is the manager of vp3.",
+        "UATM 1, the corridor from vp2 to vp3 is congested.",
+        "UATM 1, detour all agents heading to vp3 via vp7.",
+    ):
+        session.handle(sentence)
+    reply = session.handle("Why did UATM 2 relay the new route to agent 3?")
+    assert isinstance(reply, Reply)
