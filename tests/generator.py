@@ -8,6 +8,13 @@ overlaps and leaves gaps, and agents flying simple-path plans, some of them idle
 :- lo <= P, P <= hi, edge_range(...)``) with plain facts.  ``paper()`` is the
 paper's own scenario.
 
+``GeneratedScenario``, ``make_scenario`` and the ASP writer live in
+``assistant/generate.py`` and are shared with the product's generator
+(``generate_scenario``, behind ``uatm scenario generate``), which builds large
+scenarios of the same kind; ``generate`` here builds the small, irregular ones
+(idle agents, corridors without waypoints, plans that are not shortest) that the
+differential and explanation tests run on.
+
 All the data are plain Python, so that ``tests/reference.py`` can answer questions
 about a scenario without clingo.
 """
@@ -15,220 +22,28 @@ about a scenario without clingo.
 from __future__ import annotations
 
 import random
-from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from collections.abc import Sequence
 from itertools import pairwise
 
-Corridor = tuple[int, int]
+# The data model and the writer are the product's (``uatm scenario generate``);
+# this module keeps the small generator whose scenarios the tests are tuned to.
+from assistant.generate import (
+    FIRST_STEP,
+    Corridor,
+    GeneratedScenario,
+    generate_scenario,
+    make_scenario,
+)
 
-#: The step of every ``loc`` and initial ``plan`` fact written by the generator.
-FIRST_STEP = 1
-
-
-@dataclass(frozen=True)
-class GeneratedScenario:
-    """One scenario.  Every collection is a sorted tuple, so that it is hashable.
-
-    - ``edges``: ``(U, V, n)``: a corridor ``U -> V`` with waypoints ``1..n`` (``n``
-      may be 0: no ``edge_range``);
-    - ``cover``: ``(M, V)``: UATM ``M`` covers vertiport ``V``;
-    - ``covered``: ``(U, V, M, lo, hi)``: UATM ``M`` covers waypoints ``lo..hi`` of
-      ``U -> V``;
-    - ``locs``: ``(A, U, V, P)``: at step 1 agent ``A`` is at waypoint ``P`` of
-      ``U -> V``;
-    - ``plans``: ``(A, (V1, ..., Vk))``: at step 1 agent ``A``'s plan is the simple
-      path ``V1 -> ... -> Vk``;
-    - ``style``: how ``to_asp`` writes it: ``"mixed"`` (rules and facts, chosen
-      from ``style_seed``) or ``"paper"`` (as ``paper.lp`` does).
-    """
-
-    vertiports: tuple[int, ...]
-    uatms: tuple[int, ...]
-    agents: tuple[int, ...]
-    edges: tuple[tuple[int, int, int], ...]
-    cover: tuple[tuple[int, int], ...]
-    covered: tuple[tuple[int, int, int, int, int], ...]
-    locs: tuple[tuple[int, int, int, int], ...]
-    plans: tuple[tuple[int, tuple[int, ...]], ...]
-    steps: tuple[int, ...] = (1, 2, 3)
-    style: str = "mixed"
-    style_seed: int = 0
-
-    # --- Look-ups ----------------------------------------------------------
-
-    def waypoints(self, u: int, v: int) -> int:
-        """The number of waypoints of corridor ``u -> v`` (KeyError if none)."""
-        for a, b, n in self.edges:
-            if (a, b) == (u, v):
-                return n
-        raise KeyError((u, v))
-
-    def corridors(self) -> set[Corridor]:
-        return {(u, v) for u, v, _ in self.edges}
-
-    def position(self, agent: int) -> tuple[int, int, int] | None:
-        for a, u, v, p in self.locs:
-            if a == agent:
-                return (u, v, p)
-        return None
-
-    def plan(self, agent: int) -> tuple[int, ...] | None:
-        for a, route in self.plans:
-            if a == agent:
-                return route
-        return None
-
-    def covers_waypoint(self, u: int, v: int, uatm: int, p: int) -> bool:
-        return any((a, b, m) == (u, v, uatm) and lo <= p <= hi for a, b, m, lo, hi in self.covered)
-
-    def uatms_covering_vp(self, vp: int) -> list[int]:
-        return sorted(m for m, v in self.cover if v == vp)
-
-    def speaker_candidates(self) -> list[int]:
-        """Vertiports some UATM covers (a manager of one of them has a UATM)."""
-        return sorted({v for _, v in self.cover})
-
-    # --- Output ------------------------------------------------------------
-
-    def atoms(self) -> set[str]:
-        """The ground atoms ``to_asp()`` must denote, spelled as clingo prints them."""
-        out: set[str] = set()
-        out |= {f"vp({v})" for v in self.vertiports}
-        out |= {f"uatm({m})" for m in self.uatms}
-        out |= {f"agent({a})" for a in self.agents}
-        out |= {f"step({t})" for t in self.steps}
-        for u, v, n in self.edges:
-            out.add(f"edge({u},{v})")
-            out |= {f"edge_range({u},{v},{p})" for p in range(1, n + 1)}
-        out |= {f"cover({m},{v})" for m, v in self.cover}
-        for u, v, m, lo, hi in self.covered:
-            out |= {f"covered_wp({u},{v},{m},{p})" for p in range(lo, hi + 1)}
-        out |= {f"loc({a},{FIRST_STEP},{u},{v},{p})" for a, u, v, p in self.locs}
-        for a, route in self.plans:
-            out |= {f"plan({a},{FIRST_STEP},{u},{v})" for u, v in pairwise(route)}
-        return out
-
-    def to_asp(self) -> str:
-        """The scenario in the paper's vocabulary, as an ASP program."""
-        paper_style = self.style == "paper"
-        rng = random.Random(self.style_seed * 7919 + 17)
-        lines: list[str] = ["% generated scenario (tests/generator.py)"]
-
-        lines += _set_facts("uatm", self.uatms)
-        lines += _set_facts("agent", self.agents)
-        lines += [f"edge({u}, {v})." for u, v, _ in self.edges]
-        lines += _set_facts("vp", self.vertiports)
-        lines += [f"loc({a}, {FIRST_STEP}, {u}, {v}, {p})." for a, u, v, p in self.locs]
-        lines += [f"cover({m}, {v})." for m, v in self.cover]
-
-        for u, v, n in self.edges:
-            if n == 0:
-                continue
-            if paper_style or rng.random() < 0.7:
-                lines.append(f"edge_range({u}, {v}, 1..{n}).")
-            else:
-                lines += [f"edge_range({u}, {v}, {p})." for p in range(1, n + 1)]
-
-        styles = [
-            "rule_le" if paper_style else rng.choice(["rule_le", "rule_lt", "range", "facts"])
-            for _ in self.covered
-        ]
-        if not paper_style and len(styles) >= 2:
-            if not any(s.startswith("rule") for s in styles):
-                styles[0] = "rule_lt"
-            if not any(s in ("range", "facts") for s in styles):
-                styles[-1] = "facts"
-        for (u, v, m, lo, hi), s in zip(self.covered, styles, strict=True):
-            if s == "rule_le":
-                lines.append(
-                    f"covered_wp({u}, {v}, {m}, P) :- {lo} <= P, P <= {hi}, "
-                    f"edge_range({u}, {v}, P)."
-                )
-            elif s == "rule_lt":
-                lines.append(
-                    f"covered_wp({u}, {v}, {m}, P) :- {lo} <= P, P < {hi + 1}, "
-                    f"edge_range({u}, {v}, P)."
-                )
-            elif s == "range":
-                lines.append(f"covered_wp({u}, {v}, {m}, {lo}..{hi}).")
-            else:
-                lines += [f"covered_wp({u}, {v}, {m}, {p})." for p in range(lo, hi + 1)]
-
-        lines += _set_facts("step", self.steps)
-
-        # Plans: runs of consecutive agents with the same plan may be written as
-        # the paper's Code 5 does (``plan(A, 1, U, V) :- agent(A), lo <= A, A <= hi.``).
-        for lo, hi, route in _plan_runs(self.plans):
-            pairs = list(pairwise(route))
-            if hi > lo and (paper_style or rng.random() < 0.6):
-                lines += [
-                    f"plan(A, {FIRST_STEP}, {u}, {v}) :- agent(A), {lo} <= A, A <= {hi}."
-                    for u, v in pairs
-                ]
-            else:
-                lines += [
-                    f"plan({a}, {FIRST_STEP}, {u}, {v})."
-                    for a in range(lo, hi + 1)
-                    for u, v in pairs
-                ]
-        return "\n".join(lines) + "\n"
-
-
-def _set_facts(name: str, ids: Sequence[int]) -> list[str]:
-    """``name(1..n).`` when ``ids`` is ``1..n``, one fact each otherwise."""
-    ids = sorted(ids)
-    if ids and ids == list(range(ids[0], ids[0] + len(ids))) and len(ids) > 1:
-        return [f"{name}({ids[0]}..{ids[-1]})."]
-    return [f"{name}({i})." for i in ids]
-
-
-def _plan_runs(
-    plans: Iterable[tuple[int, tuple[int, ...]]],
-) -> list[tuple[int, int, tuple[int, ...]]]:
-    """Maximal runs ``lo..hi`` of consecutive agent ids with the same plan."""
-    runs: list[tuple[int, int, tuple[int, ...]]] = []
-    for a, route in sorted(plans):
-        if runs and runs[-1][1] == a - 1 and runs[-1][2] == route:
-            runs[-1] = (runs[-1][0], a, route)
-        else:
-            runs.append((a, a, route))
-    return runs
-
-
-def make_scenario(
-    *,
-    vertiports: Iterable[int],
-    edges: dict[Corridor, int],
-    cover: Iterable[tuple[int, int]],
-    covered: dict[tuple[int, int, int], tuple[int, int]],
-    locs: dict[int, tuple[int, int, int]],
-    plans: dict[int, Sequence[int]],
-    uatms: Iterable[int] | None = None,
-    agents: Iterable[int] | None = None,
-    style: str = "mixed",
-    style_seed: int = 0,
-) -> GeneratedScenario:
-    """A scenario from plain dicts (for hand-made tests).
-
-    ``covered`` maps ``(U, V, M)`` to the inclusive range ``(lo, hi)``; ``locs`` maps
-    an agent to ``(U, V, P)``; ``plans`` maps an agent to its vertiport sequence.
-    ``uatms`` and ``agents`` default to the ones mentioned.
-    """
-    cover = sorted(set(cover))
-    uatm_ids = sorted(set(uatms) if uatms is not None else {m for m, _ in cover})
-    agent_ids = sorted(set(agents) if agents is not None else set(locs) | set(plans))
-    return GeneratedScenario(
-        vertiports=tuple(sorted(set(vertiports))),
-        uatms=tuple(uatm_ids),
-        agents=tuple(agent_ids),
-        edges=tuple(sorted((u, v, n) for (u, v), n in edges.items())),
-        cover=tuple(cover),
-        covered=tuple(sorted((u, v, m, lo, hi) for (u, v, m), (lo, hi) in covered.items())),
-        locs=tuple(sorted((a, u, v, p) for a, (u, v, p) in locs.items())),
-        plans=tuple(sorted((a, tuple(r)) for a, r in plans.items())),
-        style=style,
-        style_seed=style_seed,
-    )
+__all__ = [
+    "FIRST_STEP",
+    "Corridor",
+    "GeneratedScenario",
+    "generate",
+    "generate_scenario",
+    "make_scenario",
+    "paper",
+]
 
 
 def paper() -> GeneratedScenario:

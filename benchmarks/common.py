@@ -1,0 +1,222 @@
+"""Shared parts of the benchmarks: scaled paper scenarios, child processes, tables.
+
+The paper's network scaled to N agents (``paper_scenario(n)``): the Common
+Setting of ``encodings/scenarios/paper.lp`` with agents ``1..N``, each at a
+random waypoint 1..20 of corridor vp1 -> vp2 (seeded), all flying vp1 -> vp2 ->
+vp3 (the paper's Code 5 rules, bounds ``1 <= A, A <= N``), the paper's coverage
+rules.  ``xclingo_program(n, atom)`` is the paper's own Code 7
+(``tests/paper/code7_change_route_all.lp``) over the same Common Setting, its
+bounds ``1 <= A, A <= 6`` changed to ``N``, with xclingo 2 trace annotations.
+
+Every measurement runs in a child process (``run_child``), so that its peak
+resident set size (``resource.getrusage(RUSAGE_SELF).ru_maxrss``) is its own.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import re
+import signal
+import statistics
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parent.parent
+PAPER_SCENARIO = ROOT / "encodings" / "scenarios" / "paper.lp"
+PAPER_PROGRAMS = ROOT / "tests" / "paper"
+#: The relayed agents' waypoints on vp1 -> vp2: UATM 1 covers 1..15, UATM 2 7..20.
+RELAYED_WAYPOINTS = range(16, 21)
+
+
+# --- Scenarios ------------------------------------------------------------------
+
+
+def positions(n: int, seed: int = 1) -> list[int]:
+    """The waypoint on vp1 -> vp2 of agents 1..n (the paper's own for n = 6)."""
+    if n == 6:
+        return [3, 7, 17, 12, 15, 19]
+    rng = random.Random(seed)
+    return [rng.randint(1, 20) for _ in range(n)]
+
+
+def _common_setting(n: int, text: str) -> str:
+    """The Common Setting with agents 1..n at ``positions(n)``."""
+    locs = "".join(f"loc({a}, 1, 1, 2, {p}).\n" for a, p in enumerate(positions(n), start=1))
+    text = re.sub(r"^loc\(.*\)\.\n", "", text, flags=re.MULTILINE)
+    text = text.replace("agent(1..20).", f"agent(1..{max(n, 20)}).")
+    return text.replace("cover(1, 1).", locs + "\ncover(1, 1).", 1)
+
+
+def paper_scenario(n: int) -> str:
+    """The assistant's scenario: ``paper.lp`` scaled to n agents (verbatim for 6)."""
+    text = PAPER_SCENARIO.read_text(encoding="utf-8")
+    if n == 6:
+        return text
+    text = _common_setting(n, text)
+    return text.replace("1 <= A, A <= 6", f"1 <= A, A <= {n}")
+
+
+#: xclingo labels for the rules of Code 7, by the head they derive.
+_TRACES = {
+    "plan(A, 1, 1, 2)": '"agent % plans vp1 -> vp2", A',
+    "plan(A, 1, 2, 3)": '"agent % plans vp2 -> vp3", A',
+    "source(A, U)": '"agent % starts at vp%", A, U',
+    "target(A, V)": '"agent % heads to vp%", A, V',
+    "plan(A, T+1, U, V)": '"agent % keeps vp% -> vp%", A, U, V',
+    "plan(A, T+1, U1, V1)": '"agent % gets vp% -> vp%", A, U1, V1',
+    "covered_agent(A, TM)": '"UATM % covers agent %", TM, A',
+    "covered_by_uatm1(A)": '"agent % is covered by UATM 1", A',
+    "uncovered_by_uatm1(A)": '"agent % is not covered by UATM 1 and flies to vp3", A',
+    "covered(A, T, TM)": '"UATM % covers agent % at step %", TM, A, T',
+    "detour_request(A, T+1)": '"agent % gets a detour request", A',
+    "change_route(A, T)": '"agent % changes its route at step %", A, T',
+}
+
+
+def xclingo_program(n: int, show: str) -> str:
+    """Code 7 with the Common Setting scaled to n agents, traced for xclingo 2;
+    ``show`` is the atom pattern of ``%!show_trace`` (``detour_request(3,2)``)."""
+    setting = _common_setting(n, (PAPER_PROGRAMS / "common_setting.lp").read_text("utf-8"))
+    code7 = (PAPER_PROGRAMS / "code7_change_route_all.lp").read_text(encoding="utf-8")
+    code7 = code7.replace("1 <= A, A <= 6", f"1 <= A, A <= {n}")
+    # xclingo 2 cannot translate an anonymous variable in a positive body literal
+    # (its support rules become unsafe): name the only one, which changes nothing.
+    anonymous = "loc(A, T, 1, 2, _)"
+    assert anonymous in code7
+    code7 = code7.replace(anonymous, "loc(A, T, 1, 2, P0)")
+    lines: list[str] = []
+    for line in code7.splitlines():
+        head = line.split(":-")[0].strip()
+        if ":-" in line and head in _TRACES:
+            lines.append(f"%!trace_rule {{{_TRACES[head]}}}.")
+        lines.append(line)
+    lines.append(
+        '%!trace {loc(A, T, U, V, P), "agent % is at waypoint % of vp% -> vp%", A, P, U, V}.'
+    )
+    lines.append(f"%!show_trace {{{show}}}.")
+    return setting + "\n" + "\n".join(lines) + "\n"
+
+
+# --- Child processes ---------------------------------------------------------------
+
+
+@dataclass
+class Outcome:
+    """What a child reported: its JSON, or why it has none."""
+
+    data: dict[str, Any] | None
+    wall: float
+    error: str | None = None
+
+
+def run_child(args: Sequence[str], timeout: float | None = None) -> Outcome:
+    """Run ``python benchmarks/explain.py --child ...`` in its own process group;
+    its last standard-output line is JSON.  On timeout the whole group is killed."""
+    began = time.perf_counter()
+    proc = subprocess.Popen(
+        [sys.executable, str(Path(__file__).with_name("explain.py")), "--child", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        cwd=ROOT,
+    )
+    try:
+        out, err = proc.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        return Outcome(None, time.perf_counter() - began, "timeout")
+    wall = time.perf_counter() - began
+    if proc.returncode != 0:
+        tail = " ".join(err.strip().splitlines()[-1:]) or f"exit {proc.returncode}"
+        return Outcome(None, wall, tail)
+    last = out.strip().splitlines()[-1] if out.strip() else "{}"
+    return Outcome(json.loads(last), wall)
+
+
+def peak_rss_mb() -> float:
+    """This process's peak resident set size so far, in MB."""
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def children_peak_rss_mb() -> float:
+    """The largest peak RSS of the waited-for children of this process, in MB."""
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024
+
+
+def repeat(fn: Callable[[], object], runs: int, budget: float = 60.0) -> list[float]:
+    """Wall times of ``runs`` calls of ``fn`` (fewer when ``budget`` seconds are spent;
+    at least one)."""
+    times: list[float] = []
+    spent = 0.0
+    while len(times) < runs and (not times or spent < budget):
+        began = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - began)
+        spent += times[-1]
+    return times
+
+
+# --- Figures ------------------------------------------------------------------------
+
+
+def median(times: Sequence[float]) -> float:
+    return statistics.median(times)
+
+
+def seconds(t: float | None) -> str:
+    """A duration, to 3 significant figures, in ms below a second."""
+    if t is None:
+        return "-"
+    if t < 1:
+        return f"{t * 1000:.3g} ms"
+    return f"{t:.3g} s"
+
+
+def spread(times: Sequence[float]) -> str:
+    """``median (min-max, n runs)``."""
+    if not times:
+        return "-"
+    if len(times) == 1:
+        return f"{seconds(times[0])} (1 run)"
+    return (
+        f"{seconds(median(times))} ({seconds(min(times))}-{seconds(max(times))}, {len(times)} runs)"
+    )
+
+
+def ratio(x: float | None, base: float | None) -> str:
+    if x is None or not base:
+        return "-"
+    return f"{x / base:.2f}x"
+
+
+def verdict(value: float | None, limit: float) -> str:
+    """``met`` when ``value <= limit``, else ``missed by N x`` (value / limit)."""
+    if value is None:
+        return "not measured"
+    if value <= limit:
+        return "met"
+    times = value / limit
+    return f"missed by {times:.2f} x" if times < 10 else f"missed by {times:.0f} x"
+
+
+def table(rows: Sequence[Sequence[str]], header: Sequence[str]) -> list[str]:
+    """A plain-text table, columns padded."""
+    widths = [max(len(str(r[i])) for r in [header, *rows]) for i in range(len(header))]
+
+    def line(r: Sequence[str]) -> str:
+        return "  ".join(str(c).ljust(w) for c, w in zip(r, widths)).rstrip()
+
+    return [line(header), line(["-" * w for w in widths]), *(line(r) for r in rows)]

@@ -1,0 +1,649 @@
+"""Benchmark of issue 3: the cost of explanations, against bare clingo and xclingo 2.
+
+Run as ``.venv/bin/python benchmarks/explain.py`` (``--quick``: the paper and
+1,000 agents, 3 runs).  For the paper scenario and the paper's network scaled to
+1,000 and 10,000 agents (``benchmarks/common.py``) it prints, with medians of a
+few runs:
+
+- bare: one clingo ground+solve (Python API, a fresh ``Control``) of the
+  assistant's encodings with the scenario and the session's facts after the
+  congestion report (the manager's facts and the route planner's proposals, taken
+  from the assistant's own run), reading only the decision atoms; where the
+  encodings are split into ``#program`` parts, the parts are grounded in turn
+  (``program_parts``), then solved once;
+- the assistant end to end: ``Session.handle("UATM 1, the corridor from vp2 to
+  vp3 is congested.")`` from the manager of vp3 (a fresh session each run; the
+  scenario is loaded and the grammar built before the clock starts);
+- one explanation of a relayed agent's reroute after solving
+  (``session.explainer(...).why(rerouted(1, A))``): the first call in the process
+  (fresh explainer), the second (a fresh explainer, another relayed agent: what
+  the session's next ``Why`` question costs), and the second on the same
+  explainer;
+- every reroute explained, one ``why`` per rerouted agent on one explainer;
+- xclingo 2 explaining ``detour_request(A, 2)`` of the same relayed agent, and
+  every ``detour_request``, on the paper's Code 7 scaled the same way, with trace
+  annotations (a subprocess, stopped after 120 s).
+
+Peak memory is the peak resident set size of the process that did the
+measurement (``resource.getrusage``: each measurement runs in its own child
+process; for xclingo, the xclingo process); for explanations, the peak of their
+own Python allocations (``tracemalloc``, a separate untimed run) is given too.
+Ratios are against the bare solve of the same run.  Where a target of the issue
+is missed, a cProfile of that measurement names the five functions with most time
+of their own.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import gc
+import inspect
+import io
+import json
+import os
+import platform
+import pstats
+import re
+import subprocess
+import sys
+import tempfile
+import time
+import tracemalloc
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from common import (  # noqa: E402
+    RELAYED_WAYPOINTS,
+    ROOT,
+    Outcome,
+    children_peak_rss_mb,
+    median,
+    paper_scenario,
+    peak_rss_mb,
+    positions,
+    ratio,
+    repeat,
+    run_child,
+    seconds,
+    spread,
+    table,
+    verdict,
+    xclingo_program,
+)
+
+SENTENCE = "UATM 1, the corridor from vp2 to vp3 is congested."
+SPEAKER = 3
+#: The atoms of the decision, read by the bare baseline.
+DECISIONS = frozenset({"rerouted", "direct", "relay", "unreachable", "unable", "refused"})
+#: Profiles of "every reroute explained" cover the first this many reroutes.
+PROFILED = 500
+#: "Every reroute explained" stops after this many seconds (the rest projected).
+EVERY_CAP = 300.0
+#: xclingo runs are stopped after this many seconds.
+XCLINGO_TIMEOUT = 120.0
+
+#: The issue's targets.
+SUPPORT_RATIO = 1.5  # explanation support: at most 1.5x the plain solve
+ONE_EXPLANATION = 0.020  # one explanation after solving: under 20 ms
+ALL_AT_10000 = 3.0  # every reroute at 10,000 agents: under 3 s
+MEMORY_RATIO = 2.0  # peak memory under 2x the plain solve's
+
+
+# ============================================================== child processes
+
+
+def _rss_now_mb() -> float:
+    """The current resident set size, in MB (Linux)."""
+    with open("/proc/self/statm", encoding="ascii") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / (1 << 20)
+
+
+def program_parts(texts: list[str], order: int = 1) -> list[tuple[str, list[int]]]:
+    """The program parts to ground for the session after order ``order``:
+    ``base``, and, where the encodings are split into ``#program`` parts,
+    ``state(0)`` then ``X(order)`` for each other part with a parameter in the
+    order they appear (``order``, ``decide``, ``state``), questions left out.
+    Grounded one after the other (each reads only those before it, so the
+    grounder evaluates it completely), they leave the solver nothing to search:
+    grounded in one call they take about twice as long."""
+    parts: list[tuple[str, list[int]]] = [("base", [])]
+    named: list[str] = []
+    for text in texts:
+        for name, params in re.findall(r"#program\s+(\w+)\s*(\([^)]*\))?\s*\.", text):
+            if params and name not in named and name != "query":
+                named.append(name)
+    if "state" in named:
+        parts.append(("state", [0]))
+        named = [n for n in named if n != "state"] + ["state"]
+    return parts + [(name, [order]) for name in named]
+
+
+def child_bare(scenario: str, facts: str, runs: int) -> dict[str, Any]:
+    """One ground+solve per run, reading only the decision atoms."""
+    import clingo
+
+    from assistant.reason import ENCODINGS, encoding_text
+
+    program = Path(scenario).read_text(encoding="utf-8")
+    encodings = [encoding_text(name) for name in ENCODINGS]
+    parts = [(name, [clingo.Number(x) for x in args]) for name, args in program_parts(encodings)]
+    inputs = [clingo.parse_term(line) for line in Path(facts).read_text().splitlines() if line]
+    start_rss = _rss_now_mb()
+    counts: dict[str, int] = {}
+
+    def once() -> None:
+        ctl = clingo.Control(["--warn=none", "--models=1"])
+        ctl.add("base", [], program)
+        for text in encodings:
+            ctl.add("base", [], text)
+        with ctl.backend() as backend:
+            for symbol in inputs:
+                backend.add_rule([backend.add_atom(symbol)])
+        for part in parts:  # in order: each part reads only the parts before it
+            ctl.ground([part])
+        found: list[list[clingo.Symbol]] = []
+
+        def on_model(m: clingo.Model) -> None:
+            found.append([s for s in m.symbols(shown=True) if s.name in DECISIONS])
+
+        ctl.solve(on_model=on_model)
+        counts.clear()
+        for s in found[-1]:
+            counts[s.name] = counts.get(s.name, 0) + 1
+
+    times = []
+    for _ in range(runs):
+        gc.collect()
+        times += repeat(once, 1)
+    return {
+        "times": times,
+        "rss": peak_rss_mb(),
+        "start_rss": start_rss,
+        "counts": counts,
+        "parts": [
+            f"{n}({', '.join(map(str, a))})" if a else n for n, a in program_parts(encodings)
+        ],
+    }
+
+
+def child_plain(program: str, runs: int) -> dict[str, Any]:
+    """clingo alone on a program file (xclingo's, whose annotations are comments)."""
+    import clingo
+
+    text = Path(program).read_text(encoding="utf-8")
+
+    def once() -> None:
+        ctl = clingo.Control(["--warn=none", "--models=1"])
+        ctl.add("base", [], text)
+        ctl.ground([("base", [])])
+        ctl.solve(on_model=lambda m: m.symbols(shown=True))
+
+    times: list[float] = []
+    for _ in range(runs):
+        gc.collect()
+        times += repeat(once, 1)
+    return {"times": times, "rss": peak_rss_mb()}
+
+
+def _session(scenario: str) -> tuple[Any, Callable[[], Any]]:
+    """The loaded scenario and a factory of sessions of the manager of vp3."""
+    from assistant.parse import parse
+    from assistant.scenario import load_scenario
+    from assistant.session import Session
+
+    loaded = load_scenario(scenario, time_budget=600)
+    parse(SENTENCE)  # the grammar is built once per process
+    return loaded, lambda: Session(loaded, speaker=SPEAKER, time_limit=600)
+
+
+def _explainer_factory(session: Any) -> Callable[[], Any]:
+    """``session.explainer`` over the session's state, whichever its signature:
+    ``explainer(model)`` (the model solved here, before any clock starts) or
+    ``explainer()``."""
+    params = inspect.signature(session.explainer).parameters
+    if "model" in params:
+        model = session.state_model()
+        return lambda: session.explainer(model)
+    return lambda: session.explainer()
+
+
+def child_assistant(scenario: str, runs: int, facts_out: str) -> dict[str, Any]:
+    """``Session.handle`` of the report, a fresh session per run."""
+    began = time.perf_counter()
+    _, new_session = _session(scenario)
+    load = time.perf_counter() - began
+    start_rss = _rss_now_mb()
+    times: list[float] = []
+    reply: Any = None
+    session: Any = None
+    for _ in range(runs):
+        session = None
+        gc.collect()
+        session = new_session()
+        t0 = time.perf_counter()
+        reply = session.handle(SENTENCE)
+        times.append(time.perf_counter() - t0)
+    assert reply is not None and reply.ok, reply and reply.text
+    # The bare baseline's input: every fact of the session after the order.
+    Path(facts_out).write_text("".join(f"{f.symbol}\n" for f in session._facts()))
+    relayed = [r.agent for r in reply.reroutes if len(r.via) == 2]
+    return {
+        "times": times,
+        "rss": peak_rss_mb(),
+        "start_rss": start_rss,
+        "load": load,
+        "rerouted": len(reply.reroutes),
+        "direct": len(reply.reroutes) - len(relayed),
+        "relayed": relayed[:2],
+        "n_relayed": len(relayed),
+        "unreachable": len(reply.unreachable),
+    }
+
+
+def child_explain(scenario: str, runs: int) -> dict[str, Any]:
+    """Explanations after solving: first, second, every reroute."""
+    from clingo import Function, Number
+
+    _, new_session = _session(scenario)
+    session = new_session()
+    reply = session.handle(SENTENCE)
+    assert reply.ok
+    factory = _explainer_factory(session)
+    relayed = [r.agent for r in reply.reroutes if len(r.via) == 2]
+    rerouted = [r.agent for r in reply.reroutes]
+
+    def atom(a: int) -> Any:
+        return Function("rerouted", [Number(1), Number(a)])
+
+    gc.collect()
+    start_rss = _rss_now_mb()
+    t0 = time.perf_counter()
+    expl = factory().why(atom(relayed[0]))
+    first = time.perf_counter() - t0
+    steps = len(expl.steps)
+    second: list[float] = []
+    same: list[float] = []
+    ex = factory()
+    ex.why(atom(relayed[0]))
+    for i in range(runs):
+        a = relayed[1 + i % (len(relayed) - 1)] if len(relayed) > 1 else relayed[0]
+        t0 = time.perf_counter()
+        factory().why(atom(a))
+        second.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        ex.why(atom(a))
+        same.append(time.perf_counter() - t0)
+
+    done = [len(rerouted)]
+
+    def every() -> None:
+        t0 = time.perf_counter()
+        one = factory()
+        for i, a in enumerate(rerouted):
+            one.why(atom(a))
+            if time.perf_counter() - t0 > EVERY_CAP:
+                done[0] = i + 1
+                return
+
+    gc.collect()
+    every_times = repeat(every, runs, budget=60.0)
+    if done[0] < len(rerouted):  # stopped: the time for all, projected
+        every_times = [t * len(rerouted) / done[0] for t in every_times]
+    rss = peak_rss_mb()
+    # Python allocations of one explanation and of all of them (untimed).
+    tracemalloc.start()
+    factory().why(atom(relayed[0]))
+    one_alloc = tracemalloc.get_traced_memory()[1] / (1 << 20)
+    tracemalloc.reset_peak()
+    all_alloc: float | None = None
+    if median(every_times) < 20:
+        every()
+        all_alloc = tracemalloc.get_traced_memory()[1] / (1 << 20)
+    tracemalloc.stop()
+    return {
+        "first": [first],
+        "second": second,
+        "same": same,
+        "every": every_times,
+        "every_done": done[0],
+        "steps": steps,
+        "agent": relayed[0],
+        "rerouted": len(rerouted),
+        "rss": rss,
+        "start_rss": start_rss,
+        "one_alloc": one_alloc,
+        "all_alloc": all_alloc,
+    }
+
+
+def child_xclingo(program: str, runs: int, budget: float) -> dict[str, Any]:
+    """xclingo 2 on ``program``: runs until ``runs`` or ``budget`` seconds; each run
+    is stopped after ``XCLINGO_TIMEOUT`` seconds."""
+    exe = Path(sys.executable).with_name("xclingo")
+    cmd = [str(exe) if exe.exists() else "xclingo", "-n", "1", "1", program]
+    times: list[float] = []
+    lines = 0
+    while len(times) < runs and sum(times) < budget:
+        t0 = time.perf_counter()
+        try:
+            done = subprocess.run(
+                cmd, capture_output=True, text=True, timeout=XCLINGO_TIMEOUT, check=False
+            )
+        except subprocess.TimeoutExpired:
+            return {"timeout": True, "rss": children_peak_rss_mb(), "times": times}
+        times.append(time.perf_counter() - t0)
+        if done.returncode != 0 or "ERROR" in done.stdout:
+            return {"error": (done.stdout + done.stderr).strip().splitlines()[-1:]}
+        lines = sum(1 for line in done.stdout.splitlines() if "|__" in line)
+    return {"times": times, "rss": children_peak_rss_mb(), "tree_lines": lines}
+
+
+def child_profile(kind: str, scenario: str) -> dict[str, Any]:
+    """A cProfile of one measurement; the five functions with most time of their own."""
+    from clingo import Function, Number
+
+    _, new_session = _session(scenario)
+    session = new_session()
+    profiler = cProfile.Profile()
+    if kind == "handle":
+        profiler.enable()
+        session.handle(SENTENCE)
+        profiler.disable()
+    else:
+        reply = session.handle(SENTENCE)
+        factory = _explainer_factory(session)
+        relayed = [r.agent for r in reply.reroutes if len(r.via) == 2]
+        rerouted = [r.agent for r in reply.reroutes]
+        targets = {"first": relayed[:1], "second": relayed[-1:], "all": rerouted[:PROFILED]}
+        if kind == "second":  # the process's first explanation is not profiled
+            factory().why(Function("rerouted", [Number(1), Number(relayed[0])]))
+        profiler.enable()
+        ex = factory()
+        for a in targets[kind]:
+            ex.why(Function("rerouted", [Number(1), Number(a)]))
+        profiler.disable()
+    stats = pstats.Stats(profiler, stream=io.StringIO())
+    total = sum(row[2] for row in stats.stats.values())  # type: ignore[attr-defined]
+    rows = sorted(stats.stats.items(), key=lambda kv: -kv[1][2])  # type: ignore[attr-defined]
+    top = []
+    for (file, line, name), (_cc, calls, tottime, cumtime, _callers) in rows[:5]:
+        where = f"{_short(file)}:{line}" if line else "built-in"
+        top.append(
+            f"{name} ({where}): {tottime:.2f} s own, {cumtime:.2f} s with callees, {calls} calls"
+        )
+    return {"total": total, "top": top}
+
+
+def _short(file: str) -> str:
+    """A source file as ``assistant/x.py``, ``clingo/x.py`` or its base name."""
+    path = Path(file)
+    for anchor in ("assistant", "clingo", "lark"):
+        if anchor in path.parts:
+            i = len(path.parts) - 1 - path.parts[::-1].index(anchor)
+            return "/".join(path.parts[i:])
+    return path.name
+
+
+def run_as_child(argv: list[str]) -> int:
+    kind, *rest = argv
+    if kind == "bare":
+        out = child_bare(rest[0], rest[1], int(rest[2]))
+    elif kind == "assistant":
+        out = child_assistant(rest[0], int(rest[1]), rest[2])
+    elif kind == "explain":
+        out = child_explain(rest[0], int(rest[1]))
+    elif kind == "plain":
+        out = child_plain(rest[0], int(rest[1]))
+    elif kind == "xclingo":
+        out = child_xclingo(rest[0], int(rest[1]), float(rest[2]))
+    elif kind == "profile":
+        out = child_profile(rest[0], rest[1])
+    else:
+        raise SystemExit(f"unknown child {kind}")
+    print(json.dumps(out))
+    return 0
+
+
+# ================================================================== the parent
+
+
+def _versions() -> str:
+    import importlib.metadata as md
+
+    def version(name: str) -> str:
+        try:
+            return md.version(name)
+        except md.PackageNotFoundError:
+            return "not installed"
+
+    return (
+        f"Python {platform.python_version()}, clingo {version('clingo')}, "
+        f"xclingo {version('xclingo')}, {os.cpu_count()} CPUs, {platform.machine()}"
+    )
+
+
+def _data(outcome: Outcome, what: str) -> dict[str, Any]:
+    if outcome.data is None:
+        raise SystemExit(f"{what} failed: {outcome.error}")
+    return outcome.data
+
+
+def _xclingo_cell(x: dict[str, Any] | None) -> tuple[str, float | None, str]:
+    """(time cell, median, RSS cell) of an xclingo measurement."""
+    if x is None:
+        return ("skipped (not run)", None, "-")
+    if x.get("error"):
+        return (f"failed: {' '.join(x['error'])}", None, "-")
+    if x.get("timeout"):
+        return (f"skipped (> {XCLINGO_TIMEOUT:.0f} s)", None, f">= {x['rss']:.0f} MB")
+    return (spread(x["times"]), median(x["times"]), f"{x['rss']:.0f} MB")
+
+
+#: One line per tier: the targets, met or missed (printed at the end).
+SUMMARY: list[str] = []
+
+
+def bench_tier(name: str, n: int, runs: int, work: Path, xclingo: bool) -> list[str]:
+    """Measure one tier; its printed lines (and a line of ``SUMMARY``)."""
+    scenario = work / f"scenario{n}.lp"
+    scenario.write_text(paper_scenario(n), encoding="utf-8")
+    facts = work / f"facts{n}.txt"
+
+    a = _data(run_child(["assistant", str(scenario), str(runs), str(facts)]), "assistant")
+    b = _data(run_child(["bare", str(scenario), str(facts), str(runs)]), "bare")
+    e = _data(run_child(["explain", str(scenario), str(runs)]), "explain")
+    agent = e["agent"]
+    assert positions(n)[agent - 1] in RELAYED_WAYPOINTS
+
+    xc_one: dict[str, Any] | None = None
+    xc_all: dict[str, Any] | None = None
+    one = work / f"xclingo{n}_one.lp"
+    one.write_text(xclingo_program(n, f"detour_request({agent},2)"), encoding="utf-8")
+    plain = _data(run_child(["plain", str(one), str(runs)]), "plain clingo on Code 7")
+    if xclingo:
+        every = work / f"xclingo{n}_all.lp"
+        every.write_text(xclingo_program(n, "detour_request(A,T)"), encoding="utf-8")
+        x_runs = runs if n <= 1000 else 1
+        for path, slot in ((one, "one"), (every, "all")):
+            got = run_child(
+                ["xclingo", str(path), str(x_runs), "60"], timeout=XCLINGO_TIMEOUT * (x_runs + 1)
+            )
+            result = got.data if got.data is not None else {"timeout": True, "rss": 0.0}
+            if slot == "one":
+                xc_one = result
+            else:
+                xc_all = result
+
+    bare_t, bare_rss = median(b["times"]), b["rss"]
+    with_t = median(a["times"])
+    rows: list[list[str]] = []
+    missed: list[str] = []
+
+    def row(
+        what: str,
+        times: list[float] | None,
+        rss: float | None,
+        target: str,
+        met: str,
+        cell: str | None = None,
+        value: float | None = None,
+    ) -> None:
+        t = value if value is not None else (median(times) if times else None)
+        rows.append(
+            [
+                what,
+                cell if cell is not None else spread(times or []),
+                ratio(t, bare_t),
+                f"{rss:.0f} MB" if isinstance(rss, float) else (rss or "-"),
+                ratio(rss, bare_rss) if isinstance(rss, float) else "-",
+                target,
+                met,
+            ]
+        )
+
+    row("bare clingo: ground+solve, decision atoms", b["times"], bare_rss, "(baseline)", "")
+    support = verdict(with_t / bare_t, SUPPORT_RATIO)
+    memory = verdict(a["rss"] / bare_rss, MEMORY_RATIO)
+    row(
+        "assistant end to end: handle(report)",
+        a["times"],
+        a["rss"],
+        f"<= {SUPPORT_RATIO}x bare; RSS < {MEMORY_RATIO:g}x",
+        f"{support}; RSS {memory}",
+    )
+    if support != "met":
+        missed.append("handle")
+    first, second = median(e["first"]), median(e["second"])
+    v_first, v_second = verdict(first, ONE_EXPLANATION), verdict(second, ONE_EXPLANATION)
+    row(f"why rerouted(1,{agent}): first call", e["first"], None, "< 20 ms", v_first)
+    row("why, second call (fresh explainer)", e["second"], None, "< 20 ms", v_second)
+    row("why, again on the same explainer", e["same"], None, "", "")
+    if v_second != "met":
+        missed.append("second")
+    elif v_first != "met":
+        missed.append("first")
+    every_t = median(e["every"])
+    target_all, v_all = "", ""
+    if n >= 10_000:
+        target_all, v_all = "< 3 s", verdict(every_t, ALL_AT_10000)
+        if v_all != "met":
+            missed.append("all")
+    projected = e["every_done"] < e["rerouted"]
+    label = f"every reroute explained ({e['rerouted']})"
+    if projected:
+        label += f", projected from {e['every_done']}"
+    row(label, e["every"], None, target_all, v_all)
+    row(
+        "  explanations' process (peak RSS)",
+        None,
+        e["rss"],
+        f"RSS < {MEMORY_RATIO:g}x",
+        verdict(e["rss"] / bare_rss, MEMORY_RATIO),
+        cell="",
+    )
+    row("clingo alone on Code 7 (xclingo's program)", plain["times"], plain["rss"], "", "")
+    for label, x in (
+        (f"xclingo 2: detour_request({agent},2)", xc_one),
+        ("xclingo 2: every detour_request", xc_all),
+    ):
+        cell, t, rss_cell = _xclingo_cell(x)
+        rss_val = x.get("rss") if x and not x.get("timeout") and not x.get("error") else rss_cell
+        row(label, None, rss_val, "", "", cell=cell, value=t)
+
+    out = [
+        f"== {name}: {n:,} agents on vp1 -> vp2; {a['rerouted']} rerouted "
+        f"({a['direct']} direct, {a['n_relayed']} relayed), {a['unreachable']} unreachable; "
+        f"bare solve found {b['counts'].get('rerouted', 0)} rerouted",
+        f"   (bare grounds {', '.join(b['parts'])} in turn, then solves once, with the "
+        "session's facts and the planner's proposals)",
+        f"   (load_scenario {seconds(a['load'])}, not in the figures; "
+        f"process RSS before measuring: bare {b['start_rss']:.0f} MB, assistant "
+        f"{a['start_rss']:.0f} MB, explanations {e['start_rss']:.0f} MB)",
+        "",
+    ]
+    out += table(
+        rows,
+        ["measurement", "time: median (min-max)", "vs bare", "peak RSS", "vs bare", "target", ""],
+    )
+    alloc = f"{e['one_alloc']:.1f} MB for one"
+    if e["all_alloc"] is not None:
+        alloc += f", {e['all_alloc']:.1f} MB for every reroute"
+    out.append(f"   explanation's own Python allocations at peak (tracemalloc): {alloc}")
+    out.append(f"   explanation of agent {agent}: {e['steps']} steps")
+    if xc_one and xc_one.get("tree_lines"):
+        out.append(f"   xclingo's tree for agent {agent}: {xc_one['tree_lines']} lines")
+    if xc_one and not xc_one.get("timeout") and not xc_one.get("error"):
+        expl_path = with_t + second
+        out.append(
+            f"   xclingo one atom / (assistant handle + one explanation): "
+            f"{median(xc_one['times']) / expl_path:.1f}x"
+        )
+    if xc_one and not xc_one.get("timeout") and not xc_one.get("error"):
+        out.append(
+            "   xclingo one atom / clingo alone on the same program: "
+            f"{median(xc_one['times']) / median(plain['times']):.1f}x"
+        )
+    if xc_all and not xc_all.get("timeout") and not xc_all.get("error"):
+        out.append(
+            f"   xclingo every reroute / (assistant handle + every reroute explained): "
+            f"{median(xc_all['times']) / (with_t + every_t):.1f}x"
+        )
+    v_memory = verdict(max(a["rss"], e["rss"]) / bare_rss, MEMORY_RATIO)
+    SUMMARY.append(
+        f"{n:>6,} agents: support <= {SUPPORT_RATIO}x: {support}; one explanation < 20 ms: "
+        f"first {v_first}, second {v_second}"
+        + (f"; every reroute < 3 s: {v_all}" if v_all else "")
+        + f"; peak RSS < {MEMORY_RATIO:g}x: {v_memory}"
+    )
+    for kind in missed:
+        prof = run_child(["profile", kind, str(scenario)])
+        if prof.data is None:
+            out.append(f"   profile of {kind}: failed ({prof.error})")
+            continue
+        what = {
+            "handle": "handle(report)",
+            "first": "the first explanation",
+            "second": "the second explanation (fresh explainer)",
+            "all": f"every reroute explained (the first {PROFILED})",
+        }[kind]
+        out.append(f"   profile of {what} (cProfile, {prof.data['total']:.2f} s own time in all):")
+        out += [f"     {i}. {line}" for i, line in enumerate(prof.data["top"], start=1)]
+    return out + [""]
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = sys.argv[1:] if argv is None else argv
+    if args[:1] == ["--child"]:
+        return run_as_child(args[1:])
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="paper and 1,000 agents, 3 runs")
+    parser.add_argument("--runs", type=int, default=None, help="runs per measurement (5)")
+    parser.add_argument("--no-xclingo", action="store_true", help="leave xclingo out")
+    opts = parser.parse_args(args)
+    runs = opts.runs or (3 if opts.quick else 5)
+    tiers = [("paper", 6), ("scaled", 1000)] + ([] if opts.quick else [("scaled", 10_000)])
+    print("Explanations: the assistant against bare clingo and xclingo 2 (issue 3)")
+    print(f"{_versions()}; {runs} runs a measurement; {time.strftime('%Y-%m-%d %H:%M')}")
+    print(
+        f'report: "{SENTENCE}" from the manager of vp{SPEAKER}; times are wall clock, '
+        "peak RSS per measuring process"
+    )
+    print()
+    began = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="uatm-bench-") as tmp:
+        for name, n in tiers:
+            for line in bench_tier(name, n, runs, Path(tmp), not opts.no_xclingo):
+                print(line, flush=True)
+    print("Targets (issue 3):")
+    for line in SUMMARY:
+        print(f"  {line}")
+    print(f"total {time.perf_counter() - began:.0f} s (from {ROOT})")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
