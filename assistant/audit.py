@@ -299,53 +299,37 @@ def audit_data(jf: JournalFile) -> dict[str, Any]:
             )
     by_agent: dict[int, list[dict[str, Any]]] = {}
     for order in orders:
+
+        def about(agent: int, order: dict[str, Any] = order, **fields: Any) -> None:
+            """One entry of the index by agent: the order's own fields, then these."""
+            entry = {
+                "order": order["order"],
+                "order_id": order["id"],
+                "line": order["line"],
+                "turn": order["turn"],
+                "step": order["step"],
+                "words": order["words"],
+                "status": order["status"],
+                **fields,
+            }
+            by_agent.setdefault(agent, []).append(entry)
+
         for r in order["reroutes"]:
-            by_agent.setdefault(r["agent"], []).append(
-                {
-                    "order": order["order"],
-                    "order_id": order["id"],
-                    "line": order["line"],
-                    "turn": order["turn"],
-                    "step": r["step"],
-                    "change": True,
-                    "route": r["route"],
-                    "old_route": order["old_routes"].get(str(r["agent"])),
-                    "via": r["via"],
-                    "delivery": delivery(r["via"]),
-                    "words": order["words"],
-                    "speaker": order["speaker"],
-                    "status": order["status"],
-                    "why": f"why-{order['line']}-agent-{r['agent']}",
-                }
+            about(
+                r["agent"],
+                step=r["step"],
+                change=True,
+                route=r["route"],
+                old_route=order["old_routes"].get(str(r["agent"])),
+                via=r["via"],
+                delivery=delivery(r["via"]),
+                speaker=order["speaker"],
+                why=f"why-{order['line']}-agent-{r['agent']}",
             )
         for a in order["unreachable"]:
-            by_agent.setdefault(a, []).append(
-                {
-                    "order": order["order"],
-                    "order_id": order["id"],
-                    "line": order["line"],
-                    "turn": order["turn"],
-                    "step": order["step"],
-                    "change": False,
-                    "reason": "not reached: no UATM covers it; plan unchanged",
-                    "words": order["words"],
-                    "status": order["status"],
-                }
-            )
+            about(a, change=False, reason="not reached: no UATM covers it; plan unchanged")
         for u in order["unable"]:
-            by_agent.setdefault(u["agent"], []).append(
-                {
-                    "order": order["order"],
-                    "order_id": order["id"],
-                    "line": order["line"],
-                    "turn": order["turn"],
-                    "step": order["step"],
-                    "change": False,
-                    "reason": f"unable: {u['reason']}; plan unchanged",
-                    "words": order["words"],
-                    "status": order["status"],
-                }
-            )
+            about(u["agent"], change=False, reason=f"unable: {u['reason']}; plan unchanged")
     open_orders: list[dict[str, Any]] = []
     if pending is not None:
         open_orders.append({**pending, "status": "awaiting readback", "order_id": None})

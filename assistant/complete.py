@@ -18,7 +18,7 @@ lexer run over the line and a few dictionary look-ups
 from __future__ import annotations
 
 import re
-from collections.abc import Collection, Iterable, Iterator
+from collections.abc import Collection, Iterator
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -37,6 +37,7 @@ from .parse import (
     initial_state,
     lex,
     normalized,
+    run_terminals,
     spelling,
 )
 
@@ -145,15 +146,6 @@ def _only_next(state: State, last: str, names: Names) -> Candidate | None:
     return choices[0] if len(meaningful) == 1 and len(choices) == 1 else None
 
 
-def _run(state: State, terminals: Iterable[str]) -> State | None:
-    for terminal in terminals:
-        after = advance(state, terminal)
-        if after is None:
-            return None
-        state = after
-    return state
-
-
 def hint(text: str, names: Names) -> str:
     """The grey hint after ``text``: the rest of the word being typed, if only one
     word fits, then the words that must follow, as long as only one can."""
@@ -168,7 +160,7 @@ def hint(text: str, names: Names) -> str:
         if len(found) != 1:
             return ""
         out = found[0].text[len(partial) :]
-        state = _run(state, found[0].terminals)
+        state = run_terminals(state, found[0].terminals)
         last = found[0].terminals[-1]
     spaced = bool(partial) or not (text == "" or text[-1:].isspace())
     for _ in range(_HINT_WORDS):
@@ -180,7 +172,7 @@ def hint(text: str, names: Names) -> str:
         gap = " " if spaced and word.text not in _NO_SPACE_BEFORE else ""
         out += gap + word.text
         spaced = True
-        state = _run(state, word.terminals)
+        state = run_terminals(state, word.terminals)
         last = word.terminals[-1]
     return out
 

@@ -27,7 +27,7 @@ from typing import Any
 from clingo import Symbol
 
 from .english import ranges
-from .match import Evaluator, Failure, Instance, _call, failures, instances
+from .match import Evaluator, Failure, Instance, call_pattern, failures, instances
 from .rules import Cmp, Doc, Program
 from .values import ANY, Atom, Value, native, text
 
@@ -325,11 +325,13 @@ class Explainer:
         if isinstance(lit, Cmp):
             return
         if lit.negated:
-            for found in sorted(self.ev.answers(_call(lit.atom, fail.binding)), key=text)[:1]:
+            for found in sorted(self.ev.answers(call_pattern(lit.atom, fail.binding)), key=text)[
+                :1
+            ]:
                 self._true(found, nodes)
                 yield (found, True)
             return
-        atom = _call(lit.atom, fail.binding)
+        atom = call_pattern(lit.atom, fail.binding)
         if self.is_leaf(atom) and self.hidden(atom):
             return  # bookkeeping of the session (no such order, step): does not apply
         if ANY in atom[1:] and lit.atom.name == fail.rule.head.name:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 from clingo import Function, Number, Symbol
 
@@ -22,6 +23,7 @@ from .language import (
     ReportCongested,
     Span,
 )
+from .values import Atom, atom_of
 
 
 @dataclass(frozen=True)
@@ -44,6 +46,11 @@ class InputFact:
 
     symbol: Symbol
     origin: Origin | None = None
+
+    @cached_property
+    def atom(self) -> Atom:
+        """The fact as a plain tuple (read from clingo once)."""
+        return atom_of(self.symbol)
 
 
 def fn(name: str, *args: int | Symbol) -> Symbol:

@@ -253,7 +253,7 @@ def _fits(pattern: Atom, atom: Atom) -> bool:
     return len(pattern) == len(atom) and all(p in (ANY, a) for p, a in zip(pattern, atom))
 
 
-def _call(atom: Fn, b: Mapping[str, Value]) -> Atom:
+def call_pattern(atom: Fn, b: Mapping[str, Value]) -> Atom:
     """The call pattern of a body atom under ``b``: unbound arguments are ``ANY``."""
     args: list[Value] = []
     for a in atom.args:
@@ -305,7 +305,7 @@ def solve(body: list[Body], b: Binding, ev: Evaluator) -> Iterator[Binding]:
         ):
             yield from solve(rest, nb, ev)
         return
-    call = _call(lit.atom, b)
+    call = call_pattern(lit.atom, b)
     if lit.negated:
         if not ev.holds(call):
             yield from solve(rest, b, ev)
@@ -417,7 +417,7 @@ def _fail(
         else:
             out.append(Failure(rule, dict(b), held, lit))
         return
-    call = _call(lit.atom, b)
+    call = call_pattern(lit.atom, b)
     if lit.negated:
         if ev.holds(call):
             out.append(Failure(rule, dict(b), held, lit))

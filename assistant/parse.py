@@ -700,13 +700,14 @@ def _other_addressee(tokens: list[Token], index: int) -> str | None:
     if index != start:
         return None
     other = _ADDRESSEES[tokens[0].type]
-    addressed = _run(initial_state(), (other, "INT", "COMMA"))
+    addressed = run_terminals(initial_state(), (other, "INT", "COMMA"))
     if addressed is None or tokens[index].type not in accepted(addressed):
         return None
     return other
 
 
-def _run(state: State, terminals: Iterable[str]) -> State | None:
+def run_terminals(state: State, terminals: Iterable[str]) -> State | None:
+    """The parser state after feeding ``terminals``; ``None`` if one is not accepted."""
     for terminal in terminals:
         after = advance(state, terminal)
         if after is None:

@@ -120,6 +120,7 @@ class Session:
     _query_facts: list[InputFact] = field(default_factory=list)
     _dirty: bool = True
     _last_question: Utterance | None = None
+    _explainer: tuple[int, Explainer] | None = None
     _last_order: tuple[int, Model, list[InputFact]] | None = None
     pending: tuple[CommittedOrder, Reply] | None = None
     #: Called after every sentence, before its reply is shown: (session, reply,
@@ -347,19 +348,26 @@ class Session:
         """An explainer of the session as it stands, whose leaves name the
         scenario's lines and the manager's words (``pending``: the facts of a
         sentence not yet committed). It derives what it needs top-down from the
-        scenario's and the session's facts."""
-        inputs = [*self._facts(), *self._query_facts, *pending]
-        origins = {atom_of(f.symbol): f.origin for f in inputs if f.origin}
+        scenario's and the session's facts. Without ``pending`` the explainer is
+        kept while nothing is grounded, so that what it derived serves again."""
         model = self.state_model()
+        if (
+            not pending
+            and self._explainer is not None
+            and self._explainer[0] == self.reasoner.version
+        ):
+            return self._explainer[1]
+        inputs = [*self._facts(), *self._query_facts, *pending]
+        origins = {f.atom: f.origin for f in inputs if f.origin}
         routes: dict[tuple[Value, Value], set[tuple[int, int]]] = {}
         speakers: dict[Value, Value] = {}
         for f in inputs:
-            atom = atom_of(f.symbol)
+            atom = f.atom
             if atom[0] == "proposal" and len(atom) == 5:
                 routes.setdefault((atom[1], atom[2]), set()).add((atom[3], atom[4]))
             elif atom[0] == "order_by" and len(atom) == 3:
                 speakers[atom[1]] = atom[2]
-        extra = [atom_of(f.symbol) for f in pending]
+        extra = [f.atom for f in pending]
 
         def facts(name: str, arity: int) -> list[Atom]:
             given = [atom_of(s) for s in model.of(name, arity)]
@@ -408,6 +416,8 @@ class Session:
             return None
 
         explainer = Explainer(load_program(ENCODINGS), facts, source, describe, computed)
+        if not pending:
+            self._explainer = (self.reasoner.version, explainer)
         return explainer
 
     def _explained(
