@@ -187,7 +187,10 @@ def test_bad_scenario(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> Non
         (["ask"], "uatm ask: the following arguments are required: SENTENCE"),
         (["ask", "--json"], "uatm ask: the following arguments are required: SENTENCE"),
         ([], "uatm: the following arguments are required"),
-        (["speak", "hello"], "uatm: argument {chat,ask,replay,audit,scenario}: invalid choice: 'speak'"),
+        (
+            ["speak", "hello"],
+            "uatm: argument {chat,ask,replay,audit,scenario}: invalid choice: 'speak'",
+        ),
         (
             ["ask", "--time-limit", "soon", COVERED],
             'uatm ask: argument --time-limit: "soon" is not',
