@@ -28,4 +28,4 @@ lint: $(STAMP)
 clean:
 	rm -rf $(VENV) build dist
 
-include mk/audit.mk mk/fuzz.mk
+include mk/audit.mk mk/fuzz.mk mk/bench.mk

@@ -16,14 +16,23 @@ block comment) the whole file is parsed by clingo instead.  ``#include`` is
 renamed before parsing, so that clingo's parser reports it (as an unknown
 directive) instead of reading the included file.
 
+Asking clingo for the model's atoms costs about 10 microseconds an atom in
+Python, more than grounding them, so the atoms of a predicate that only fact lines
+give (no rule or other statement has it in its head) are read from those lines
+instead (``_FactLines``): the views (vertiports, agents, corridors, waypoints,
+first step) and ``atoms_of``.  When every statement is such a fact line, clingo's
+atoms are not read at all, and the scenario and ``check.lp`` are grounded in one
+call and solved once.
+
 Grounding cannot be interrupted in clingo, so the time budget works in two tiers.
 A program that is provably small (no recursion, normal rules whose variables are
 all bound by positive body atoms, at most ``_STATIC_LIMIT`` facts and rule
-instances by an upper-bound estimate) is grounded, solved and checked here
-directly: that takes seconds at most.  Any other program is first grounded,
-solved and checked in a child Python process that is killed when the budget runs
-out (its address space is capped too); only when that succeeded is it grounded
-here again, to get the model's atoms.
+instances by an upper-bound estimate, or what the budget grounds at
+``_SECONDS_PER_ATOM``) is grounded, solved and checked here directly: that takes
+seconds at most.  Any other program is first grounded, solved and checked in a
+child Python process that is killed when the budget runs out (its address space
+is capped too); only when that succeeded is it grounded here again, to get the
+model's atoms.
 """
 
 from __future__ import annotations
@@ -35,7 +44,7 @@ import subprocess
 import sys
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from itertools import permutations
+from itertools import permutations, product
 from pathlib import Path
 from typing import Any
 
@@ -65,7 +74,10 @@ VOCABULARY: Mapping[Signature, str] = {
     ("step", 1): "step(T): step T is known",
     # Optional, used by later issues.
     ("speed", 2): "speed(A, S): agent A flies S waypoints a step (optional)",
-    ("ready", 3): "ready(A, T, V): agent A is ready at vertiport V at step T (optional)",
+    (
+        "ready",
+        3,
+    ): "ready(A, V, T): agent A waits at vertiport V and asks for take-off from step T (optional)",
     ("uatm_link", 2): "uatm_link(M, N): UATM M can talk to UATM N (optional)",
 }
 
@@ -76,6 +88,12 @@ DEFAULT_BUDGET = 10.0
 #: A program whose estimated grounding size (facts plus rule instances) stays
 #: below this is grounded in this process without a time limit.
 _STATIC_LIMIT = 1_000_000
+#: What grounding, solving and checking a scenario cost per atom of that estimate
+#: (measured: 9 s for the 1.13 million atoms of the generated XL tier, 100,000
+#: agents, on a 2-core machine): a larger budget lets a larger program be grounded
+#: in this process, up to ``_IN_PROCESS_MAX`` (about 1 GB of memory a million).
+_SECONDS_PER_ATOM = 8e-6
+_IN_PROCESS_MAX = 2_000_000
 #: Address-space cap of the child process that tries an unbounded-looking program.
 _CHILD_MEMORY = 4 << 30
 
@@ -95,9 +113,10 @@ def _fact_line(name: str, arity: int) -> str:
 
 
 _SIG_LINES = {sig: re.compile(_fact_line(*sig), re.MULTILINE) for sig in VOCABULARY}
-_FACT_LINES = re.compile(
-    "|".join(_fact_line(*sig).replace("\\((", "\\((?:", 1) for sig in VOCABULARY),
-    re.MULTILINE,
+# Any such line: group 1 is the name, group 2 the arguments (the name and the number
+# of arguments tell whether it is one of the vocabulary's, as _SIG_LINES would).
+_ANY_FACT_LINE = re.compile(
+    rf"^[ \t]*([a-z_][A-Za-z0-9_']*)\(({_ARG}(?:,{_ARG})*){_END}", re.MULTILINE
 )
 _LINE_NAME = re.compile(r"[ \t]*([a-z_][A-Za-z0-9_']*)\(")
 _INTERVAL = re.compile(rf"({_INT})[ \t]*\.\.[ \t]*({_INT})")
@@ -136,6 +155,7 @@ class Scenario:
     _sorted: dict[Signature, tuple[Symbol, ...]] = field(repr=False)
     _waypoints: Mapping[tuple[int, int], tuple[int, ...]] = field(repr=False)
     _sources: _SourceIndex = field(repr=False)
+    _lines: _FactLines = field(repr=False)
 
     @property
     def atoms(self) -> frozenset[Symbol]:
@@ -155,9 +175,15 @@ class Scenario:
         sig = (name, arity)
         found = self._sorted.get(sig)
         if found is None:
-            if sig not in self._groups and _ALL not in self._groups:
-                self._group_all()  # once, for the predicates not grouped when loading
-            found = self._sorted[sig] = tuple(sorted(self._groups.get(sig, ())))
+            if sig in self._lines.sole:  # only fact lines give it: read them
+                found = self._lines.symbols(sig)
+            elif self._model.whole:  # every atom is of a fact line: none of this one
+                found = ()
+            else:
+                if sig not in self._groups and _ALL not in self._groups:
+                    self._group_all()  # once, for the predicates not grouped when loading
+                found = tuple(sorted(self._groups.get(sig, ())))
+            self._sorted[sig] = found
         return found
 
     def source_of(self, atom: Symbol) -> Location | None:
@@ -175,14 +201,27 @@ class Scenario:
 
 
 _ALL: Signature = ("", -1)  # in Scenario._groups: the whole model is grouped
+_Ranges = list[tuple[int, tuple[tuple[int, int, int], ...]]]
 
 
 class _Model:
-    """The model's atoms: a tuple from clingo, a frozenset when first asked for."""
+    """The model's atoms: a tuple from clingo, a frozenset when first asked for.
 
-    def __init__(self, symbols: Sequence[Symbol]) -> None:
-        self.symbols = tuple(symbols)
+    When every atom is of a fact line (``lines.whole``), clingo's atoms are not
+    read at all: the tuple is built from the fact lines when first asked for.
+    """
+
+    def __init__(self, symbols: Sequence[Symbol] | None, lines: _FactLines) -> None:
+        self.whole = symbols is None
+        self._symbols = None if symbols is None else tuple(symbols)
+        self._lines = lines
         self._set: frozenset[Symbol] | None = None
+
+    @property
+    def symbols(self) -> tuple[Symbol, ...]:
+        if self._symbols is None:
+            self._symbols = tuple(atom for sig in VOCABULARY for atom in self._lines.symbols(sig))
+        return self._symbols
 
     def atoms(self) -> frozenset[Symbol]:
         if self._set is None:
@@ -427,6 +466,122 @@ class _Stmt:
     ground_key: str | None  # a fact whose atom prints as this string
 
 
+class _FactLines:
+    """What the fact lines of the text say (the lines read by the regular
+    expression, not by clingo), for the predicates only they give.
+
+    ``sole`` are the predicates whose atoms are exactly those of their fact lines:
+    the lines were read by the regular expression and no statement clingo's parser
+    read has one in its head (as an atom or a classically negated one).  The atoms
+    of such a predicate are in the unique model (facts are in every model) and
+    nothing else gives one, so they are read from the text here, without asking
+    clingo for its atoms one by one (about 10 microseconds each).  ``whole``: every
+    predicate is such, every atom of the model is of a fact line.
+
+    ``args`` holds the argument text of each fact line of a predicate of ``_CORE``,
+    for the views built when loading; ``release`` drops them.  Other predicates'
+    lines are found again in the text when asked for (``_SIG_LINES``).
+    """
+
+    def __init__(
+        self, text: str, sole: frozenset[Signature], whole: bool, args: dict[Signature, list[str]]
+    ) -> None:
+        self.text = text
+        self.sole = sole
+        self.whole = whole
+        self.args = args
+
+    def release(self) -> None:
+        self.args = {}
+
+    def _lines(self, sig: Signature) -> Iterable[str]:
+        if sig in self.args:
+            return self.args[sig]
+        pattern = _SIG_LINES.get(sig)
+        if pattern is None:
+            return ()
+        return (found.group(1) for found in pattern.finditer(self.text))
+
+    def rows(self, sig: Signature) -> dict[tuple[int, ...], None]:
+        """The atoms of ``sig`` the fact lines give, as tuples of their arguments,
+        in the order of the file (the keys of the dictionary)."""
+        out: dict[tuple[int, ...], None] = {}
+        for args in self._lines(sig):
+            if ".." in args:
+                out.update(dict.fromkeys(product(*(_values(a) for a in args.split(",")))))
+            else:
+                out[tuple(map(int, args.split(",")))] = None
+        return out
+
+    def ints(self, sig: Signature) -> set[int]:
+        """The arguments of the fact lines of a predicate of arity 1."""
+        out: set[int] = set()
+        for args in self._lines(sig):
+            if ".." in args:
+                out.update(_values(args))
+            else:
+                out.add(int(args))
+        return out
+
+    def least(self, sig: Signature, index: int) -> int | None:
+        """The least argument ``index`` of the atoms of ``sig`` the fact lines give."""
+        best: int | None = None
+        for args in self._lines(sig):
+            parts = args.split(",")
+            if ".." in args:
+                ranges = [_values(a) for a in parts]
+                if not all(ranges):  # an empty interval: the line gives no atom
+                    continue
+                value = ranges[index][0]
+            else:
+                value = int(parts[index])
+            if best is None or value < best:
+                best = value
+        return best
+
+    def waypoints(self) -> dict[tuple[int, int], set[int]]:
+        """The ``edge_range`` waypoints of each corridor the fact lines give."""
+        out: dict[tuple[int, int], set[int]] = {}
+        for args in self._lines(("edge_range", 3)):
+            if ".." in args:
+                us, vs, ps = (_values(a) for a in args.split(","))
+                for u in us:
+                    for v in vs:
+                        out.setdefault((u, v), set()).update(ps)
+            else:
+                u, v, p = map(int, args.split(","))
+                out.setdefault((u, v), set()).add(p)
+        return out
+
+    def symbols(self, sig: Signature, in_order: bool = False) -> tuple[Symbol, ...]:
+        """The atoms of ``sig`` the fact lines give, as symbols, sorted as clingo
+        sorts them (by their integer arguments, in order); ``in_order``: in the
+        order of the file instead."""
+        numbers: dict[int, Symbol] = {}
+
+        def number(x: int) -> Symbol:
+            found = numbers.get(x)
+            if found is None:
+                found = numbers[x] = clingo.Number(x)
+            return found
+
+        name = sig[0]
+        rows = self.rows(sig)
+        return tuple(
+            clingo.Function(name, [number(x) for x in row])
+            for row in (rows if in_order else sorted(rows))
+        )
+
+
+def _values(arg: str) -> range:
+    """The integers an argument of a fact line stands for (``3``, ``1..20``)."""
+    if ".." in arg:
+        low, high = arg.split("..")
+        return range(int(low), int(high) + 1)
+    value = int(arg)
+    return range(value, value + 1)
+
+
 @dataclass
 class _Parsed:
     text: str
@@ -434,6 +589,7 @@ class _Parsed:
     stmts: list[_Stmt]  # what clingo's parser read
     interval_atoms: dict[Signature, int]  # atoms that intervals on fact lines add
     largest_fact: tuple[int, int]  # (atoms, line) of the fact line with most atoms
+    lines: _FactLines
     _counts: dict[Signature, int] = field(default_factory=dict)
 
     def fact_atoms(self, sig: Signature) -> int:
@@ -705,46 +861,74 @@ def _clingo_problem(messages: Sequence[str], fallback: str, text: str = "") -> t
 
 def _parse(text: str, file: str) -> _Parsed:
     """Statements of the scenario; raise on anything but facts and rules in the vocabulary."""
-    rest = _FACT_LINES.sub("", text)
+    # One pass over the fact lines: blank them, keep the arguments of those the
+    # views need, count the atoms their intervals add.
+    pieces: list[str] = []
+    args_of: dict[Signature, list[str]] = {sig: [] for sig in _CORE}
+    extra: dict[Signature, int] = {}
+    largest = (0, -1)  # (atoms, offset) of the fact line with most atoms
+    position = 0
+    arities = _ARITY
+    for found in _ANY_FACT_LINE.finditer(text):
+        name, args = found.groups()
+        arity = arities.get(name)
+        if arity is None or args.count(",") + 1 != arity:
+            continue  # not a fact of the vocabulary: clingo's parser reads it
+        start, end = found.span()
+        pieces.append(text[position:start])
+        position = end
+        sig = (name, arity)
+        kept = args_of.get(sig)
+        if kept is not None:
+            kept.append(args)
+        if ".." in args or text.find("..", start, end) >= 0:
+            size = 1
+            for low, high in _INTERVAL.findall(args):
+                size *= max(0, int(high) - int(low) + 1)
+            extra[sig] = extra.get(sig, 0) + size - 1
+            largest = max(largest, (size, start))
+    pieces.append(text[position:])
+    rest = "".join(pieces)
     reader: _Reader | None = None
     if len(rest) < len(text):
         reader, _ = _read(rest)
         if reader is not None and _spans_blanked(reader.spans, text, rest):
             reader = None
     fast = reader is not None
-    extra: dict[Signature, int] = {}
-    largest = (0, 0)
-    line_no, counted = 1, 0  # line_no is the line at offset counted
-    if reader is not None:
-        # The fact lines with an interval, found by their "..": the atoms they add.
-        at = text.find("..")
-        while at >= 0:
-            start = text.rfind("\n", 0, at) + 1
-            end = text.find("\n", at)
-            end = len(text) if end < 0 else end
-            line = text[start:end]
-            name = _LINE_NAME.match(line)
-            sig = (name.group(1), _ARITY.get(name.group(1), -1)) if name else ("", -1)
-            fact = _SIG_LINES[sig].match(line) if sig in _SIG_LINES else None
-            if fact is not None:
-                size = 1
-                for low, high in _INTERVAL.findall(fact.group(1)):
-                    size *= max(0, int(high) - int(low) + 1)
-                extra[sig] = extra.get(sig, 0) + size - 1
-                line_no += text.count("\n", counted, start)
-                counted = start
-                largest = max(largest, (size, line_no))
-            at = text.find("..", end)
-    else:
+    if reader is None:
         reader, messages = _read(text)
         if reader is None:
             line_no, message = _clingo_problem(messages, "syntax error", text)
             raise ScenarioError(message, file, line_no)
+        extra, largest = {}, (0, -1)
     if reader.problems:
         problems = sorted(reader.problems)
         line_no, message = problems[0]
         raise ScenarioError(message + _more(len(problems) - 1), file, line_no)
-    return _Parsed(text, fast, reader.stmts, extra, largest)
+    line = text.count("\n", 0, largest[1]) + 1 if largest[1] >= 0 else 0
+    return _Parsed(
+        text,
+        fast,
+        reader.stmts,
+        extra,
+        (largest[0], line),
+        _fact_lines(text, fast, reader.stmts, args_of),
+    )
+
+
+def _fact_lines(
+    text: str, fast: bool, stmts: Sequence[_Stmt], args: dict[Signature, list[str]]
+) -> _FactLines:
+    """Which predicates only fact lines give (see ``_FactLines``)."""
+    if not fast or (_COMMENT is None and "%*" in text):
+        # Not read by the regular expression; or clingo 5.7, whose parser does not
+        # report comments, so that a fact line inside a block comment would count.
+        return _FactLines(text, frozenset(), False, {})
+    # By name: names are unique in the vocabulary (and a head read as a constant
+    # term has no argument patterns to count).
+    headed = {head.name.lstrip("-") for stmt in stmts for head in stmt.heads}
+    sole = frozenset(sig for sig in VOCABULARY if sig[0] not in headed)
+    return _FactLines(text, sole, not stmts, args)
 
 
 def _read(text: str) -> tuple[_Reader | None, list[str]]:
@@ -779,7 +963,13 @@ def _more(count: int) -> str:
 # --------------------------------------------------------------- grounding
 
 
-def _static_size(parsed: _Parsed) -> tuple[int | None, int]:
+def _in_process_limit(budget: float) -> int:
+    """The estimated size up to which a program is grounded in this process:
+    ``_STATIC_LIMIT``, or what ``budget`` seconds ground (at most ``_IN_PROCESS_MAX``)."""
+    return max(_STATIC_LIMIT, min(_IN_PROCESS_MAX, int(budget / _SECONDS_PER_ATOM)))
+
+
+def _static_size(parsed: _Parsed, limit: int = _STATIC_LIMIT) -> tuple[int | None, int]:
     """An upper bound of the grounding's size, or None and the line to blame.
 
     Sound for what it accepts: without recursion (through positive or negative
@@ -788,7 +978,7 @@ def _static_size(parsed: _Parsed) -> tuple[int | None, int]:
     instances (a ground body atom counts 1), and the grounder decides everything,
     so solving is trivial.
     """
-    if parsed.largest_fact[0] > _STATIC_LIMIT:
+    if parsed.largest_fact[0] > limit:
         return None, parsed.largest_fact[1]
     rules = sorted(parsed.stmts, key=lambda stmt: stmt.line)
     for stmt in rules:
@@ -842,9 +1032,9 @@ def _static_size(parsed: _Parsed) -> tuple[int | None, int]:
                 size(head.sig)
         else:  # a constraint
             total += instances(stmt)
-        if total > _STATIC_LIMIT:
+        if total > limit:
             return None, stmt.line
-    if total > _STATIC_LIMIT:
+    if total > limit:
         return None, parsed.largest_fact[1]
     return total, 0
 
@@ -965,7 +1155,9 @@ class _SourceIndex:
 
     Fact lines (read by a regular expression when loading) are found again by a
     scan of the text for the one predicate asked about; the other statements are
-    the rules and facts clingo's parser read.
+    the rules and facts clingo's parser read.  A fact line with an interval
+    (``plan(1..40, 1, 3, 4).``) is indexed by its other arguments, so that finding
+    the line of an atom does not try every such line of its predicate.
     """
 
     def __init__(self, file: str, text: str, parsed: _Parsed) -> None:
@@ -975,6 +1167,9 @@ class _SourceIndex:
         self._lines: list[str] = []
         self._facts: dict[Signature, dict[str, int]] = {}
         self._rules: dict[Signature, list[tuple[int, _AtomPat, _Stmt | None]]] = {}
+        # Fact lines with intervals: by which arguments are intervals, then by the
+        # other arguments: (line, ((position, low, high), ...)) in the file's order.
+        self._ranges: dict[Signature, dict[tuple[bool, ...], dict[tuple[int, ...], _Ranges]]] = {}
         self._built: set[Signature] = set()  # predicates whose fact lines are indexed
         self._ready = False  # the parsed statements are indexed
 
@@ -1004,8 +1199,14 @@ class _SourceIndex:
                 position = start
                 args = found.group(1)
                 if ".." in args:
-                    atom = _AtomPat(sig[0], tuple(_fact_arg(a) for a in args.split(",")))
-                    rules.append((line_no, atom, None))
+                    terms = [_fact_arg(a) for a in args.split(",")]
+                    shape = tuple(isinstance(t, _Interval) for t in terms)
+                    others = tuple(t.value.number for t in terms if isinstance(t, _Const))
+                    bounds = tuple(
+                        (i, t.low, t.high) for i, t in enumerate(terms) if isinstance(t, _Interval)
+                    )
+                    ranges = self._ranges.setdefault(sig, {}).setdefault(shape, {})
+                    ranges.setdefault(others, []).append((line_no, bounds))
                 else:
                     key = prefix + args.replace(" ", "").replace("\t", "") + ")"
                     if facts.get(key, line_no) >= line_no:
@@ -1026,8 +1227,11 @@ class _SourceIndex:
         line = self._facts[sig].get(str(atom))
         if line is not None:
             return self.location(line)
+        first = self._first_range(sig, args)  # the first interval fact line giving it
         fallback: tuple[int, _Stmt | None] | None = None
         for line_no, head, stmt in self._rules[sig]:
+            if first is not None and line_no > first:
+                break
             binding: _Binding = {}
             if not all(_match(t, a, binding) for t, a in zip(head.args, args, strict=True)):
                 continue
@@ -1035,7 +1239,27 @@ class _SourceIndex:
                 return self._at(line_no, stmt)
             if fallback is None:
                 fallback = (line_no, stmt)
+        if first is not None:
+            return self.location(first)
         return self._at(*fallback) if fallback is not None else None
+
+    def _first_range(self, sig: Signature, args: Sequence[Symbol]) -> int | None:
+        """The first line of a fact line with an interval that gives the atom."""
+        shapes = self._ranges.get(sig)
+        if not shapes:
+            return None
+        if any(a.type != SymbolType.Number for a in args):
+            return None  # such lines give integer arguments only
+        numbers = [a.number for a in args]
+        best: int | None = None
+        for shape, table in shapes.items():
+            others = tuple(numbers[i] for i, interval in enumerate(shape) if not interval)
+            for line_no, bounds in table.get(others, ()):
+                if all(low <= numbers[i] <= high for i, low, high in bounds):
+                    if best is None or line_no < best:
+                        best = line_no
+                    break
+        return best
 
     def location(self, line: int, end_line: int | None = None) -> Location:
         """Line ``line`` (to ``end_line``) as one line of text; a fact without comment."""
@@ -1091,18 +1315,25 @@ _CORE: tuple[Signature, ...] = (
 
 def _load_text(text: str, file: str, path: Path, budget: float) -> Scenario:
     parsed = _parse(text, file)
-    size, blame = _static_size(parsed)
+    size, blame = _static_size(parsed, _in_process_limit(budget))
     checked = None if size is not None else _try_in_child(text, file, budget, blame)
+    lines = parsed.lines
+    # Only fact lines: the check is stratified over the scenario, so grounded
+    # together they have as many models as the scenario alone.
+    together = lines.whole and checked is None
+    check = encoding_path("check.lp").read_text(encoding="utf-8")
 
     messages, logger = _messages()
     ctl = clingo.Control(["--warn=none", "--models=2"], logger=logger)
     try:
         ctl.add("base", [], text)
-        ctl.ground([("base", [])])
+        if together:
+            ctl.add("check", [], check)
+        ctl.ground([("base", []), ("check", [])] if together else [("base", [])])
     except RuntimeError as exc:
         line, message = _clingo_problem(messages, str(exc), text)
         raise ScenarioError(message, file, line) from None
-    symbols: list[Symbol] = []
+    symbols: list[Symbol] | None = None
     groups: dict[Signature, list[Symbol]] = {}
     models = 0
     with ctl.solve(yield_=True) as handle:
@@ -1110,25 +1341,31 @@ def _load_text(text: str, file: str, path: Path, budget: float) -> Scenario:
             models += 1
             if models > 1:
                 break
-            symbols = found.symbols(atoms=True)
+            if together:
+                checked = list(found.symbols(shown=True))
+            if not lines.whole:
+                symbols = found.symbols(atoms=True)
             for name, arity in _CORE:
-                groups[(name, arity)] = [
-                    a.symbol
-                    for a in ctl.symbolic_atoms.by_signature(name, arity)
-                    if a.is_fact or found.contains(a.symbol)
-                ]
+                if (name, arity) not in lines.sole:
+                    groups[(name, arity)] = [
+                        a.symbol
+                        for a in ctl.symbolic_atoms.by_signature(name, arity)
+                        if a.is_fact or found.contains(a.symbol)
+                    ]
     _check_models(models, file, _first_line(parsed))
-    model = _Model(symbols)
+    model = _Model(symbols, lines)
     sources = _SourceIndex(file, text, parsed)
 
     if checked is None:  # the check has not run in a child process: run it here
         checked = []
-        ctl.add("check", [], encoding_path("check.lp").read_text(encoding="utf-8"))
+        ctl.add("check", [], check)
         ctl.ground([("check", [])])
         with ctl.solve(yield_=True) as handle:
             for found in handle:
                 checked = list(found.symbols(shown=True))
                 break
+    del ctl
+    said = _Views(groups, lines)
     errors: list[tuple[int, int, Symbol]] = []  # (line, rank of the kind, atom)
     warnings: list[tuple[int, str]] = []
     for sym in checked:
@@ -1138,44 +1375,95 @@ def _load_text(text: str, file: str, path: Path, budget: float) -> Scenario:
         if sym.name == "err":
             errors.append((line, _ERRORS.index(kind.name), atom))
         else:
-            warnings.append((line, _describe(kind.name, atom, groups)))
+            warnings.append((line, _describe(kind.name, atom, said)))
     if errors:
         # Raise on the first by line; only its message is written (a message may
         # look through all atoms of a predicate).
         first = min(errors, key=lambda e: (e[0], e[1], str(e[2])))
-        message = _describe(_ERRORS[first[1]], first[2], groups)
+        message = _describe(_ERRORS[first[1]], first[2], said)
         raise ScenarioError(message + _more(len(errors) - 1), file, first[0])
 
-    waypoints: dict[tuple[int, int], list[int]] = {}
-    for sym in groups[("edge_range", 3)]:
-        u, v, p = (a.number for a in sym.arguments)
-        waypoints.setdefault((u, v), []).append(p)
-    steps = [s.arguments[1].number for s in groups[("loc", 5)]]
-    if not steps:
-        steps = [s.arguments[0].number for s in groups[("step", 1)]]
+    def ints(sig: Signature) -> frozenset[int]:
+        return frozenset(lines.ints(sig)) if sig in lines.sole else _ints(groups[sig])
+
+    if ("edge_range", 3) in lines.sole:
+        waypoints = lines.waypoints()
+    else:
+        waypoints = {}
+        for sym in groups[("edge_range", 3)]:
+            u, v, p = (a.number for a in sym.arguments)
+            waypoints.setdefault((u, v), set()).add(p)
+    if ("edge", 2) in lines.sole:
+        edges = frozenset((u, v) for u, v in lines.rows(("edge", 2)))
+    else:
+        edges = frozenset(
+            (s.arguments[0].number, s.arguments[1].number) for s in groups[("edge", 2)]
+        )
+    first_step = _least_step(lines, groups)
     told: set[str] = set()
     shown: list[str] = []
     for line, message in sorted(warnings):
         if message not in told:  # one warning per agent without a loc
             told.add(message)
             shown.append(f"{file}:{line}: {message}")
-    return Scenario(
+    scenario = Scenario(
         path=path,
         program=text,
         warnings=tuple(shown),
-        vertiports=_ints(groups[("vp", 1)]),
-        agents=_ints(groups[("agent", 1)]),
-        uatms=_ints(groups[("uatm", 1)]),
-        edges=frozenset(
-            (s.arguments[0].number, s.arguments[1].number) for s in groups[("edge", 2)]
-        ),
-        first_step=min(steps) if steps else 1,
+        vertiports=ints(("vp", 1)),
+        agents=ints(("agent", 1)),
+        uatms=ints(("uatm", 1)),
+        edges=edges,
+        first_step=first_step,
         _model=model,
         _groups=groups,
         _sorted={},
         _waypoints={edge: tuple(sorted(ps)) for edge, ps in waypoints.items()},
         _sources=sources,
+        _lines=lines,
     )
+    lines.release()
+    return scenario
+
+
+def _least_step(lines: _FactLines, groups: Mapping[Signature, Sequence[Symbol]]) -> int:
+    """The first step: the least step of a ``loc``, else the least ``step``, else 1."""
+    loc, step = ("loc", 5), ("step", 1)
+    if loc in lines.sole:
+        least = lines.least(loc, 1)
+    else:
+        least = min((s.arguments[1].number for s in groups[loc]), default=None)
+    if least is None:
+        if step in lines.sole:
+            least = lines.least(step, 0)
+        else:
+            least = min((s.arguments[0].number for s in groups[step]), default=None)
+    return least if least is not None else 1
+
+
+class _Views(Mapping[Signature, Sequence[Symbol]]):
+    """The model's atoms of a predicate, for messages: as grouped when loading, or
+    read from the fact lines (when only they give the predicate)."""
+
+    def __init__(self, groups: Mapping[Signature, Sequence[Symbol]], lines: _FactLines) -> None:
+        self._groups = groups
+        self._lines = lines
+        self._read: dict[Signature, Sequence[Symbol]] = {}
+
+    def __getitem__(self, sig: Signature) -> Sequence[Symbol]:
+        if sig in self._groups:
+            return self._groups[sig]
+        if sig not in self._lines.sole:
+            raise KeyError(sig)
+        if sig not in self._read:
+            self._read[sig] = self._lines.symbols(sig, in_order=True)
+        return self._read[sig]
+
+    def __iter__(self) -> Iterator[Signature]:
+        return iter({*self._groups, *self._lines.sole})
+
+    def __len__(self) -> int:
+        return len({*self._groups, *self._lines.sole})
 
 
 def _ints(atoms: Iterable[Symbol]) -> frozenset[int]:
@@ -1275,8 +1563,26 @@ def _describe(kind: str, atom: Symbol, groups: Mapping[Signature, Sequence[Symbo
     if kind == "no_waypoints":
         return (
             f"{corridor(a[0], a[1])} has no waypoints (no edge_range); "
-            "it counts as 0 waypoints for route lengths"
+            "it counts as 0 waypoints for route lengths, and crossing it takes one step"
         )
+    if kind in ("speed_unknown_agent", "ready_unknown_agent"):
+        return unknown("agent", "agent", a[0])
+    if kind == "speed_not_positive":
+        return f"{name}: a speed is a whole number of waypoints a step, at least 1"
+    if kind == "speed_twice":
+        return f"{name}: agent {a[0]} has two speeds"
+    if kind == "ready_unknown_vp":
+        return unknown("vertiport", "vp", a[1])
+    if kind == "ready_flying":
+        return f"{name}: agent {a[0]} is flying (it has a loc), so it cannot wait for take-off"
+    if kind == "ready_twice":
+        return f"{name}: agent {a[0]} waits for take-off twice"
+    if kind == "ready_off_plan":
+        return f"{name}: agent {a[0]}'s plan does not start at vp{a[1]}, where it waits"
+    if kind == "uatm_link_unknown_uatm":
+        known = set(groups.get(("uatm", 1), ()))
+        absent = [str(x) for x in atom.arguments if clingo.Function("uatm", [x]) not in known]
+        return unknown("UATM", "uatm", absent[0] if absent else a[0])
     if kind == "plan_without_loc":
         return f"agent {a[0]} has a plan but no loc at any step (it stays idle)"
     return f"{name}: {kind}"
@@ -1303,6 +1609,15 @@ _ERRORS = (
     "plan_starts",
     "plan_cycle",
     "loc_off_plan",
+    "speed_unknown_agent",
+    "speed_not_positive",
+    "speed_twice",
+    "ready_unknown_agent",
+    "ready_unknown_vp",
+    "ready_flying",
+    "ready_twice",
+    "ready_off_plan",
+    "uatm_link_unknown_uatm",
 )
 
 _PLAN_SHAPES = {

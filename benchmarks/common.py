@@ -8,8 +8,11 @@ rules.  ``xclingo_program(n, atom)`` is the paper's own Code 7
 (``tests/paper/code7_change_route_all.lp``) over the same Common Setting, its
 bounds ``1 <= A, A <= 6`` changed to ``N``, with xclingo 2 trace annotations.
 
-Every measurement runs in a child process (``run_child``), so that its peak
-resident set size (``resource.getrusage(RUSAGE_SELF).ru_maxrss``) is its own.
+Every measurement runs in a child process (``run_child``, of ``explain.py`` or of
+another benchmark script), so that its peak resident set size
+(``resource.getrusage(RUSAGE_SELF).ru_maxrss``) is its own.  ``loglog_fit`` is
+the least-squares power law through measurements, ``crossing`` where it reaches
+a limit (``bench.py``).
 """
 
 from __future__ import annotations
@@ -116,12 +119,15 @@ class Outcome:
     error: str | None = None
 
 
-def run_child(args: Sequence[str], timeout: float | None = None) -> Outcome:
-    """Run ``python benchmarks/explain.py --child ...`` in its own process group;
-    its last standard-output line is JSON.  On timeout the whole group is killed."""
+def run_child(
+    args: Sequence[str], timeout: float | None = None, script: str = "explain.py"
+) -> Outcome:
+    """Run ``python benchmarks/<script> --child ...`` (``explain.py`` unless told) in
+    its own process group; its last standard-output line is JSON.  On timeout the
+    whole group is killed."""
     began = time.perf_counter()
     proc = subprocess.Popen(
-        [sys.executable, str(Path(__file__).with_name("explain.py")), "--child", *args],
+        [sys.executable, str(Path(__file__).with_name(script)), "--child", *args],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -210,6 +216,37 @@ def verdict(value: float | None, limit: float) -> str:
         return "met"
     times = value / limit
     return f"missed by {times:.2f} x" if times < 10 else f"missed by {times:.0f} x"
+
+
+def loglog_fit(xs: Sequence[float], ys: Sequence[float]) -> tuple[float, float] | None:
+    """The least-squares line through (log x, log y): (k, c) of y = c * x^k (None
+    with fewer than two points or a non-positive value)."""
+    import math
+
+    points = [(math.log(x), math.log(y)) for x, y in zip(xs, ys) if x > 0 and y > 0]
+    if len(points) < 2 or len(points) < len(xs):
+        return None
+    mx = sum(p[0] for p in points) / len(points)
+    my = sum(p[1] for p in points) / len(points)
+    sxx = sum((p[0] - mx) ** 2 for p in points)
+    if sxx == 0:
+        return None
+    k = sum((p[0] - mx) * (p[1] - my) for p in points) / sxx
+    return k, math.exp(my - k * mx)
+
+
+def loglog_slope(xs: Sequence[float], ys: Sequence[float]) -> float | None:
+    """The exponent k of y ~ x^k by ``loglog_fit``."""
+    fit = loglog_fit(xs, ys)
+    return None if fit is None else fit[0]
+
+
+def crossing(fit: tuple[float, float] | None, y: float) -> float | None:
+    """Where y = c * x^k reaches ``y`` (None if it never grows)."""
+    if fit is None or fit[0] <= 0:
+        return None
+    k, c = fit
+    return float((y / c) ** (1 / k))
 
 
 def table(rows: Sequence[Sequence[str]], header: Sequence[str]) -> list[str]:

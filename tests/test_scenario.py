@@ -579,3 +579,171 @@ def test_large_scenario_loads_in_seconds(tmp_path: Path) -> None:
     assert time.monotonic() - start < 5.0
     assert where is not None
     assert path.read_text().splitlines()[where.line - 1] == "loc(7, 1, 8, 9, 8)."
+
+
+# ------------------------------------------------------- read from the fact lines
+
+
+def clingo_model(text: str) -> frozenset[clingo.Symbol]:
+    """The unique model of ``text``, by clingo alone."""
+    ctl = clingo.Control(["--warn=none"])
+    ctl.add("base", [], text)
+    ctl.ground([("base", [])])
+    found: list[clingo.Symbol] = []
+    ctl.solve(on_model=lambda m: found.extend(m.symbols(atoms=True)))
+    return frozenset(found)
+
+
+#: Fact lines only (the views and atoms are read from the text), with intervals,
+#: an empty interval, negative numbers, repeated atoms and a commented line.
+FACTS_ONLY = """\
+vp(-1..4).
+vp(2).
+uatm(1..2).
+agent(1..3). agent(3).
+edge(1, 2).
+edge(2, 3).
+edge(-1, 4).
+edge_range(1, 2, 1..5). % waypoints 1..5
+edge_range(1, 2, 4..8).
+edge_range(2, 3, 3).
+edge_range(2, 3, 7..6).
+cover(1, 1..2).
+covered_wp(1, 2, 1..2, 2..3).
+step(2..4).
+loc(1, 2, 1, 2, 3).
+loc(2, 3..2, 2, 3, 3).
+loc(3, 3, 2, 3, 3).
+plan(1..2, 2, 1, 2).
+plan(3, 3, 2, 3).
+"""
+
+
+def test_fact_lines_give_what_clingo_gives(tmp_path: Path) -> None:
+    path = tmp_path / "facts.lp"
+    path.write_text(FACTS_ONLY)
+    scenario = load_scenario(path)
+    model = clingo_model(FACTS_ONLY)
+    assert scenario.atoms == model
+    for name, arity in VOCABULARY:
+        expected = tuple(sorted(s for s in model if (s.name, len(s.arguments)) == (name, arity)))
+        assert scenario.atoms_of(name, arity) == expected, name
+    assert scenario.atoms_of("vp", 2) == ()
+    assert scenario.vertiports == {-1, 0, 1, 2, 3, 4}
+    assert scenario.agents == {1, 2, 3}
+    assert scenario.uatms == {1, 2}
+    assert scenario.edges == {(1, 2), (2, 3), (-1, 4)}
+    assert scenario.waypoints(1, 2) == tuple(range(1, 9))
+    assert scenario.waypoints(2, 3) == (3,)
+    assert scenario.edge_length(-1, 4) == 0
+    assert scenario.first_step == 2  # loc(2, 3..2, ...) gives no atom
+    assert scenario.source_of(atom("edge_range", 1, 2, 6)) == Location(
+        str(path), 9, "edge_range(1, 2, 4..8)."
+    )
+    assert scenario.source_of(atom("agent", 3)) == Location(str(path), 4, "agent(1..3). agent(3).")
+
+
+def test_rules_over_the_views_are_read_from_clingo(tmp_path: Path) -> None:
+    # The same scenario with the core predicates given (also) by rules: each view
+    # comes from clingo's model, and must not change.
+    rules = FACTS_ONLY + (
+        "vp(V + 10) :- edge(_, V), V > 3.\n"
+        "agent(A + 3) :- loc(A, 2, _, _, _).\n"
+        "edge(4, 14) :- vp(14).\n"
+        "edge_range(4, 14, 1..3) :- edge(4, 14).\n"
+        "loc(4, 1, 4, 14, 2) :- agent(4).\n"
+        "plan(4, 1, 4, 14) :- agent(4).\n"
+        "cover(2, V) :- vp(V), V > 10.\n"
+    )
+    path = tmp_path / "rules.lp"
+    path.write_text(rules)
+    scenario = load_scenario(path)
+    model = clingo_model(rules)
+    assert scenario.atoms == model
+    assert scenario.vertiports == {-1, 0, 1, 2, 3, 4, 14, 24}  # 24: edge(4, 14)
+    assert scenario.agents == {1, 2, 3, 4}
+    assert (4, 14) in scenario.edges
+    assert scenario.waypoints(4, 14) == (1, 2, 3)
+    assert scenario.first_step == 1
+    for name, arity in VOCABULARY:
+        expected = tuple(sorted(s for s in model if (s.name, len(s.arguments)) == (name, arity)))
+        assert scenario.atoms_of(name, arity) == expected, name
+
+
+def test_an_error_message_reads_the_fact_lines(tmp_path: Path) -> None:
+    # Messages that look through a predicate's atoms (other places, edge ranges).
+    path = tmp_path / "twice.lp"
+    path.write_text(
+        "vp(1..2).\nedge(1, 2).\nedge_range(1, 2, 1..3).\nedge_range(1, 2, 5..6).\n"
+        "agent(1).\nloc(1, 1, 1, 2, 6).\nloc(1, 1, 1, 2, 2).\nloc(1, 1, 1, 2, 5).\n"
+        "plan(1, 1, 1, 2).\nloc(1, 2, 1, 2, 4).\n"
+    )
+    error = refused(path)
+    assert error.line == 6
+    assert "(also loc(1, 1, 1, 2, 2), loc(1, 1, 1, 2, 5))" in error.message
+    path.write_text(path.read_text().replace("loc(1, 1, 1, 2, 2).\nloc(1, 1, 1, 2, 5).\n", ""))
+    error = refused(path)
+    assert error.line == 8
+    assert "waypoint 4 is not on the corridor from vp1 to vp2" in error.message
+    assert "its edge_range is 1, 2, 3, 5, 6" in error.message
+
+
+def test_a_large_static_program_within_the_budget_stays_in_this_process(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # Above _STATIC_LIMIT a program without recursion is grounded here when the
+    # budget covers its estimated size; otherwise (or when it recurses) in a child.
+    import assistant.scenario as module
+
+    children: list[float] = []
+    real = module._try_in_child
+
+    def child(text: str, file: str, budget: float, line: int) -> list[clingo.Symbol]:
+        children.append(budget)
+        return real(text, file, budget, line)
+
+    monkeypatch.setattr(module, "_try_in_child", child)
+    monkeypatch.setattr(module, "_STATIC_LIMIT", 100)
+    monkeypatch.setattr(module, "_SECONDS_PER_ATOM", 0.001)
+    path = tmp_path / "static.lp"
+    path.write_text("vp(1..2).\nedge(1, 2).\nedge_range(1, 2, 1..300).\n")
+    assert load_scenario(path, time_budget=1.0).edge_length(1, 2) == 300  # limit 1,000
+    assert children == []
+    assert load_scenario(path, time_budget=0.2).edge_length(1, 2) == 300  # limit 200
+    assert children == [0.2]
+    path.write_text("vp(1..2).\nstep(1).\nstep(T + 1) :- step(T), T < 5.\n")
+    assert load_scenario(path, time_budget=5.0).first_step == 1
+    assert children == [0.2, 5.0]
+
+
+def test_the_generated_xl_tier_fits_the_default_budget() -> None:
+    # 100,000 agents (uatm scenario generate --vertiports 5000 --agents 100000
+    # --uatms 200 --seed 1) estimate 1.13 million atoms: grounded in this process.
+    import assistant.scenario as module
+
+    assert module._in_process_limit(module.DEFAULT_BUDGET) >= 1_131_537
+    assert module._in_process_limit(1.0) == module._STATIC_LIMIT
+
+
+def test_source_of_picks_the_first_statement_among_interval_lines_and_rules(
+    tmp_path: Path,
+) -> None:
+    path = tmp_path / "first.lp"
+    path.write_text(
+        "vp(1..3).\nedge(1, 2).\nedge(2, 3).\nagent(1..9).\n"  # lines 1-4
+        "plan(A, 1, 2, 3) :- agent(A), A > 6.\n"  # 5: agents 7..9 (before the lines below)
+        "plan(1..4, 1, 1, 2).\n"  # 6
+        "plan(3..8, 1, 1, 2).\n"  # 7: agents 3, 4 also on line 6
+        "plan(5..9, 1, 2, 3).\n"  # 8: agents 7..9 also by the rule on line 5
+        "plan(A, 1, 1, 2) :- agent(A), A > 8.\n"  # 9: agent 9 (after line 7's interval)
+        "plan(A, 1, 1, 2) :- agent(A), A = 20.\n"  # 10: its body never holds
+    )
+    scenario = load_scenario(path)
+    assert scenario.source_of(atom("plan", 4, 1, 1, 2)).line == 6  # type: ignore[union-attr]
+    assert scenario.source_of(atom("plan", 5, 1, 1, 2)).line == 7  # type: ignore[union-attr]
+    assert scenario.source_of(atom("plan", 9, 1, 1, 2)).line == 9  # type: ignore[union-attr]
+    assert scenario.source_of(atom("plan", 8, 1, 2, 3)).line == 5  # type: ignore[union-attr]
+    assert scenario.source_of(atom("plan", 5, 1, 2, 3)).line == 8  # type: ignore[union-attr]
+    assert scenario.source_of(atom("plan", 7, 2, 1, 2)) is None
+    # Not in the model: the first rule whose head matches, though its body fails.
+    assert scenario.source_of(atom("plan", 20, 1, 1, 2)).line == 9  # type: ignore[union-attr]
