@@ -47,8 +47,12 @@ from .journal import (
 AUDIT_FORMAT = "uatm-audit"
 AUDIT_VERSION = 1
 NO_ACKS = (
-    "No acknowledgements are recorded: this version of the assistant does not "
-    "receive them from agents or UATMs, so no order has been acknowledged."
+    "No acknowledgements are recorded: no agent has answered a new route yet "
+    "(an agent acknowledges at the step after it receives one; time did not advance)."
+)
+ACKS_SEEN = (
+    "{n} acknowledgements are recorded: each agent -> UATM message names the order "
+    "whose route it now flies."
 )
 
 
@@ -95,6 +99,8 @@ def party(name: str) -> str:
         return f"UATM {ident}"
     if kind == "agent":
         return f"agent {ident}"
+    if kind == "network":
+        return "the UATM network"
     return name
 
 
@@ -204,6 +210,7 @@ def audit_data(jf: JournalFile) -> dict[str, Any]:
     turns: list[dict[str, Any]] = []
     orders: list[dict[str, Any]] = []
     in_force: list[dict[str, Any]] = []
+    acks: list[dict[str, Any]] = []
     attempts: list[dict[str, Any]] = []
     pending: dict[str, Any] | None = None
     speakers: dict[int, list[int]] = {}
@@ -232,6 +239,9 @@ def audit_data(jf: JournalFile) -> dict[str, Any]:
             continue
         if kind != TURN:
             continue
+        for ack in rec.get("acks") or []:
+            if isinstance(ack, dict):
+                acks.append({**ack, "line": line.number})
         reply = rec.get("reply") or {}
         clauses = rec.get("clauses") or []
         first = clauses[0].get("kind") if clauses and isinstance(clauses[0], dict) else None
@@ -334,11 +344,27 @@ def audit_data(jf: JournalFile) -> dict[str, Any]:
     if pending is not None:
         open_orders.append({**pending, "status": "awaiting readback", "order_id": None})
     for order in orders:
-        status = (
-            "never acknowledged"
-            if order["status"] == "in force"
-            else f"undone at turn {order['undone']['turn']}, never acknowledged"
+        agents = sorted(r["agent"] for r in order["reroutes"])
+        acked = sorted(
+            {
+                a["agent"]
+                for a in acks
+                if a.get("order") == order["order"] and a.get("agent") is not None
+            }
         )
+        order["acknowledged"] = acked
+        if order["status"] == "in force" and set(agents) <= set(acked):
+            continue  # every agent it rerouted acknowledged its route (or it rerouted none)
+        waiting = [a for a in agents if a not in acked]
+        if order["status"] == "in force":
+            status = (
+                "never acknowledged"
+                if not acked
+                else f"not yet acknowledged by agent{'s' if len(waiting) > 1 else ''} "
+                + ", ".join(map(str, waiting))
+            )
+        else:
+            status = f"undone at turn {order['undone']['turn']}, never acknowledged"
         open_orders.append(
             {
                 "order_id": order["id"],
@@ -378,8 +404,8 @@ def audit_data(jf: JournalFile) -> dict[str, Any]:
         "attempts": attempts,
         "agents": [{"agent": a, "events": evs} for a, evs in sorted(by_agent.items())],
         "open": open_orders,
-        "acks": [],
-        "acks_note": NO_ACKS,
+        "acks": acks,
+        "acks_note": NO_ACKS if not acks else ACKS_SEEN.format(n=len(acks)),
     }
 
 

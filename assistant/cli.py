@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -23,7 +24,7 @@ from .repl import readable, run_chat, safe_handle
 from .resources import default_scenario
 from .scenario import load_scenario
 from .session import Session
-from .transcript import Transcript, parse_speaker, read_transcript, replay
+from .transcript import Transcript, parse_speaker, read_transcript, replay, rewrite
 
 
 class UsageError(Exception):
@@ -48,6 +49,20 @@ def time_limit(value: str) -> float:
     return seconds
 
 
+def memory_limit(value: str) -> int:
+    """A size in bytes: ``2G``, ``512M``, ``1500000000``."""
+    match = re.fullmatch(r"\s*(\d{1,15})\s*([kKmMgG]?)[bB]?\s*", value)
+    if not match:
+        raise argparse.ArgumentTypeError(f'"{value}" is not a size (try 2G or 512M)')
+    size = (
+        int(match.group(1))
+        * {"": 1, "k": 1 << 10, "m": 1 << 20, "g": 1 << 30}[match.group(2).lower()]
+    )
+    if size < 64 << 20:
+        raise argparse.ArgumentTypeError(f'"{value}": the memory limit must be at least 64M')
+    return size
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The parser of ``uatm``'s command line."""
     parser = Parser(
@@ -63,7 +78,14 @@ def build_parser() -> argparse.ArgumentParser:
         if speaker:
             p.add_argument("--as", dest="speaker", metavar="vpN", help="the vertiport you manage")
         p.add_argument(
-            "--time-limit", type=time_limit, default=10.0, help="seconds per reasoning call"
+            "--time-limit", type=time_limit, default=10.0, help="seconds per sentence's reasoning"
+        )
+        p.add_argument(
+            "--memory-limit",
+            type=memory_limit,
+            default=2 << 30,
+            metavar="SIZE",
+            help="most memory the reasoning may hold, e.g. 2G or 512M (2G)",
         )
 
     chat = sub.add_parser("chat", help="the interactive chat")
@@ -76,6 +98,11 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("file", type=Path, metavar="FILE")
     rep.add_argument("--check", action="store_true", help="exit 1 when a reply differs")
     rep.add_argument("--json", action="store_true", help="one JSON object per sentence")
+    rep.add_argument(
+        "--update",
+        action="store_true",
+        help="write the replies given now into the transcript, in place",
+    )
     common(rep, speaker=False)
     ask.add_argument(
         "--confirm", action="store_true", help="read orders back and wait for 'correct'"
@@ -109,7 +136,10 @@ def describe(error: BaseException) -> str:
 
 
 def open_session(
-    scenario: Path | None, speaker: str | int | None, time_limit: float = 10.0
+    scenario: Path | None,
+    speaker: str | int | None,
+    time_limit: float = 10.0,
+    memory_limit: int = 2 << 30,
 ) -> Session:
     """Load the scenario (its warnings to standard error, once) and start a session.
 
@@ -125,7 +155,7 @@ def open_session(
     loaded = load_scenario(scenario or default_scenario())
     for warning in loaded.warnings:
         print(f"warning: {warning}", file=sys.stderr)
-    return Session(loaded, speaker=vp, time_limit=time_limit)
+    return Session(loaded, speaker=vp, time_limit=time_limit, memory_limit=memory_limit)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -161,10 +191,13 @@ def _main(argv: Sequence[str] | None) -> int:
         if args.command == "replay":
             transcript = read_transcript(args.file)
             session = open_session(
-                args.scenario or transcript.scenario, transcript.speaker, args.time_limit
+                args.scenario or transcript.scenario,
+                transcript.speaker,
+                args.time_limit,
+                args.memory_limit,
             )
         else:
-            session = open_session(args.scenario, args.speaker, args.time_limit)
+            session = open_session(args.scenario, args.speaker, args.time_limit, args.memory_limit)
     except (ScenarioError, InputError, OSError) as error:
         print(f"uatm: {describe(error)}", file=sys.stderr)
         return 2
@@ -178,6 +211,8 @@ def _main(argv: Sequence[str] | None) -> int:
     if args.command == "chat":
         return run_chat(session)
     if args.command == "replay":
+        if args.update:
+            return run_update(session, transcript)
         return run_replay(session, transcript, args.check, args.json)
     return run_ask(session, args.sentences, args.json)
 
@@ -228,6 +263,15 @@ def run_replay(session: Session, transcript: Transcript, check: bool, as_json: b
         print(f"{len(differ)} of {checked} replies differ: {lines}{note}", file=sys.stderr)
         return 1
     print(f"all {checked} replies match{note}", file=sys.stderr)
+    return 0
+
+
+def run_update(session: Session, transcript: Transcript) -> int:
+    """Replay a transcript and write the replies given now into it."""
+    outcomes = list(replay(transcript, lambda text: safe_handle(session, text)))
+    changed = sum(not o.matches or not o.checked for o in outcomes)
+    transcript.path.write_text(rewrite(transcript.path, outcomes), encoding="utf-8")
+    print(f"{transcript.path}: {changed} of {len(outcomes)} replies written", file=sys.stderr)
     return 0
 
 

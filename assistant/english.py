@@ -58,7 +58,26 @@ REASONS: dict[str, str] = {
     "wrong_end": "the route ends at vp{0}, not at the target vp{1}",
     "not_flying": "it is not flying",
     "repeats": "the route passes vp{0} twice",
+    "not_asked": "agent {0} has not asked for take-off",
+    "not_waiting_to_land": "agent {0} is not waiting to land at vp{1}",
+    "not_in_air": "agent {0} is not flying",
+    "passed": "agent {0} is already past waypoint {1}",
+    "no_waypoint": "the corridor from vp{0} to vp{1} has no waypoint {2}",
+    "not_holding": "agent {0} is not holding",
+    "not_closed": "the corridor from vp{0} to vp{1} is not closed",
+    "may_not_report": "the manager of vp{0} may not report on the corridor from vp{1} to vp{2}, "
+    "which does not touch vp{0}",
+    "may_not_detour": "the manager of vp{0} may not detour the agents heading to vp{1}",
+    "may_not_reroute": "the manager of vp{0} may not reroute agent {1}, whose route neither "
+    "starts nor ends at vp{0}",
+    "may_not_order": "the manager of vp{0} may not give orders to agent {1}, whose route "
+    "neither starts nor ends at vp{0}",
+    "may_not_clear_takeoff": "the manager of vp{0} may not clear agent {1} for take-off from vp{2}",
+    "may_not_clear_landing": "the manager of vp{0} may not clear agent {1} to land at vp{2}",
 }
+
+#: The reasons of ``refused/2`` that come from ``encodings/authority.lp``.
+AUTHORITY = frozenset(k for k in REASONS if k.startswith("may_not_"))
 
 
 def reason(term: Symbol) -> str:

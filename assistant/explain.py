@@ -154,9 +154,10 @@ class Explainer:
         describe: Describe | None = None,
         computed: Premises | None = None,
         max_depth: int = 14,
+        oracle: Callable[[Atom], bool] | None = None,
     ) -> None:
         self.program = program
-        self.ev = Evaluator(program, facts)
+        self.ev = Evaluator(program, facts, oracle)
         self.source = source
         self.describe_hook = describe
         self.computed = computed

@@ -17,10 +17,15 @@ from clingo import Function, Number, Symbol
 from .language import (
     AskCovered,
     ChangeRoute,
+    ClearedLanding,
+    ClearedTakeoff,
     DetourRoute,
     DetourVia,
+    Hold,
     Order,
+    ReportClear,
     ReportCongested,
+    Resume,
     Span,
 )
 from .values import Atom, atom_of
@@ -58,9 +63,9 @@ def fn(name: str, *args: int | Symbol) -> Symbol:
     return Function(name, [Number(a) if isinstance(a, int) else a for a in args])
 
 
-def session_facts(start: int, now: int) -> list[InputFact]:
-    """The facts that say where the session stands."""
-    return [InputFact(fn("start", start)), InputFact(fn("now", now))]
+def session_facts(start: int) -> list[InputFact]:
+    """The facts that say where the session stands: the step it started at."""
+    return [InputFact(fn("start", start))]
 
 
 def order_facts(
@@ -97,6 +102,20 @@ def clause_symbols(order: int, k: int, clause: Order, agent: int | None = None) 
         if agent is None:
             raise ValueError("a change of route is addressed to an agent")
         return [fn("reroute_agent", order, k, agent), *route_symbols(order, k, clause.route)]
+    if isinstance(clause, ReportClear):
+        return [fn("reopen", order, k, clause.frm, clause.to)]
+    if isinstance(clause, (ClearedTakeoff, ClearedLanding, Hold, Resume)):
+        if agent is None:
+            raise ValueError("a clearance or a hold is addressed to an agent")
+        if isinstance(clause, ClearedTakeoff):
+            return [fn("takeoff", order, agent)]
+        if isinstance(clause, ClearedLanding):
+            return [fn("land", order, agent, clause.vp)]
+        if isinstance(clause, Hold):
+            if clause.waypoint is None:
+                return [fn("hold", order, agent)]
+            return [fn("hold_at", order, agent, clause.waypoint)]
+        return [fn("resume", order, agent)]
     raise TypeError(f"not an order: {clause!r}")
 
 

@@ -43,7 +43,7 @@ from .errors import InputError, ScenarioError
 from .explain import Explanation
 from .facts import fn
 from .language import Span, Utterance
-from .reply import ORDER, Reply
+from .reply import ORDER, STEP, Reply
 from .scenario import Scenario, load_scenario
 from .session import CommittedOrder, Session, chain
 
@@ -412,6 +412,35 @@ def derived_messages(decision: dict[str, Any]) -> list[dict[str, Any]]:
     return msgs
 
 
+def journal_messages(reply: Reply) -> list[dict[str, Any]]:
+    """The messages of the protocol a reply reports (an order's, or the steps of
+    time it advanced), as the journal keeps them: read from the answer set's
+    ``message/4`` atoms, so ``derived`` is false."""
+    out: list[dict[str, Any]] = []
+    for m in reply.extra.get("messages") or []:
+        content = str(m.get("content", ""))
+        agent = None
+        match = re.search(r"agent:(\d+)", f"{m.get('from_id')} {m.get('to_id')}")
+        relayed = re.fullmatch(r"relay\(\d+,(\d+)\)", content)
+        if match or relayed:
+            agent = int((match or relayed).group(1))  # type: ignore[union-attr]
+        out.append(
+            {
+                "from": m.get("from_id"),
+                "to": m.get("to_id"),
+                "kind": m.get("kind"),
+                "agent": agent,
+                "route": None,
+                "step": m.get("step"),
+                "order": m.get("order"),
+                "content": content,
+                "text": m.get("text"),
+                "derived": False,
+            }
+        )
+    return out
+
+
 def state_of(session: Session) -> dict[str, Any]:
     """What a replay must reproduce after each turn."""
     return {
@@ -442,6 +471,9 @@ class Recorder:
         )
         order = session.orders[-1] if committed else None
         decision = decision_record(session, order, reply) if order is not None else None
+        said = journal_messages(reply) if reply.kind in (ORDER, STEP) else []
+        if not said and decision is not None:
+            said = derived_messages(decision)
         record: dict[str, Any] = {
             "type": TURN,
             "time": now_iso(),
@@ -454,8 +486,8 @@ class Recorder:
             "facts": [str(f.symbol) for f in order.facts] if order is not None else [],
             "reply": reply.to_json(),
             "decision": decision,
-            "messages": derived_messages(decision) if decision is not None else [],
-            "acks": [],
+            "messages": said,
+            "acks": [m for m in said if m["kind"] == "ack"],
             "step": session.now,
             "state": state_of(session),
         }

@@ -158,6 +158,16 @@ class WhyRelayed:
 
 
 @dataclass(frozen=True)
+class WhyDelivered:
+    """``Why was the route of agent 4 delivered only at step 5?`` (``step`` None: the last delivery)"""
+
+    agent: int
+    step: int | None
+    detail: bool
+    span: Span
+
+
+@dataclass(frozen=True)
 class WhyReached:
     """``Why did UATM 1 [not] reach agent 10?``"""
 
@@ -296,11 +306,11 @@ class FollowUp:
 
 
 Question = AskCovered | AskWhere | AskRoute
-Order = ReportCongested | DetourVia | DetourRoute | ChangeRoute
 Clearance = ClearedTakeoff | ClearedLanding | Hold | Resume | ReportClear
+Order = ReportCongested | DetourVia | DetourRoute | ChangeRoute | Clearance
 Time = NextStep | RunTo | RunUntilLands | ShowMessages
 Conversation = SayAgain | Undo | Help | Confirm | FollowUp
-Why = WhyRerouted | WhyCovered | WhyRelayed | WhyReached | WhyLast
+Why = WhyRerouted | WhyCovered | WhyRelayed | WhyReached | WhyDelivered | WhyLast
 Clause = Identify | Question | Order | Why | Clearance | Time | Conversation
 
 

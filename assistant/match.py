@@ -151,10 +151,18 @@ class Evaluator:
     tabling: each call pattern is answered once (recursive calls are iterated
     to a fixpoint)."""
 
-    def __init__(self, program: Program, facts: Callable[[str, int], Iterable[Atom]]) -> None:
+    def __init__(
+        self,
+        program: Program,
+        facts: Callable[[str, int], Iterable[Atom]],
+        oracle: Callable[[Atom], bool] | None = None,
+    ) -> None:
         """``facts(name, arity)`` gives the given atoms of an input predicate; it is
-        asked once per predicate, when an explanation first needs it."""
+        asked once per predicate, when an explanation first needs it. ``oracle``,
+        when given, says whether a ground atom holds (the solver's answer set):
+        a call without unbound arguments is then answered by it."""
         self.program = program
+        self._oracle = oracle
         self._source = facts
         self._facts: dict[tuple[str, int], set[Atom]] = {}
         self._by_arg: dict[tuple[str, int, int], dict[Value, list[Atom]]] = {}
@@ -189,6 +197,8 @@ class Evaluator:
         name, arity = pattern[0], len(pattern) - 1
         if self.program.is_input(name, arity):
             return self._lookup(pattern)
+        if self._oracle is not None and ANY not in pattern[1:]:
+            return {pattern} if self._oracle(pattern) else set()
         done = self._done.get(pattern)
         if done is not None:
             return done

@@ -72,6 +72,7 @@ from .language import (
     Undo,
     Utterance,
     WhyCovered,
+    WhyDelivered,
     WhyLast,
     WhyReached,
     WhyRelayed,
@@ -502,6 +503,13 @@ class _Build(Transformer[Token, Utterance]):
         self, meta: Meta, uatm: int, negation: Token | None, agent: int, detail: bool | None
     ) -> WhyReached:
         return WhyReached(uatm, agent, negation is not None, bool(detail), _span(meta))
+
+    def why_delivered(
+        self, meta: Meta, agent: int, step: Token | None, detail: bool | None
+    ) -> WhyDelivered:
+        return WhyDelivered(
+            agent, int(step) if step is not None else None, bool(detail), _span(meta)
+        )
 
     def why_last(self, meta: Meta, detail: bool | None) -> WhyLast:
         return WhyLast(bool(detail), _span(meta))

@@ -20,7 +20,7 @@ from rich.console import Console
 from rich.text import Text
 
 from .errors import InputError
-from .reply import ERROR, EXPLANATION, Reply
+from .reply import ERROR, EXPLANATION, STEP, Reply
 from .transcript import Outcome
 
 __all__ = [
@@ -72,6 +72,13 @@ def reply_text(reply: Reply) -> Text:
         text.append(lead, style="bold")
         if newline:
             text.append("\n" + steps)
+        return text
+    if reply.kind == STEP and reply.ok:
+        text = Text()
+        for i, line in enumerate(reply.text.splitlines()):
+            text.append(
+                ("\n" if i else "") + line, style="bold" if line.startswith("Step ") else ""
+            )
         return text
     return Text(reply.text, style="" if reply.ok else "yellow")
 

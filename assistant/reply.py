@@ -15,6 +15,8 @@ from .errors import InputError
 ANSWER = "answer"
 ORDER = "order"
 EXPLANATION = "explanation"
+#: Time advanced: ``extra["steps"]`` lists what each step brought.
+STEP = "step"
 ERROR = "error"
 
 

@@ -738,14 +738,22 @@ def _order(data: dict[str, Any], o: dict[str, Any]) -> str:
         parts.append("<p>No agent was rerouted, so there is nothing to justify.</p>")
     parts.append("<h4>Messages</h4>")
     if o["messages"]:
-        parts.append(
-            f'<div class="figure">{sequence_svg(o)}</div>'
+        derived = any(m.get("derived") for m in o["messages"])
+        note = (
             '<p class="muted">Derived from each reroute\'s delivery path (the UATMs from the '
             "speaker's to the one that delivers).</p>"
+            if derived
+            else '<p class="muted">The message atoms of the order\'s step (message/4).</p>'
         )
+        parts.append(f'<div class="figure">{sequence_svg(o)}</div>{note}')
     else:
         parts.append("<p>No message was sent.</p>")
-    parts.append(f"<h4>Acknowledgements</h4><p>{e(data['acks_note'])}</p>")
+    acks = [a for a in data["acks"] if a.get("order") == o["order"]]
+    if acks:
+        items = "".join(f"<li>step {e(a['step'])}: {e(a['text'])}</li>" for a in acks)
+        parts.append(f'<h4>Acknowledgements</h4><ul class="acks">{items}</ul>')
+    else:
+        parts.append(f"<h4>Acknowledgements</h4><p>{e(data['acks_note'])}</p>")
     parts.append("</section>")
     return "\n".join(parts)
 
@@ -807,7 +815,7 @@ def sequence_svg(o: dict[str, Any]) -> str:
         for n in (m["from"], m["to"]):
             if n not in names:
                 names.append(n)
-    rank = {"manager": 0, "uatm": 1, "agent": 2}
+    rank = {"manager": 0, "network": 1, "uatm": 1, "agent": 2}
 
     def key(n: str) -> tuple[int, int]:
         kind, _, ident = n.partition(":")

@@ -304,16 +304,30 @@ def _order(data: dict[str, Any], o: dict[str, Any]) -> list[str]:
     out += ["#### Messages", ""]
     if o["messages"]:
         for k, m in enumerate(o["messages"], start=1):
+            said = (
+                f"{party(m['from'])} -> {party(m['to'])}: {m['kind']}, step {m['step']}: {m['text']}"
+                if m.get("derived")
+                else f"step {m['step']}: {m['text']}"
+            )
             out += wrap(
-                f"{party(m['from'])} -> {party(m['to'])}: {m['kind']}, step {m['step']}: {m['text']}",
+                said,
                 f"{k}. ",
                 " " * (len(str(k)) + 2),
             )
-        out += ["", "(Derived from each reroute's delivery path.)", ""]
+        derived = any(m.get("derived") for m in o["messages"])
+        out += [""]
+        if derived:
+            out += ["(Derived from each reroute's delivery path.)", ""]
     else:
         out += ["No message was sent.", ""]
     out += ["#### Acknowledgements", ""]
-    out += wrap(data["acks_note"]) + [""]
+    acks = [a for a in data["acks"] if a.get("order") == o["order"]]
+    if acks:
+        for a in acks:
+            out += wrap(f"- step {a['step']}: {a['text']}")
+        out.append("")
+    else:
+        out += wrap(data["acks_note"]) + [""]
     return out
 
 

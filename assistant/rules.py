@@ -28,7 +28,7 @@ from functools import cache
 from pathlib import Path
 
 import clingo.ast as ast
-from clingo import SymbolType
+from clingo import Function, SymbolType
 
 from .resources import encoding_path
 from .values import Value, native
@@ -173,6 +173,8 @@ class _Reader:
         #: The parameters of the current ``#program`` part: each stands for a
         #: variable of the same name in upper case (``r`` in ``order(r)`` is ``R``).
         self.params: set[str] = set()
+        #: The guard of the rules of the current part (None in ``base``).
+        self.part: Lit | None = None
 
     def statement(self, stmt: ast.AST) -> None:
         kind = stmt.ast_type
@@ -192,10 +194,22 @@ class _Reader:
             if not isinstance(atom, Fn):
                 raise UnsupportedRule(f"{where}: the head is not an atom")
             body = tuple(self.literal(lit, where) for lit in stmt.body)
+            if self.part is not None:
+                body = (self.part, *body)
             text = self.lines[line - 1].strip() if line - 1 < len(self.lines) else ""
             self.rules.append(Rule(atom, body, self.file, line, text))
         elif kind == ast.ASTType.Program:
             self.params = {p.name for p in stmt.parameters}
+            self.part = None
+            if stmt.parameters:
+                # The rules of a part hold for the instances grounded, no others:
+                # part(Name, Args...) is given for each (assistant/reason.py).
+                names = [p.name for p in stmt.parameters]
+                guard = Fn(
+                    PART, (Const(native(Function(stmt.name))), *(Var(n.upper()) for n in names))
+                )
+                self.part = Lit(guard, False, _names(guard))
+                self.inputs.add((PART, 1 + len(names)))
         elif kind not in (
             ast.ASTType.ShowSignature,
             ast.ASTType.ShowTerm,
@@ -255,6 +269,9 @@ def _names(term: Term) -> frozenset[str]:
         return _names(term.left) | _names(term.right)
     return frozenset()
 
+
+#: The predicate of the program parts grounded: ``part(Name, Args...)``.
+PART = "part"
 
 _DOC_HEAD = re.compile(r"^%\s*([a-z_][A-Za-z0-9_]*)\(([^)]*)\):\s*(.*)$")
 _DOC_BARE = re.compile(r"^%\s*([a-z_][A-Za-z0-9_]*):\s*(.*)$")
@@ -320,6 +337,12 @@ def read_program(paths: Iterable[Path]) -> Program:
         inputs |= reader.inputs
         for key, doc in read_docs(lines).items():
             docs.setdefault(key, doc)
+    for name, arity in inputs:
+        if name == PART:
+            args = tuple(f"X{i}" for i in range(arity))
+            docs.setdefault(
+                (name, arity), Doc(name, args, "the program part was grounded", hide=True)
+            )
     by_head: dict[tuple[str, int], list[Rule]] = {}
     for rule in rules:
         by_head.setdefault((rule.head.name, len(rule.head.args)), []).append(rule)

@@ -50,6 +50,7 @@ from .language import (
     Undo,
     Utterance,
     WhyCovered,
+    WhyDelivered,
     WhyLast,
     WhyReached,
     WhyRelayed,
@@ -57,25 +58,34 @@ from .language import (
 )
 from .parse import parse
 from .reason import ENCODINGS, Model, Reasoner
-from .reply import ANSWER, EXPLANATION, ORDER, Reply, Reroute, Unable, error_reply
+from .reply import ANSWER, EXPLANATION, ORDER, STEP, Reply, Reroute, Unable, error_reply
 from .routes import Network, plan_route
 from .rules import load_program
 from .scenario import Scenario
+from .timeline import Message, StepReport, carried_rows, messages, step_report
 from .values import ANY, Atom, Value, atom_of, to_symbol
 
-ORDER_CLAUSES = (ReportCongested, DetourVia, DetourRoute, ChangeRoute)
-TRIP_CLAUSES = (
+ORDER_CLAUSES = (
+    ReportCongested,
+    DetourVia,
+    DetourRoute,
+    ChangeRoute,
+    ReportClear,
     ClearedTakeoff,
     ClearedLanding,
     Hold,
     Resume,
-    ReportClear,
-    NextStep,
-    RunTo,
-    RunUntilLands,
-    ShowMessages,
 )
-WHY_CLAUSES = (WhyRerouted, WhyCovered, WhyRelayed, WhyReached, WhyLast)
+#: Orders that give agents new routes.
+ROUTE_CLAUSES = (ReportCongested, DetourVia, DetourRoute, ChangeRoute)
+#: Orders addressed to one agent.
+AGENT_CLAUSES = (ChangeRoute, ClearedTakeoff, ClearedLanding, Hold, Resume)
+#: Orders about a corridor, addressed to the speaker's UATM.
+CORRIDOR_CLAUSES = (ReportCongested, ReportClear)
+TIME_CLAUSES = (NextStep, RunTo, RunUntilLands)
+#: The most steps one sentence may advance time by.
+STEP_LIMIT = 200
+WHY_CLAUSES = (WhyRerouted, WhyCovered, WhyRelayed, WhyReached, WhyDelivered, WhyLast)
 
 
 @dataclass(frozen=True)
@@ -90,6 +100,10 @@ class Decision:
     unreachable: tuple[int, ...]
     unable: tuple[Unable, ...]
     refused: tuple[str, ...]
+    #: Agents whose new route is held until a UATM can reach them.
+    pending: tuple[int, ...] = ()
+    #: Whether a refusal is (also) a matter of authority (encodings/authority.lp).
+    denied: bool = False
 
 
 @dataclass
@@ -102,6 +116,11 @@ class CommittedOrder:
     facts: list[InputFact]
     decision: Decision
 
+    @property
+    def at(self) -> int:
+        """The step the order was given at."""
+        return self.decision.step - 1
+
 
 @dataclass
 class Session:
@@ -110,6 +129,7 @@ class Session:
     scenario: Scenario
     speaker: int | None = None
     time_limit: float = 10.0
+    memory_limit: int = 2 << 30
     turn: int = 0
     orders: list[CommittedOrder] = field(default_factory=list)
     last_reply: Reply | None = None
@@ -129,9 +149,11 @@ class Session:
         default_factory=list
     )
     _confirming: bool = False
+    _addressed: int | None = None
+    _carry: tuple[int, dict[str, set[tuple[int, ...]]]] | None = None
 
     def __post_init__(self) -> None:
-        self.reasoner = Reasoner(self.scenario, self.time_limit)
+        self.reasoner = Reasoner(self.scenario, self.time_limit, self.memory_limit)
         self.network = Network(
             {(u, v): self.scenario.edge_length(u, v) for u, v in self.scenario.edges}
         )
@@ -156,6 +178,7 @@ class Session:
             utterance = parse(text)
             self._check_names(utterance)
             self._confirming = confirm
+            self.reasoner.begin()
             reply = self._dispatch(utterance)
         except InputError as error:
             reply = error_reply(text, error)
@@ -164,6 +187,7 @@ class Session:
             return reply
         finally:
             self._confirming = False
+            self.reasoner.deadline = None
         if not isinstance(utterance.clauses[0], SayAgain):
             self.last_reply = reply
         for observe in self.observers:
@@ -195,12 +219,12 @@ class Session:
             self._check_names(again)
             reply = self._dispatch(again)
             return replace(reply, input=utterance.text)
-        if isinstance(first, TRIP_CLAUSES):
-            raise InputError(
-                "Unable: take-off, landing, holding and the steps of time are not simulated yet; "
-                "this session stays at its first step",
-                suggestion="Which agents are covered by UATM 1?",
-            )
+        if isinstance(first, TIME_CLAUSES):
+            if len(clauses) != 1:
+                raise InputError("one step of time at a time, please")
+            return self._advance(utterance, first)
+        if isinstance(first, ShowMessages):
+            return self._messages(utterance, first)
         if all(isinstance(c, ORDER_CLAUSES) for c in clauses):
             return self._order(utterance, [c for c in clauses if isinstance(c, ORDER_CLAUSES)])
         if len(clauses) != 1:
@@ -254,19 +278,29 @@ class Session:
 
     def _facts(self) -> list[InputFact]:
         """The session's facts and those of the orders kept."""
-        facts = session_facts(self.start, self.now)
+        facts = session_facts(self.start)
         for order in self.orders:
             facts.extend(order.facts)
         return facts
 
     def _reasoner(self) -> Reasoner:
-        """The reasoner, grounded with exactly the orders kept."""
-        if self._dirty or not self.reasoner.ready:
-            self.reasoner.reset(
-                session_facts(self.start, self.now), [(o.number, o.facts) for o in self.orders]
-            )
+        """The reasoner, grounded with exactly the orders kept, up to step ``now``:
+        the session's history replayed in order (orders of a step, then the move
+        to the next one)."""
+        reasoner = self.reasoner
+        if self._dirty or not reasoner.ready:
+            reasoner.reset(session_facts(self.start), self.start)
+            self._carry = None
+            for o in self.orders:
+                while reasoner.now is not None and reasoner.now < o.at:
+                    reasoner.advance()
+                reasoner.order(o.number, o.at, o.facts)
+                reasoner.decide(o.number, o.at, ())
+            while reasoner.now is not None and reasoner.now < self.now:
+                reasoner.advance()
             self._dirty = False
-        return self.reasoner
+            self._state = None
+        return reasoner
 
     def _query(self, form: Symbol, origin: Origin | None) -> tuple[int, Model]:
         """Ask clingo one question; returns its number and the answer set."""
@@ -275,6 +309,7 @@ class Session:
         facts = [
             InputFact(fn("query", q, form), origin),
             InputFact(fn("asked_after", q, len(self.orders)), origin),
+            InputFact(fn("asked_at", q, self.now), origin),
         ]
         model = self._reasoner().query(q, facts)
         self._query_facts.extend(facts)
@@ -310,6 +345,25 @@ class Session:
         self._commit_turn()
         rows = [r[1:] for r in model.rows("position", 5) if r[0] == q]
         if not rows:
+            t = self.now
+            ground = [
+                (name, row[2])
+                for name in ("waiting", "arrived", "landed")
+                for row in model.rows(name, 3)
+                if row[0] == a and row[1] == t
+            ]
+            if ground:
+                name, v = ground[0]
+                said = {
+                    "waiting": f"on the ground at vp{v}, waiting for take-off",
+                    "arrived": f"over vp{v}, waiting to land",
+                    "landed": f"landed at vp{v}",
+                }[name]
+                text = f"Agent {a} is {said} at step {t}."
+                where = {"agent": a, "step": t, "state": name, "vertiport": v}
+                return Reply(
+                    utterance.text, True, ANSWER, text, extra={"position": None, "ground": where}
+                )
             text = f"Agent {a} is not flying: it has no position at step {self.now}."
             return Reply(utterance.text, True, ANSWER, text, extra={"position": None})
         _, u, v, p = rows[0]
@@ -335,13 +389,188 @@ class Session:
         text = f"Agent {a}'s route is {en.route(stops)}{since}."
         return Reply(utterance.text, True, ANSWER, text, extra={"route": list(stops)})
 
+    # ------------------------------------------------------------------- time
+
+    def _advance(self, utterance: Utterance, clause: NextStep | RunTo | RunUntilLands) -> Reply:
+        """``Next step.``, ``Run to step N.``, ``Run until agent A lands.``: the
+        reasoner grounds one step at a time; a run that cannot end is refused
+        and changes nothing."""
+        if self.pending is not None:
+            raise InputError("an order is waiting for your readback", suggestion="correct")
+        start = self.now
+        if isinstance(clause, NextStep):
+            target = start + 1
+        elif isinstance(clause, RunTo):
+            target = clause.step
+            if target <= start:
+                raise InputError(
+                    f"it is already step {start}; time only runs forward",
+                    suggestion=f"Run to step {start + 1}.",
+                )
+            if target - start > STEP_LIMIT:
+                raise InputError(
+                    f"Unable: at most {STEP_LIMIT} steps at a time (step {target} is "
+                    f"{target - start} steps away)",
+                    suggestion=f"Run to step {start + STEP_LIMIT}.",
+                )
+        else:
+            target = start + STEP_LIMIT
+            self._can_land(clause.agent)
+        reports: list[StepReport] = []
+        sent: list[Message] = []
+        reasoner = self._reasoner()
+        stop = ""
+        try:
+            while self.now < target:
+                before = self._carried(self.now)
+                reasoner.advance()
+                self.now += 1
+                fresh = reasoner.fresh
+                reports.append(step_report(self.now, fresh, before))
+                sent += messages(
+                    [a for a in fresh if a.name == "message"], self.now, self._outcomes()
+                )
+                self._carry = (self.now, carried_rows(fresh, self.now))
+                if isinstance(clause, RunUntilLands):
+                    stop = self._landing_stop(clause.agent)
+                    if stop:
+                        break
+        except InputError:
+            self.now = start
+            self._dirty = True
+            raise
+        if isinstance(clause, RunUntilLands) and not stop:
+            self.now = start
+            self._dirty = True
+            raise InputError(
+                f"Unable, due to: agent {clause.agent} does not land within {STEP_LIMIT} steps; "
+                f"time stays at step {start}",
+                suggestion=f"Where is agent {clause.agent}?",
+            )
+        self._commit_turn()
+        self._state = None
+        lines: list[str] = []
+        waits = ("requests_takeoff", "requests_landing")
+        for report in reports[:-1]:  # a run: what happened at each step, positions at the end
+            news = tuple(e for e in report.events if e.kind not in waits)
+            if news:
+                lines += replace(report, events=news).lines()[:-1]
+        if reports:
+            lines += reports[-1].lines()
+        if stop:
+            lines.append(stop)
+        text = "\n".join(lines)
+        return Reply(
+            utterance.text,
+            True,
+            STEP,
+            text,
+            extra={
+                "step": self.now,
+                "timeline": [r.to_json() for r in reports],
+                "messages": [m.to_json() for m in sent],
+            },
+        )
+
+    def _outcomes(self) -> dict[int, tuple[tuple[int, ...], tuple[int, ...]]]:
+        """The agents each kept order rerouted and holds a route for."""
+        return {
+            o.number: (tuple(r.agent for r in o.decision.reroutes), o.decision.pending)
+            for o in self.orders
+        }
+
+    def _carried(self, t: int) -> dict[str, set[tuple[int, ...]]]:
+        """The (agent, vertiport) rows of ``arrived`` and ``landed`` at step ``t``
+        (kept from the step's own atoms when time advanced to it in this control)."""
+        if self._carry is not None and self._carry[0] == t and not self._dirty:
+            return self._carry[1]
+        model = self.reasoner.model()
+        out: dict[str, set[tuple[int, ...]]] = {}
+        for name in ("arrived", "landed"):
+            out[name] = {(a, g) for (a, u, g) in model.rows(name, 3) if u == t}
+        return out
+
+    def _agent_state(self, a: int, t: int) -> tuple[str, int] | None:
+        """Where agent ``a`` is at step ``t`` when not in the air: (state, vertiport)."""
+        model = self.reasoner.model()
+        for name in ("landed", "arrived", "waiting"):
+            for row in model.rows(name, 3):
+                if row[0] == a and row[1] == t:
+                    return name, row[2]
+        return None
+
+    def _can_land(self, a: int) -> None:
+        """Refuse ``Run until agent A lands`` when nothing would bring it down."""
+        self._reasoner()
+        t = self.now
+        model = self.reasoner.model()
+        state = self._agent_state(a, t)
+        if state is not None:
+            name, v = state
+            if name == "landed":
+                raise InputError(f"agent {a} has already landed at vp{v}")
+            if name == "arrived":
+                raise InputError(
+                    f"Unable, due to: agent {a} waits over vp{v} for your landing clearance",
+                    suggestion=f"Agent {a}, cleared to land at vp{v}.",
+                )
+            cleared = any(
+                r.at == t
+                and any(f.atom[0] == "takeoff" for f in r.facts)
+                and a in _takeoff_agents(r)
+                for r in self.orders
+            )
+            if not cleared:
+                raise InputError(
+                    f"Unable, due to: agent {a} waits at vp{v} and has not been cleared for take-off",
+                    suggestion=f"Agent {a}, cleared for take-off.",
+                )
+            return
+        if fn("flying", a, t) not in model:
+            raise InputError(
+                f"Unable, due to: agent {a} is not flying and not waiting to take off, so it will never land"
+            )
+
+    def _landing_stop(self, a: int) -> str:
+        """Why a run until agent ``a`` lands stops now ('' to go on)."""
+        state = self._agent_state(a, self.now)
+        if state is None:
+            return ""
+        name, v = state
+        if name == "landed":
+            return f"Agent {a} has landed at vp{v} (step {self.now})."
+        if name == "arrived":
+            return (
+                f"Agent {a} waits over vp{v} for your landing clearance (step {self.now}): "
+                f"say Agent {a}, cleared to land at vp{v}."
+            )
+        return ""
+
+    def _messages(self, utterance: Utterance, clause: ShowMessages) -> Reply:
+        """``Show the messages of step N.``: every message of the protocol at that step."""
+        t = self.now if clause.step is None else clause.step
+        if t > self.now:
+            raise InputError(f"step {t} has not happened yet (it is step {self.now})")
+        model = self.state_model()
+        found = messages(model.of("message", 4), t, self._outcomes())
+        self._commit_turn()
+        if not found:
+            text = f"No messages at step {t}."
+        else:
+            text = f"Messages of step {t}:\n" + "\n".join(
+                f"{i}. {m.text}" for i, m in enumerate(found, start=1)
+            )
+        return Reply(
+            utterance.text, True, ANSWER, text, extra={"messages": [m.to_json() for m in found]}
+        )
+
     # ------------------------------------------------------------ explanations
 
     def state_model(self) -> Model:
         """The answer set of the session as it stands (cached while nothing is grounded)."""
         reasoner = self._reasoner()
         if self._state is None or self._state[0] != reasoner.version:
-            self._state = (reasoner.version, reasoner.solve())
+            self._state = (reasoner.version, reasoner.model())
         return self._state[1]
 
     def explainer(self, pending: Sequence[InputFact] = ()) -> Explainer:
@@ -350,7 +579,8 @@ class Session:
         sentence not yet committed). It derives what it needs top-down from the
         scenario's and the session's facts. Without ``pending`` the explainer is
         kept while nothing is grounded, so that what it derived serves again."""
-        model = self.state_model()
+        # A sentence not yet committed is grounded already: read the control as it is.
+        model = self.reasoner.model() if pending else self.state_model()
         if (
             not pending
             and self._explainer is not None
@@ -415,7 +645,12 @@ class Session:
                 return f"the order is refused: {en.reason(to_symbol(args[1]))}"
             return None
 
-        explainer = Explainer(load_program(ENCODINGS), facts, source, describe, computed)
+        def holds(atom: Atom) -> bool:
+            return to_symbol(atom) in model
+
+        explainer = Explainer(
+            load_program(ENCODINGS), facts, source, describe, computed, oracle=holds
+        )
         if not pending:
             self._explainer = (self.reasoner.version, explainer)
         return explainer
@@ -444,7 +679,7 @@ class Session:
         if isinstance(clause, WhyLast):
             return self._why_last(utterance, clause)
         if isinstance(clause, WhyCovered):
-            atom = fn("covers_now", clause.uatm, clause.agent)
+            atom = fn("covers", clause.uatm, clause.agent, self.now)
             a, m = clause.agent, clause.uatm
             if atom in model:
                 lead = (
@@ -461,6 +696,8 @@ class Session:
             return self._explained(utterance, clause, ex.why_not(atom), lead)
         if not self.orders:
             raise InputError("No order has been given yet, so I have made no decision.")
+        if isinstance(clause, WhyDelivered):
+            return self._why_delivered(utterance, clause, model, ex)
         if isinstance(clause, WhyRerouted):
             a = clause.agent
             rerouted = [o for o in self.orders if any(r.agent == a for r in o.decision.reroutes)]
@@ -496,6 +733,38 @@ class Session:
             lead = f"UATM {m} did not {'relay the new route to' if isinstance(clause, WhyRelayed) else 'reach'} agent {a} in order {o.number}:"
             return self._explained(utterance, clause, ex.why_not(atom), lead)
         raise InputError("I cannot explain that")
+
+    def _why_delivered(
+        self, utterance: Utterance, clause: WhyDelivered, model: Model, ex: Explainer
+    ) -> Reply:
+        """Why a route held for an agent reached it when it did (or not at that step)."""
+        a = clause.agent
+        late = [
+            (t, r)
+            for (r, b, t) in model.rows("delivered_late", 3)
+            if b == a and (clause.step is None or t == clause.step)
+        ]
+        if late:
+            t, r = max(late)
+            lead = f"Order {r}'s route, held for agent {a}, reached it at step {t}:"
+            return self._explained(utterance, clause, ex.why(fn("delivered_late", r, a, t)), lead)
+        held = [o for o in self.orders if a in o.decision.pending]
+        if not held:
+            raise InputError(
+                f"no order held a route for agent {a}: "
+                + (
+                    "it was reached when the order was given"
+                    if self._orders_about(a)
+                    else "no order concerned it"
+                ),
+                suggestion=f"Why was agent {a} rerouted?",
+            )
+        o = held[-1]
+        t = clause.step if clause.step is not None else self.now
+        lead = f"Order {o.number}'s route, held for agent {a}, did not reach it at step {t}:"
+        return self._explained(
+            utterance, clause, ex.why_not(fn("delivered_late", o.number, a, t)), lead
+        )
 
     def _why_last(self, utterance: Utterance, clause: WhyLast) -> Reply:
         last = self.last_reply
@@ -536,17 +805,18 @@ class Session:
         if through is None:
             raise InputError(f"no UATM covers vp{self.speaker}, so no order can be sent from it")
         agent = self._order_addressee(utterance, clauses, through)
+        self._addressed = agent
         number = len(self.orders) + 1
         turn = self.turn + 1
         origins = [Origin(turn, utterance.text, c.span) for c in clauses]
         facts = order_facts(number, self.now, self.speaker, clauses, origins, agent)
         reasoner = self._reasoner()
         self._dirty = True  # until the order is kept
-        model = reasoner.order(number, facts)
+        model = reasoner.order(number, self.now, facts)
         proposals, routes = self._proposals(
             model, number, Origin(turn, utterance.text, Span(0, len(utterance.text)))
         )
-        model = reasoner.decide(number, proposals)
+        model = reasoner.decide(number, self.now, proposals)
         self.last_model = model
         given = {
             k: c.route
@@ -555,11 +825,21 @@ class Session:
         }
         decision = read_decision(model, number, routes, given)
         reply = self._order_reply(utterance, clauses, decision, through)
+        outcome = {
+            number: (tuple(r.agent for r in decision.reroutes), decision.pending),
+            **self._outcomes(),
+        }
+        said = messages([a for a in reasoner.fresh if a.name == "message"], self.now, outcome)
+        reply = replace(reply, extra={**reply.extra, "messages": [m.to_json() for m in said]})
         self._last_order = (number, model, [*facts, *proposals])
         if decision.refused:
             reply = self._unable(reply, model, number, [*facts, *proposals])
         reply = replace(reply, extra={**reply.extra, "readback": readback(decision, clauses)})
-        changes = decision.reroutes or any(isinstance(c, ReportCongested) for c in clauses)
+        changes = (
+            decision.reroutes
+            or decision.pending
+            or any(not isinstance(c, (DetourVia, DetourRoute, ChangeRoute)) for c in clauses)
+        )
         if decision.refused or not changes:
             return reply
         order = CommittedOrder(number, turn, utterance.text, [*facts, *proposals], decision)
@@ -606,6 +886,13 @@ class Session:
         """Take back the last committed order: the state is as before it."""
         if not self.orders:
             raise InputError("there is no order to undo")
+        if self.orders[-1].at != self.now:
+            last = self.orders[-1]
+            raise InputError(
+                f"order {last.number} was given at step {last.at} and time has moved on to step "
+                f"{self.now}: it cannot be taken back",
+                suggestion="give a new order instead",
+            )
         order = self.orders.pop()
         self._dirty = True
         self._commit_turn()
@@ -633,13 +920,21 @@ class Session:
         self, utterance: Utterance, clauses: list[Order], through: int
     ) -> int | None:
         addressee = utterance.addressee
-        to_agent = [c for c in clauses if isinstance(c, ChangeRoute)]
+        to_agent = [c for c in clauses if isinstance(c, AGENT_CLAUSES)]
         if to_agent:
             if not isinstance(addressee, AgentRef) or len(to_agent) != len(clauses):
+                example = {
+                    ClearedTakeoff: "Agent 5, cleared for take-off.",
+                    ClearedLanding: "Agent 2, cleared to land at vp3.",
+                    Hold: "Agent 4, hold.",
+                    Resume: "Agent 4, resume.",
+                }.get(type(to_agent[0]), "Agent 3, change your route to vp1, vp2, vp7, vp3.")
                 raise InputError(
-                    "a change of route is addressed to one agent",
-                    suggestion="Agent 3, change your route to vp1, vp2, vp7, vp3.",
+                    "this instruction is addressed to one agent, and alone in its sentence",
+                    suggestion=example,
                 )
+            if len(clauses) != 1 and not all(isinstance(c, ChangeRoute) for c in clauses):
+                raise InputError("one instruction per order, please")
             return addressee.id
         if not isinstance(addressee, UatmRef):
             raise InputError(
@@ -686,6 +981,12 @@ class Session:
         parts: list[str] = []
         if d.refused:
             text = "Unable: the order is refused: " + "; ".join(d.refused) + ". Nothing changes."
+            if d.denied:
+                text = "Unable: " + "; ".join(d.refused) + ". Nothing changes."
+            if all(
+                isinstance(c, AGENT_CLAUSES) and not isinstance(c, ChangeRoute) for c in clauses
+            ):
+                text = "Unable, due to: " + "; ".join(d.refused) + ". Nothing changes."
             return Reply(
                 utterance.text,
                 False,
@@ -709,7 +1010,7 @@ class Session:
             hows = [
                 f"{en.agents(ids)} directly from UATM {via[0]}"
                 if len(via) == 1
-                else f"{en.agents(ids)} relayed by {en.uatms(via[1:])}"
+                else f"{en.agents(ids)} relayed by {relayed(via)}"
                 for via, ids in sorted(ways.items(), key=lambda kv: (len(kv[0]), kv[0]))
             ]
             who = en.agents(r.agent for r in group)
@@ -717,17 +1018,27 @@ class Session:
             parts.append(
                 f"At step {d.step}, {who} {verb} the route {en.route(stops)}: {'; '.join(hows)}."
             )
-        if d.unreachable:
-            parts.append(f"Not reached: no UATM covers {en.agents(d.unreachable)}; plan unchanged.")
+        if d.pending:
+            parts.append(
+                f"Not yet reached: no UATM that UATM {through} can reach covers "
+                f"{en.agents(d.pending)}; the new route is held and sent when "
+                f"{'it comes' if len(d.pending) == 1 else 'they come'} into reach."
+            )
+        rest = sorted(set(d.unreachable) - set(d.pending))
+        if rest:
+            parts.append(f"Not reached: no UATM covers {en.agents(rest)}; plan unchanged.")
+        parts.extend(self._clearance_texts(clauses, d, through))
         reasons: dict[str, list[int]] = {}
         for u in d.unable:
             reasons.setdefault(u.reason, []).append(u.agent)
         for why, ids in reasons.items():
             parts.append(f"Unable: {en.agents(ids)}: {why}.")
-        if not d.concerned:
+        if not d.concerned and any(isinstance(c, ROUTE_CLAUSES) for c in clauses):
             parts.append(self._nobody(clauses))
-        only_reports = all(isinstance(c, ReportCongested) for c in clauses)
-        ok = bool(d.reroutes) or (only_reports and not d.concerned)
+        only_reports = all(
+            not isinstance(c, (DetourVia, DetourRoute, ChangeRoute)) for c in clauses
+        )
+        ok = bool(d.reroutes) or bool(d.pending) or (only_reports and not d.concerned)
         return Reply(
             utterance.text,
             ok,
@@ -736,7 +1047,11 @@ class Session:
             reroutes=d.reroutes,
             unreachable=d.unreachable,
             unable=d.unable,
-            extra={"order": d.order, "closed": [list(c) for c in d.closed]},
+            extra={
+                "order": d.order,
+                "closed": [list(c) for c in d.closed],
+                "held": list(d.pending),
+            },
         )
 
     def _unable(
@@ -752,6 +1067,28 @@ class Session:
         text = f"{reply.text} Because: {because}." if facts else reply.text
         extra = {**reply.extra, "because": [s.to_json() for s in facts], "steps": expl.to_json()}
         return replace(reply, text=text, extra=extra)
+
+    def _clearance_texts(self, clauses: list[Order], d: Decision, through: int) -> list[str]:
+        """What an order about a corridor, a clearance or a hold says it did."""
+        out: list[str] = []
+        agent = self._addressed
+        for c in clauses:
+            if isinstance(c, ReportClear):
+                out.append(
+                    f"UATM {through}: {en.corridor(c.frm, c.to)} is open again for new routes."
+                )
+            elif isinstance(c, ClearedTakeoff):
+                out.append(f"Agent {agent}, cleared for take-off: it leaves at step {d.step}.")
+            elif isinstance(c, ClearedLanding):
+                out.append(
+                    f"Agent {agent}, cleared to land at vp{c.vp}: it lands at step {d.step}."
+                )
+            elif isinstance(c, Hold):
+                where = f" at waypoint {c.waypoint}" if c.waypoint is not None else ""
+                out.append(f"Agent {agent} holds{where} from step {d.step}.")
+            elif isinstance(c, Resume):
+                out.append(f"Agent {agent} resumes its route at step {d.step}.")
+        return out
 
     @staticmethod
     def _nobody(clauses: list[Order]) -> str:
@@ -816,13 +1153,40 @@ def readback(d: Decision, clauses: Sequence[Order]) -> str:
         parts.append(
             f"{en.join(hows)} get the route {en.route(stops)} at step {d.step}, rest of route unchanged"
         )
-    if d.unreachable:
-        parts.append(f"{en.agents(d.unreachable)} not reached")
+    if d.pending:
+        them = "it" if len(d.pending) == 1 else "them"
+        parts.append(f"route held for {en.agents(d.pending)} until a UATM can reach {them}")
+    rest = sorted(set(d.unreachable) - set(d.pending))
+    if rest:
+        parts.append(f"{en.agents(rest)} not reached")
+    for c in clauses:
+        if isinstance(c, ReportClear):
+            parts.append(f"{en.corridor(c.frm, c.to)} open")
+        elif isinstance(c, ClearedTakeoff):
+            parts.append(f"cleared for take-off, leaving at step {d.step}")
+        elif isinstance(c, ClearedLanding):
+            parts.append(f"cleared to land at vp{c.vp}, landing at step {d.step}")
+        elif isinstance(c, Hold):
+            where = f" at waypoint {c.waypoint}" if c.waypoint is not None else ""
+            parts.append(f"hold{where} from step {d.step}")
+        elif isinstance(c, Resume):
+            parts.append(f"resume at step {d.step}")
     if d.unable:
         parts.append(f"{en.agents(u.agent for u in d.unable)} unable")
     if not parts:
         parts.append("no change")
     return "Readback: " + "; ".join(parts) + "."
+
+
+def _takeoff_agents(order: CommittedOrder) -> set[int]:
+    return {int(str(f.atom[2])) for f in order.facts if f.atom[0] == "takeoff"}
+
+
+def relayed(via: Sequence[int]) -> str:
+    """``UATM 3`` or, over several links, ``UATM 3 (through UATM 2)``."""
+    if len(via) <= 2:
+        return en.uatms(via[1:])
+    return f"UATM {via[-1]} (through {en.join([f'UATM {m}' for m in via[1:-1]])})"
 
 
 def names(clause: Clause) -> list[tuple[str, int]]:
@@ -832,7 +1196,7 @@ def names(clause: Clause) -> list[tuple[str, int]]:
     if isinstance(clause, AskCovered):
         out = [("UATM", clause.uatm)]
         return out + ([("vertiport", clause.heading_to)] if clause.heading_to is not None else [])
-    if isinstance(clause, (AskWhere, AskRoute, WhyRerouted)):
+    if isinstance(clause, (AskWhere, AskRoute, WhyRerouted, WhyDelivered)):
         return [("agent", clause.agent)]
     if isinstance(clause, (WhyCovered, WhyRelayed, WhyReached)):
         return [("agent", clause.agent), ("UATM", clause.uatm)]
@@ -890,6 +1254,10 @@ def read_decision(
 
     concerned = tuple(sorted(a for _, a in of("concerned", 2)))
     through = {a: m for (_, a, m) in of("relay", 3)}
+    hops: dict[int, dict[int, int]] = {}
+    for _, a, t, x, y in of("via", 5):
+        if t == step:
+            hops.setdefault(a, {})[x] = y
     speaker = next((m for (_, m) in of("speaks_through", 2)), 0)
     follows = {a: (k, u) for (_, a, k, u) in of("follows", 4)}
     routes = routes or {}
@@ -903,8 +1271,10 @@ def read_decision(
             stops = route[route.index(u) :] if u in route else ()
         else:  # not from the planner nor a given route: read the legs
             stops = chain({(x, y) for (_, b, x, y) in of("new_leg", 4) if b == a})
-        via = (speaker,) if a not in through else (speaker, through[a])
-        reroutes.append(Reroute(a, step + 1, stops, via))
+        path = [speaker]
+        while a in through and path[-1] != through[a] and len(path) <= len(hops.get(a, {})) + 1:
+            path.append(hops.get(a, {}).get(path[-1], through[a]))
+        reroutes.append(Reroute(a, step + 1, stops, tuple(path)))
     unable: dict[int, list[str]] = {}
     for atom in model.of("unable", 3):
         order, agent, why = atom.arguments
@@ -926,4 +1296,10 @@ def read_decision(
         unreachable=tuple(sorted(a for _, a in of("unreachable", 2))),
         unable=tuple(Unable(a, "; ".join(sorted(set(w)))) for a, w in sorted(unable.items())),
         refused=tuple(refused),
+        pending=tuple(sorted(a for _, a in of("pending", 2))),
+        denied=any(
+            atom.arguments[1].name in en.AUTHORITY
+            for atom in model.of("refused", 2)
+            if atom.arguments[0].number == number
+        ),
     )

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import difflib
 import re
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -186,6 +186,34 @@ def read_transcript(path: Path) -> Transcript:
             )
     close()
     return Transcript(path, scenario, speaker, tuple(exchanges))
+
+
+def rewrite(path: Path, outcomes: Iterable[Outcome]) -> str:
+    """The transcript's text with every expected reply replaced by the reply
+    given now (inserted after its sentence where there was none): what
+    ``uatm replay --update`` writes. Comments, directives and spacing stay."""
+    lines = path.read_text(encoding="utf-8").splitlines()
+    new: dict[int, list[str]] = {}  # first line of a reply (or the sentence's line) -> lines
+    drop: set[int] = set()
+    after: dict[int, list[str]] = {}
+    for outcome in outcomes:
+        said = outcome.reply.text.splitlines() or [""]
+        numbers = outcome.exchange.reply_lines
+        if numbers:
+            new[numbers[0]] = said
+            drop.update(numbers[1:])
+        else:
+            after[outcome.exchange.line] = said
+    out: list[str] = []
+    for number, line in enumerate(lines, start=1):
+        if number in drop:
+            continue
+        if number in new:
+            out.extend(new[number])
+            continue
+        out.append(line)
+        out.extend(after.get(number, []))
+    return "\n".join(out) + "\n"
 
 
 def replay(transcript: Transcript, handle: Callable[[str], Reply]) -> Iterator[Outcome]:

@@ -7,7 +7,9 @@ term or an atom (a constant ``c`` is ``("c",)``, a tuple ``(a, b)`` is
 
 from __future__ import annotations
 
+import json
 import re
+from collections.abc import Sequence
 from typing import Any
 
 from clingo import Function, Number, String, Symbol, SymbolType
@@ -32,6 +34,78 @@ def native(symbol: Symbol) -> Value:
     if flat:
         return (flat.group(1), *map(int, flat.group(2).split(",")))
     return _native(symbol)
+
+
+#: Identifiers (names of functions and constants) in clingo's text.
+_NAME = re.compile(r"([a-z_][A-Za-z0-9_']*)(\()?")
+#: What is left of flat atoms of one name once the name is taken out.
+_FLAT_ROWS = re.compile(r"[\d,\-\[\]]*")
+
+
+def natives(symbols: Sequence[Symbol]) -> list[Value]:
+    """``[native(s) for s in symbols]``, for many symbols at once.
+
+    Reading symbols one by one costs calls into clingo for each; here clingo
+    writes them all as the text of one tuple (one call), which is then read as
+    JSON.  Symbols with strings, tuples or ``#sup``/``#inf`` are read one by one.
+    """
+    if len(symbols) < 2:
+        return [native(s) for s in symbols]
+    written = str(Function("", list(symbols)))[1:-1]
+    if '"' in written or "#" in written:
+        return [native(s) for s in symbols]
+    opening = written.find("(")
+    if opening > 0:
+        # Atoms of one name with numbers only (the common case): one list each.
+        first = written[:opening]
+        flat = written.replace(first + "(", "[").replace(")", "]")
+        if flat.count("[") == len(symbols) and _FLAT_ROWS.fullmatch(flat):
+            rows = _json_rows(flat, len(symbols))
+            # One "[" per symbol and a list per symbol: no list inside another.
+            if rows is not None and all(type(row) is list for row in rows):
+                return [(first, *row) for row in rows]
+    body = _NAME.sub(_json_name, written)
+    if "(" not in body:  # else a tuple: read one by one
+        rows = _json_rows(body.replace(")", "]"), len(symbols))
+        if rows is not None:
+            try:
+                return [_from_json(row) for row in rows]
+            except ValueError:
+                pass
+    return [native(s) for s in symbols]
+
+
+def atoms_of(symbols: Sequence[Symbol]) -> list[Atom]:
+    """``[atom_of(s) for s in symbols]``, read in bulk (``natives``)."""
+    out: list[Atom] = []
+    for value in natives(symbols):
+        if not isinstance(value, tuple):
+            raise ValueError(f"not an atom: {text(value)}")
+        out.append(value)
+    return out
+
+
+def _json_name(found: re.Match[str]) -> str:
+    """A name in clingo's text as the start of a JSON list (a constant: the whole list)."""
+    return f'["{found.group(1)}",' if found.group(2) else f'["{found.group(1)}"]'
+
+
+def _json_rows(body: str, count: int) -> list[Any] | None:
+    try:
+        rows = json.loads("[" + body + "]")
+    except ValueError:
+        return None
+    return rows if isinstance(rows, list) and len(rows) == count else None
+
+
+def _from_json(row: Any) -> Value:
+    if type(row) is int:
+        return row
+    if type(row) is list and row and type(row[0]) is str:
+        if all(type(v) is int for v in row[1:]):
+            return tuple(row)
+        return (row[0], *(_from_json(v) for v in row[1:]))
+    raise ValueError(row)
 
 
 def _native(symbol: Symbol) -> Value:

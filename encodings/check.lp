@@ -29,6 +29,12 @@
 #defined plan/4.
 % step(T): step T is known.
 #defined step/1.
+% speed(A, S): agent A flies S waypoints a step.
+#defined speed/2.
+% ready(A, V, T): agent A waits at vertiport V and asks for take-off from step T.
+#defined ready/3.
+% uatm_link(M, N): UATMs M and N can talk to each other.
+#defined uatm_link/2.
 
 % ---------------------------------------------------------------- Define
 
@@ -43,6 +49,8 @@ value(U; V; P) :- edge_range(U, V, P).
 value(T; P) :- loc(_, T, _, _, P).
 value(T) :- plan(_, T, _, _).
 value(T) :- step(T).
+value(S) :- speed(_, S).
+value(T) :- ready(_, _, T).
 
 % int(X): argument X is an integer (X + 0 is undefined for any other term).
 int(X) :- value(X), X = X + 0.
@@ -50,8 +58,9 @@ int(X) :- value(X), X = X + 0.
 % has_range(U, V): corridor U -> V has at least one edge_range waypoint.
 has_range(U, V) :- edge_range(U, V, _).
 
-% has_loc(A): agent A has a loc at some step.
+% has_loc(A): agent A has a loc at some step, or waits for take-off.
 has_loc(A) :- loc(A, _, _, _, _).
+has_loc(A) :- ready(A, _, _).
 
 % first_loc(A, T, L): L = (U, V, P) is the smallest loc of agent A at step T.
 first_loc(A, T, L) :- loc(A, T, _, _, _), L = #min { (U, V, P) : loc(A, T, U, V, P) }.
@@ -128,6 +137,25 @@ err(plan_cycle, plan(A, T, U, V)) :- plan(A, T, U, V), not plan_reach(A, T, U).
 % An agent whose current corridor is not in its plan at that step.
 err(loc_off_plan, loc(A, T, U, V, P)) :-
     loc(A, T, U, V, P), not plan(A, T, U, V), plan(A, T, X, Y).
+
+% A speed of an unknown agent, not a positive integer, or given twice.
+err(speed_unknown_agent, speed(A, S)) :- speed(A, S), not agent(A).
+err(speed_not_positive, speed(A, S)) :- speed(A, S), not int(S).
+err(speed_not_positive, speed(A, S)) :- speed(A, S), int(S), S < 1.
+err(speed_twice, speed(A, S)) :- speed(A, S), speed(A, S0), S0 < S.
+
+% A take-off request of an unknown agent, at an unknown vertiport, of an agent
+% that is already flying, or from a vertiport its plan does not start at.
+err(ready_unknown_agent, ready(A, V, T)) :- ready(A, V, T), not agent(A).
+err(ready_unknown_vp, ready(A, V, T)) :- ready(A, V, T), not vp(V).
+err(not_integer, ready(A, V, T)) :- ready(A, V, T), not int(T).
+err(ready_flying, ready(A, V, T)) :- ready(A, V, T), loc(A, _, _, _, _).
+err(ready_twice, ready(A, V, T)) :- ready(A, V, T), ready(A, V0, T0), (V0, T0) < (V, T).
+err(ready_off_plan, ready(A, V, T)) :- ready(A, V, T), plan(A, _, _, _), not plan_start(A, _, V).
+
+% A link naming a UATM that does not exist.
+err(uatm_link_unknown_uatm, uatm_link(M, N)) :- uatm_link(M, N), not uatm(M).
+err(uatm_link_unknown_uatm, uatm_link(M, N)) :- uatm_link(M, N), not uatm(N).
 
 % -------------------------------------------------------------- Warnings
 

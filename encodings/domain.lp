@@ -60,10 +60,6 @@
 %   text: the session started at step {T}
 %   hide
 #defined start/1.
-% now(T): the session is at step T.
-%   text: it is step {T}
-%   hide
-#defined now/1.
 % order(R): the manager gave order R (R = 1, 2, ...).
 %   text: the manager gave order {R}
 %   hide
@@ -75,21 +71,14 @@
 
 % ---------------------------------------------------------------- Define
 %
-% Program parts, grounded in this order by assistant/reason.py: base; state(0);
-% then for each order r: order(r), decide(r), state(r); and query(q) for each
-% question. A part only refers to atoms of parts grounded before it, so the
-% grounder evaluates every part completely.
-
-% covers(M, A, T): at step T, UATM M covers the waypoint where agent A is.
-%   text: UATM {M} covers agent {A}'s waypoint at step {T}
-%   not: UATM {M} does not cover agent {A}'s waypoint at step {T}
-%   none: no UATM covers agent {A}'s waypoint at step {T}
-covers(M, A, T) :- loc(A, T, U, V, P), covered_wp(U, V, M, P).
-
-% covered(A, T): at step T, some UATM covers agent A.
-%   text: some UATM covers agent {A} at step {T}
-%   not: no UATM covers agent {A}'s waypoint at step {T}
-covered(A, T) :- covers(_, A, T).
+% Program parts, grounded in this order by assistant/reason.py: base, the
+% network layers (network.lp), state(0) and step(T0) for the first step T0;
+% then for each order r given at step T: order(r) with send(r, T), then
+% decide(r), state(r) and sent(r, T); when time advances to step T + 1:
+% settle(T), step(T + 1), and send(r', T + 1), sent(r', T + 1) for every order
+% r' that still awaits an agent; and query(q) for each question. A part only
+% refers to atoms of parts grounded before it, so the grounder evaluates every
+% part completely (every atom is a fact).
 
 % plan_in(R, A, U, V): after order R (0: before any order), agent A's plan uses corridor U->V.
 %   text: agent {A}'s plan uses the corridor from vp{U} to vp{V}
@@ -122,7 +111,25 @@ target(s, A, G) :- plan_in(s, A, _, G), not plan_leaves(s, A, G).
 %   text: agent {A} is at waypoint {P} of the corridor from vp{U} to vp{V}
 %   not: agent {A} has no position when order {R} is given
 %   hide
-at(r, A, U, V, P) :- order_at(r, T), loc(A, T, U, V, P).
+at(r, A, U, V, P) :- order_at(r, T), fleet_order(r), pos(A, T, U, V, P).
+at(r, A, U, V, P) :- order_at(r, T), addressed(r, A), pos(A, T, U, V, P).
+
+% fleet_order(R): order R may concern any flying agent (a report or a detour).
+%   text: order {R} may concern any flying agent
+%   hide
+fleet_order(r) :- congested(r, _, _, _).
+fleet_order(r) :- detour_via(r, _, _, _).
+fleet_order(r) :- detour_route(r, _, _).
+
+% addressed(R, A): order R is addressed to agent A.
+%   text: order {R} is addressed to agent {A}
+%   hide
+addressed(r, A) :- reroute_agent(r, _, A).
+addressed(r, A) :- takeoff(r, A).
+addressed(r, A) :- land(r, A, _).
+addressed(r, A) :- hold(r, A).
+addressed(r, A) :- hold_at(r, A, _).
+addressed(r, A) :- resume(r, A).
 
 % positioned(R, A): agent A has a position when order R is given.
 %   text: agent {A} has a position
@@ -159,12 +166,9 @@ heading(r, A, G) :- positioned(r, A), target(r-1, A, G).
 
 #program decide(r).
 
-plan_in(r, A, U, V) :- order(r), plan_in(r-1, A, U, V), not rerouted(r, A).
-plan_in(r, A, U, V) :- order(r), rerouted(r, A), new_leg(r, A, U, V).
+plan_in(r, A, U, V) :- order(r), plan_in(r-1, A, U, V), not assigned(r, A).
+plan_in(r, A, U, V) :- order(r), assigned(r, A), new_leg(r, A, U, V).
 
 #program base.
 % ---------------------------------------------------------------- Display
-#show at/5.
-#show covers/3.
-#show plan_in/4.
-#show target/3.
+

@@ -28,6 +28,9 @@
 % proposal(R, A, X, Y): the route planner's new route for agent A in order R goes from X to Y.
 %   text: the route planner's shortest route for agent {A} goes from vp{X} to vp{Y}
 #defined proposal/4.
+% reopen(R, K, U, V): clause K of order R reports the corridor U->V clear again.
+%   text: the manager reported the corridor from vp{U} to vp{V} clear
+#defined reopen/4.
 % no_proposal(R, A): the route planner found no route for agent A in order R.
 %   text: the route planner found no route for agent {A} that avoids the closed corridors
 #defined no_proposal/2.
@@ -45,7 +48,8 @@ smaller_cover(M, S) :- cover(M, S), cover(M0, S), M0 < M.
 % closed(R, U, V): when order R is given, the corridor U->V is closed to new routes.
 %   text: the corridor from vp{U} to vp{V} is closed
 %   not: the corridor from vp{U} to vp{V} is open
-closed(r, U, V) :- order(r), congested(R0, _, U, V), R0 <= r.
+closed(r, U, V) :- congested(r, _, U, V).
+closed(r, U, V) :- closed(r-1, U, V), order(r), not reopen(r, _, U, V).
 
 % report_clause(R, K): clause K of order R is a congestion report.
 %   hide
@@ -88,33 +92,17 @@ rules(r, K, A) :- concerns(r, K, A), report_clause(r, K), not by_detour(r, A), n
 %   hide
 concerned(r, A) :- rules(r, _, A).
 
-% --- Delivery
-
 % speaks_through(R, M): order R goes through UATM M, the smallest UATM that covers the speaker's vertiport.
 %   text: order {R} goes through UATM {M}, which covers the speaker's vertiport
 speaks_through(r, M) :- order_by(r, S), cover(M, S), not smaller_cover(M, S).
 
-% direct(R, A): the speaker's UATM covers agent A and sends it order R's new route itself.
-%   text: the speaker's UATM covers agent {A} and sends it the new route directly
-%   not: the new route does not go to agent {A} directly
-direct(r, A) :- concerned(r, A), order_at(r, T), speaks_through(r, M), covers(M, A, T).
-
-% relay(R, A, M): UATM M relays order R's new route to agent A: the speaker's UATM
-%   none: no UATM relays the new route to agent {A}
-% does not cover the agent, M does, and no smaller UATM does.
-%   text: UATM {M} covers agent {A} and relays the new route to it
-%   not: UATM {M} does not relay the new route to agent {A}
-relay(r, A, M) :- concerned(r, A), order_at(r, T), not direct(r, A), covers(M, A, T), not smaller_relay(r, A, M).
-% smaller_relay(R, A, M): a UATM smaller than M covers agent A.
-%   hide
-smaller_relay(r, A, M) :- concerned(r, A), order_at(r, T), covers(M, A, T), covers(M0, A, T), M0 < M.
-
-% delivered(R, A): order R's new route reaches agent A, directly or relayed.
-%   text: the new route reaches agent {A}
-%   not: the new route does not reach agent {A}
-%   hide
-delivered(r, A) :- direct(r, A).
-delivered(r, A) :- relay(r, A, _).
+% on_hold(R, A): when order R is given, agent A holds or is told to hold.
+%   text: agent {A} is holding
+%   not: agent {A} is not holding
+on_hold(r, A) :- order_at(r, T), halted(A, T-1), flying(A, T).
+on_hold(r, A) :- order_at(r, T), stop_at(A, T-1, _, _, _), flying(A, T).
+on_hold(r, A) :- hold(R0, A), order_at(R0, T), order_at(r, T), R0 < r.
+on_hold(r, A) :- hold_at(R0, A, _), order_at(R0, T), order_at(r, T), R0 < r.
 
 % --- New routes
 
@@ -142,6 +130,124 @@ wants_route(r, A, U, V, W, G) :- rules(r, K, A), detour_via(r, K, G, W), at(r, A
 follows(r, A, K, U) :- rules(r, K, A), route_clause(r, K), at(r, A, U, _, _).
 
 
+#program send(r, t).
+
+% --- Delivery: at step T, who sends order R's new route to the agents it concerns.
+% Grounded with order(r) for the step it is given at, and again at every later
+% step for the agents it still awaits (see awaits/3).
+
+% due(R, A, T): at step T, order R's new route is to be sent to agent A.
+%   text: at step {T}, order {R}'s new route is to be sent to agent {A}
+%   hide
+due(r, A, t) :- concerned(r, A), order_at(r, t).
+due(r, A, t) :- awaits(r, A, t).
+
+% direct_at(R, A, T): at step T, the speaker's UATM covers agent A and sends it order R's route itself.
+%   text: the speaker's UATM covers agent {A} and sends it the new route directly at step {T}
+%   not: the speaker's UATM does not cover agent {A} at step {T}
+direct_at(r, A, t) :- due(r, A, t), speaks_through(r, M), covers(M, A, t).
+
+% relay_at(R, A, T, M): at step T, UATM M relays order R's route to agent A: the
+% speaker's UATM does not cover the agent, M does, the speaker's UATM can reach M
+% over the links, and no smaller such UATM does.
+%   text: UATM {M} covers agent {A} at step {T} and relays the new route to it
+%   not: UATM {M} does not relay the new route to agent {A} at step {T}
+%   none: no UATM the speaker's UATM can reach covers agent {A} at step {T}
+%   hide
+relay_at(r, A, t, M) :-
+    due(r, A, t), not direct_at(r, A, t), covers(M, A, t), speaks_through(r, M0),
+    hops(M0, M, _), not smaller_relay_at(r, A, t, M).
+% smaller_relay_at(R, A, T, M): a smaller UATM than M that the speaker's UATM can reach covers agent A.
+%   hide
+smaller_relay_at(r, A, t, M) :-
+    due(r, A, t), covers(M, A, t), speaks_through(r, M0), covers(M1, A, t), hops(M0, M1, _), M1 < M.
+
+% direct(R, A): the speaker's UATM covers agent A and sends it order R's new route directly.
+%   text: the speaker's UATM covers agent {A} and sends it the new route directly
+%   not: the new route does not go to agent {A} directly
+%   hide
+direct(r, A) :- direct_at(r, A, t), order_at(r, t).
+
+% relay(R, A, M): UATM M relays order R's new route to agent A when the order is given.
+%   text: UATM {M} covers agent {A} and relays the new route to it
+%   not: UATM {M} does not relay the new route to agent {A}
+%   none: no UATM relays the new route to agent {A}
+relay(r, A, M) :- relay_at(r, A, t, M), order_at(r, t).
+
+% delivered(R, A): order R's new route reaches agent A when the order is given, directly or relayed.
+%   text: the new route reaches agent {A}
+%   not: the new route does not reach agent {A} when the order is given
+%   hide
+delivered(r, A) :- direct(r, A).
+delivered(r, A) :- relay(r, A, _).
+
+% sends(R, A, T, M): at step T, UATM M can send order R's new route to agent A.
+%   text: at step {T}, UATM {M} can send the new route to agent {A}
+%   hide
+sends(r, A, t, M) :- direct_at(r, A, t), speaks_through(r, M).
+sends(r, A, t, M) :- relay_at(r, A, t, M).
+
+% on_course(R, A, T): at step T, agent A is on a corridor of order R's new route.
+%   text: at step {T}, agent {A} is still on a corridor of its new route
+%   not: at step {T}, agent {A} has left its new route
+on_course(r, A, t) :- awaits(r, A, t), pos(A, t, U, V, _), new_leg(r, A, U, V).
+
+% lapsed(R, A, T): at step T, order R's new route can no longer be given to agent A
+% (it has left the route's corridors, or it is no longer flying).
+%   text: at step {T}, order {R}'s new route can no longer be given to agent {A}
+lapsed(r, A, t) :- sends(r, A, t, _), awaits(r, A, t), not on_course(r, A, t).
+lapsed(r, A, t) :- awaits(r, A, t), not flying(A, t).
+
+
+#program sent(r, t).
+
+% transmit(R, A, T, M): at step T, UATM M sends order R's new route to agent A.
+%   text: at step {T}, UATM {M} sends order {R}'s new route to agent {A}
+%   not: at step {T}, no UATM sends order {R}'s new route to agent {A}
+transmit(r, A, t, M) :- sends(r, A, t, M), rerouted(r, A), order_at(r, t).
+transmit(r, A, t, M) :- sends(r, A, t, M), awaits(r, A, t), on_course(r, A, t).
+
+% receives(A, T, R): at step T, agent A receives order R's new route.
+%   text: at step {T}, agent {A} receives order {R}'s new route
+%   not: at step {T}, agent {A} receives no new route
+%   hide
+receives(A, t, r) :- transmit(r, A, t, _).
+
+% delivered_late(R, A, T): order R's new route, held for agent A, reaches it at step T.
+%   text: order {R}'s new route, held for agent {A}, reaches it at step {T}
+%   not: order {R}'s new route was not delivered to agent {A} at step {T}
+delivered_late(r, A, t) :- transmit(r, A, t, _), awaits(r, A, t).
+
+% served(R, A, T): at step T, order R is done with agent A (delivered or lapsed).
+%   hide
+served(r, A, t) :- delivered_late(r, A, t).
+served(r, A, t) :- lapsed(r, A, t).
+
+% via(R, A, T, X, Y): at step T, the request to relay order R's route to agent A
+% goes from UATM X to UATM Y (along the links, from the speaker's UATM to the relay).
+%   text: the relay request for agent {A} goes from UATM {X} to UATM {Y}
+via(r, A, t, M0, Y) :- transmit(r, A, t, M), speaks_through(r, M0), M != M0, next_hop(M0, M, Y).
+via(r, A, t, X, Y) :- via(r, A, t, _, X), transmit(r, A, t, M), X != M, next_hop(X, M, Y).
+
+
+#program step(t).
+
+% awaits(R, A, T): at step T, order R still holds a new route for agent A, which
+% no UATM could reach so far.
+%   text: at step {T}, order {R} still holds a new route for agent {A}
+%   not: at step {T}, order {R} holds no route for agent {A}
+awaits(R, A, t) :- pending(R, A), order_at(R, t-1).
+awaits(R, A, t) :- awaits(R, A, t-1), not served(R, A, t-1), not superseded(R, A, t-1).
+
+
+#program settle(t).
+
+% superseded(R, A, T): a later order of step T gives agent A another route.
+%   text: a later order gives agent {A} another route at step {T}
+%   hide
+superseded(R, A, t) :- awaits(R, A, t), assigned(R2, A), order_at(R2, t), R < R2.
+
+
 #program decide(r).
 
 % new_leg(R, A, X, Y): the new route of order R for agent A goes from X to Y.
@@ -165,9 +271,9 @@ new_leaves(r, A, X) :- new_leg(r, A, X, _).
 %   text: agent {A}'s new route ends at vp{X}
 new_end(r, A, Y) :- new_leg(r, A, _, Y), not new_leaves(r, A, Y).
 
-% unreachable(R, A): order R concerns agent A, which could follow a new route, but no UATM covers it.
-%   text: no UATM covers agent {A}, so the new route cannot reach it
-unreachable(r, A) :- concerned(r, A), order_at(r, T), not covered(A, T), not blocked(r, A).
+% unreachable(R, A): order R concerns agent A, but no UATM the speaker's UATM can reach covers it.
+%   text: no UATM that can be reached covers agent {A}, so the new route cannot reach it yet
+unreachable(r, A) :- concerned(r, A), not delivered(r, A), not blocked(r, A).
 % ------------------------------------------------------------------ Test
 
 
@@ -191,6 +297,15 @@ refused(r, closed(X, Y)) :- route_leg(r, _, X, Y), closed(r, X, Y).
 refused(r, repeats(X)) :- route(r, K, I, X), route(r, K, J, X), I < J.
 refused(r, wrong_end(X, G)) :- detour_route(r, K, G), route_end(r, K, X), X != G.
 refused(r, wrong_end(X, G)) :- reroute_agent(r, K, A), heading(r, A, G), route_end(r, K, X), X != G.
+refused(r, not_asked(A)) :- takeoff(r, A), order_at(r, T), not requests_takeoff(A, T, _).
+refused(r, not_waiting_to_land(A, V)) :- land(r, A, V), order_at(r, T), not arrived(A, T, V).
+refused(r, not_in_air(A)) :- hold(r, A), not positioned(r, A).
+refused(r, not_in_air(A)) :- hold_at(r, A, _), not positioned(r, A).
+refused(r, passed(A, P)) :- hold_at(r, A, P), at(r, A, _, _, Q), P < Q.
+refused(r, no_waypoint(U, V, P)) :- hold_at(r, A, P), at(r, A, U, V, _), not wp(U, V, P).
+refused(r, not_holding(A)) :- resume(r, A), not on_hold(r, A).
+refused(r, not_closed(U, V)) :- reopen(r, _, U, V), not closed(r-1, U, V).
+refused(r, not_closed(U, V)) :- reopen(r, _, U, V), congested(r, _, U, V).
 % void(R): order R is refused.
 %   hide
 void(r) :- refused(r, _).
@@ -199,6 +314,19 @@ void(r) :- refused(r, _).
 %   text: order {R} reroutes agent {A}
 %   not: order {R} does not reroute agent {A}
 rerouted(r, A) :- delivered(r, A), has_new_route(r, A), not blocked(r, A), not void(r).
+
+% pending(R, A): order R gives agent A a new route, but no UATM can reach it yet:
+% the route is held and sent the step the agent comes into reach.
+%   text: order {R}'s new route is held for agent {A} until a UATM can reach it
+%   not: order {R} holds no route for agent {A}
+pending(r, A) :- concerned(r, A), has_new_route(r, A), not delivered(r, A), not blocked(r, A), not void(r).
+
+% assigned(R, A): order R gives agent A a new route (sent now or held).
+%   text: order {R} gives agent {A} a new route
+%   not: order {R} gives agent {A} no new route
+%   hide
+assigned(r, A) :- rerouted(r, A).
+assigned(r, A) :- pending(r, A).
 
 % detour_request(R, A, T): by order R, agent A receives a detour request effective at step T
 % (the paper's detour_request(A, T), with the order that made it).
@@ -224,4 +352,10 @@ change_route(r, A, T+1) :- rerouted(r, A), order_at(r, T).
 #show closed/3.
 #show speaks_through/2.
 #show detour_request/3.
+#show pending/2.
+#show transmit/4.
+#show delivered_late/3.
+#show lapsed/3.
+#show via/5.
+#show awaits/3.
 #show change_route/3.

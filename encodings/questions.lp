@@ -13,25 +13,18 @@
 %   text: question {Q} was asked after {L} orders
 %   hide
 #defined asked_after/2.
+% asked_at(Q, T): question Q was asked at step T.
+%   text: question {Q} was asked at step {T}
+%   hide
+#defined asked_at/2.
 
 % ---------------------------------------------------------------- Define
-
-% flying(A): agent A has a position now.
-%   text: agent {A} is flying
-%   not: agent {A} is not flying
-flying(A) :- now(T), loc(A, T, _, _, _).
-
-% covers_now(M, A): UATM M covers agent A now.
-%   text: UATM {M} covers agent {A}'s waypoint
-%   not: UATM {M} does not cover agent {A}'s waypoint
-%   hide
-covers_now(M, A) :- now(T), covers(M, A, T).
 
 #program query(q).
 
 % position(Q, A, U, V, P): for question Q, agent A is now at waypoint P of corridor U->V.
 %   text: agent {A} is at waypoint {P} of the corridor from vp{U} to vp{V}
-position(q, A, U, V, P) :- query(q, where(A)), now(T), loc(A, T, U, V, P).
+position(q, A, U, V, P) :- query(q, where(A)), asked_at(q, T), pos(A, T, U, V, P).
 
 % current_plan(Q, A, U, V): for question Q, agent A's plan in force uses corridor U->V.
 %   text: agent {A}'s plan uses the corridor from vp{U} to vp{V}
@@ -40,10 +33,10 @@ current_plan(q, A, U, V) :- query(q, route(A)), asked_after(q, L), plan_in(L, A,
 % answer(Q, A): agent A answers question Q.
 %   text: agent {A} answers the question
 %   not: agent {A} does not answer the question
-answer(q, A) :- query(q, covered(M)), covers_now(M, A).
-answer(q, A) :- query(q, not_covered(M)), flying(A), not covers_now(M, A).
-answer(q, A) :- query(q, covered_heading(M, G)), asked_after(q, L), flying(A), target(L, A, G), covers_now(M, A).
-answer(q, A) :- query(q, not_covered_heading(M, G)), asked_after(q, L), flying(A), target(L, A, G), not covers_now(M, A).
+answer(q, A) :- query(q, covered(M)), asked_at(q, T), covers(M, A, T).
+answer(q, A) :- query(q, not_covered(M)), asked_at(q, T), flying(A, T), not covers(M, A, T).
+answer(q, A) :- query(q, covered_heading(M, G)), asked_after(q, L), asked_at(q, T), flying(A, T), target(L, A, G), covers(M, A, T).
+answer(q, A) :- query(q, not_covered_heading(M, G)), asked_after(q, L), asked_at(q, T), flying(A, T), target(L, A, G), not covers(M, A, T).
 
 #program base.
 % ---------------------------------------------------------------- Display

@@ -41,7 +41,7 @@ from typing import Any
 from assistant import journal
 from assistant.errors import InputError
 from assistant.parse import EXAMPLES, MAX_ID
-from assistant.reply import ANSWER, ERROR, EXPLANATION, ORDER, Reply
+from assistant.reply import ANSWER, ERROR, EXPLANATION, ORDER, STEP, Reply
 from assistant.resources import default_scenario
 from assistant.scenario import Scenario, load_scenario
 from assistant.session import Session
@@ -511,7 +511,7 @@ class Harness:
         if not isinstance(reply.text, str) or not reply.text.strip():
             raise Failure("bad reply", text, f"empty text: {reply!r}")
         if reply.kind != ERROR:
-            if reply.kind not in (ANSWER, ORDER, EXPLANATION):
+            if reply.kind not in (ANSWER, ORDER, EXPLANATION, STEP):
                 raise Failure("bad reply", text, f"kind {reply.kind!r}")
             self.answers += 1
             return

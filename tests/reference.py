@@ -69,6 +69,23 @@ class OrderResult:
     ok: bool = False
 
 
+@dataclass(frozen=True)
+class Motion:
+    """The optional vocabulary of time (``docs/semantics.md``, "Time"): speeds,
+    agents waiting to take off ``(agent, vertiport, step)``, and the UATM links
+    (None: every pair is linked)."""
+
+    speeds: dict[int, int] = field(default_factory=dict)
+    ready: tuple[tuple[int, int, int], ...] = ()
+    links: tuple[tuple[int, int], ...] | None = None
+
+    def asp(self) -> str:
+        out = [f"speed({a}, {s})." for a, s in sorted(self.speeds.items())]
+        out += [f"ready({a}, {v}, {t})." for a, v, t in self.ready]
+        out += [f"uatm_link({m}, {n})." for m, n in self.links or ()]
+        return "\n".join(out) + "\n"
+
+
 def pairs(route: Sequence[int]) -> list[Corridor]:
     """The corridors of a vertiport sequence."""
     return list(pairwise(route))
@@ -78,10 +95,14 @@ class Reference:
     """The assistant's answers over one scenario, with the state orders change."""
 
     def __init__(
-        self, scenario: GeneratedScenario, interpretation: Interpretation | None = None
+        self,
+        scenario: GeneratedScenario,
+        interpretation: Interpretation | None = None,
+        motion: Motion | None = None,
     ) -> None:
         self.scenario = scenario
         self.interpretation = interpretation or Interpretation()
+        self.motion = motion or Motion()
         self.wp: dict[Corridor, int] = {(u, v): n for u, v, n in scenario.edges}
         # Every loc of a generated scenario is at step 1: now is the earliest loc step.
         self.now = 1
@@ -90,6 +111,22 @@ class Reference:
         }
         self.plans: dict[int, list[int]] = {a: list(r) for a, r in scenario.plans}
         self.closed: set[Corridor] = set()
+        # --- Time: what each agent flies, where it is when not in the air.
+        self.orders = 0  # orders committed
+        self.flies: dict[int, tuple[int, list[int]]] = {a: (0, list(r)) for a, r in scenario.plans}
+        self.waiting: dict[int, int] = {a: v for a, v, _ in self.motion.ready}
+        self.asks_from: dict[int, int] = {a: t for a, _, t in self.motion.ready}
+        self.arrived: dict[int, int] = {}
+        self.landed: dict[int, int] = {}
+        self.halted: set[int] = set()
+        #: This step's orders: routes received, take-offs, landings, holds, resumes.
+        self.received: dict[int, tuple[int, list[int]]] = {}
+        self.cleared: set[int] = set()
+        self.landing: set[int] = set()
+        self.holds: set[int] = set()
+        self.resumes: set[int] = set()
+        #: (order, agent) -> (route, the speaker's UATM) of a route held for an agent.
+        self.awaiting: dict[tuple[int, int], tuple[list[int], int]] = {}
 
     # --- Basic notions -----------------------------------------------------
 
@@ -108,9 +145,61 @@ class Reference:
 
     def remaining(self, agent: int) -> list[int]:
         """The plan from the start U of the agent's current corridor U -> V."""
-        u, _, _ = self.positions[agent]
+        u, v, _ = self.positions[agent]
         plan = self.plans[agent]
+        if (u, v) not in pairs(plan):
+            return []
         return plan[plan.index(u) :]
+
+    # --- The UATM network --------------------------------------------------
+
+    def linked(self) -> dict[int, set[int]]:
+        """Who talks to whom (links are two-way; none given: every pair)."""
+        uatms = list(self.scenario.uatms)
+        if self.motion.links is None:
+            return {m: set(uatms) - {m} for m in uatms}
+        out: dict[int, set[int]] = {m: set() for m in uatms}
+        for m, n in self.motion.links:
+            if m != n:
+                out[m].add(n)
+                out[n].add(m)
+        return out
+
+    def distances(self, target: int) -> dict[int, int]:
+        """Links from every UATM to ``target`` (breadth first)."""
+        near = self.linked()
+        dist, frontier = {target: 0}, [target]
+        while frontier:
+            nxt = []
+            for x in frontier:
+                for y in sorted(near[x]):
+                    if y not in dist:
+                        dist[y] = dist[x] + 1
+                        nxt.append(y)
+            frontier = nxt
+        return dist
+
+    def relay_path(self, s: int, m: int) -> list[int]:
+        """From UATM s to UATM m over the fewest links, the smallest next UATM first."""
+        dist, near = self.distances(m), self.linked()
+        path = [s]
+        while path[-1] != m:
+            here = path[-1]
+            path.append(min(y for y in near[here] if dist.get(y) == dist[here] - 1))
+        return path
+
+    def carrier(self, s: int, agent: int) -> list[int] | None:
+        """The UATMs from s to the one that can send the agent a route now
+        (``[s]`` directly), or None when none that s can reach covers it."""
+        cov = self.coverers(agent)
+        if s in cov:
+            return [s]
+        reach = self.distances(s)
+        relays = [m for m in cov if m in reach]
+        return self.relay_path(s, min(relays)) if relays else None
+
+    def speed(self, agent: int) -> int:
+        return self.motion.speeds.get(agent, 1)
 
     def speaker_uatm(self, speaker_vp: int) -> int:
         ms = self.scenario.uatms_covering_vp(speaker_vp)
@@ -258,9 +347,31 @@ class Reference:
             return route[route.index(u) :], ""
         return None, "its current corridor is not on the route"
 
+    #: Whether orders are checked against the speaker's authority (the unit tests
+    #: of the rerouting rules turn it off to give any order from any vertiport).
+    authority = True
+
+    def denied(self, speaker_vp: int, clauses: Sequence[Clause]) -> str | None:
+        """Why the manager of ``speaker_vp`` may not give this order, or None: they
+        report only on corridors that touch their vertiport, detour only the agents
+        heading to it, and reroute only agents whose route starts or ends there."""
+        for c in clauses:
+            if c[0] == "congested" and speaker_vp not in (c[1], c[2]):
+                return f"may not report on vp{c[1]} -> vp{c[2]}"
+            if c[0] in ("via", "route") and c[1] != speaker_vp:
+                return f"may not detour the agents heading to vp{c[1]}"
+            if c[0] == "change":
+                plan = self.plans.get(int(c[1]))  # type: ignore[arg-type]
+                if not plan or speaker_vp not in (plan[0], plan[-1]):
+                    return f"may not reroute agent {c[1]}"
+        return None
+
     def order(self, speaker_vp: int, clauses: Sequence[Clause]) -> OrderResult:
         """One sentence's order, from the manager of ``speaker_vp``; updates the state."""
         s = self.speaker_uatm(speaker_vp)
+        denied = self.denied(speaker_vp, clauses) if self.authority else None
+        if denied is not None:
+            return OrderResult(refused=denied, ok=False)
         closed = self.closed | {(c[1], c[2]) for c in clauses if c[0] == "congested"}
         for c in clauses:
             if c[0] == "route":
@@ -295,23 +406,121 @@ class Reference:
             if route is None:
                 result.unable.append({"agent": a, "reason": why})
                 continue
-            cov = self.coverers(a)
-            if s in cov:
-                via = [s]
-            elif cov:
-                via = [s, min(cov)]
-            else:
+            via = self.carrier(s, a)
+            if via is None:
+                # No UATM can reach it now: the route is held for it (and is
+                # its plan in force from now on), sent when it comes into reach.
                 result.unreachable.append(a)
+                new_plans[a] = route
                 continue
             result.reroutes.append({"agent": a, "step": self.now + 1, "route": route, "via": via})
             new_plans[a] = route
 
         self.closed = closed
         self.plans.update(new_plans)
-        if result.reroutes:
+        if result.reroutes or result.unreachable or reports:
+            self.orders += 1
+            r = self.orders
+            for a in new_plans:  # a later order's route replaces a held one
+                self.awaiting = {k: x for k, x in self.awaiting.items() if k[1] != a}
+            for x in result.reroutes:
+                self.received[x["agent"]] = (r, list(x["route"]))
+            for a in result.unreachable:
+                self.awaiting[(r, a)] = (list(new_plans[a]), s)
+        if result.reroutes or result.unreachable:
             result.ok = True
         elif self.interpretation.ok_mode == "strict":
             result.ok = bool(reports) and not detours and not concerned_any
         else:
             result.ok = any(not x for x in report_concerned)
         return result
+
+    # --- Time ----------------------------------------------------------------
+
+    def answers_to(self, speaker_vp: int, agent: int) -> bool:
+        plan = self.plans.get(agent)
+        return bool(plan) and speaker_vp in (plan[0], plan[-1])  # type: ignore[index]
+
+    def clearance(self, speaker_vp: int, kind: str, agent: int, where: int = 0) -> bool:
+        """``takeoff``, ``land`` (at ``where``), ``hold`` or ``resume``: whether the
+        order is carried out (else it is refused and changes nothing)."""
+        if kind == "takeoff":
+            v = self.waiting.get(agent)
+            ok = v is not None and self.asks_from[agent] <= self.now and speaker_vp == v
+            if ok:
+                self.cleared.add(agent)
+        elif kind == "land":
+            ok = self.arrived.get(agent) == where and speaker_vp == where
+            if ok:
+                self.landing.add(agent)
+        elif kind == "hold":
+            ok = agent in self.positions and self.answers_to(speaker_vp, agent)
+            if ok:
+                self.holds.add(agent)
+                self.resumes.discard(agent)
+        elif kind == "resume":
+            holding = (agent in self.halted and agent in self.positions) or agent in self.holds
+            ok = holding and self.answers_to(speaker_vp, agent)
+            if ok:
+                self.resumes.add(agent)
+                self.holds.discard(agent)
+        else:
+            raise ValueError(kind)
+        if ok:
+            self.orders += 1
+        return ok
+
+    def size(self, corridor: Corridor) -> int:
+        """The waypoints of a corridor (one, waypoint 1, when it has none)."""
+        return max(self.wp[corridor], 1)
+
+    def advance(self) -> None:
+        """The move to the next step: what this step's orders did, then the
+        agents fly, take off, land, and held routes are sent."""
+        for a, got in self.received.items():
+            self.flies[a] = got
+        halted = {a for a in self.halted if a in self.positions and a not in self.resumes}
+        halted |= self.holds
+        moved: dict[int, tuple[int, int, int]] = {}
+        for a, (u, v, p) in self.positions.items():
+            if a in halted:
+                moved[a] = (u, v, p)
+                continue
+            route = self.flies.get(a, (0, []))[1]
+            where: tuple[int, int, int] | None = (u, v, p)
+            for _ in range(self.speed(a)):
+                assert where is not None
+                u, v, p = where
+                if p + 1 <= self.wp[(u, v)]:
+                    where = (u, v, p + 1)
+                elif v in route[:-1] and (v, route[route.index(v) + 1]) in self.wp:
+                    where = (v, route[route.index(v) + 1], 1)
+                else:
+                    where = None
+                    if a in self.flies:
+                        self.arrived[a] = v
+                    break
+            if where is not None:
+                moved[a] = where
+        for a in sorted(self.cleared):
+            v = self.waiting.pop(a)
+            route = self.flies[a][1]
+            moved[a] = (v, route[1], 1)
+        for a in sorted(self.landing):
+            self.landed[a] = self.arrived.pop(a)
+        self.positions = moved
+        self.halted = halted
+        self.now += 1
+        self.received, self.cleared, self.landing = {}, set(), set()
+        self.holds, self.resumes = set(), set()
+        for (r, a), (route, s) in sorted(self.awaiting.items()):
+            if a not in self.positions:
+                del self.awaiting[(r, a)]  # lapsed: no longer flying
+                continue
+            via = self.carrier(s, a)
+            if via is None:
+                continue
+            del self.awaiting[(r, a)]
+            u, v, _ = self.positions[a]
+            if (u, v) in pairs(route):
+                self.received[a] = (r, route)  # delivered now; flown from the next move

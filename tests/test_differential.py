@@ -10,6 +10,13 @@ route), and asks the questions again.  Every reply is compared with
 The reference is run under the reading ``docs/semantics.md`` documents
 (``Interpretation()``, its defaults): any disagreement fails.  A failure names the seed:
 ``generate(seed).to_asp()`` rebuilds the scenario.
+
+``test_differential_in_time`` grows it to the issues after (``docs/semantics.md``,
+"Time"): 300 scenarios (the paper's size to 200 agents) with speeds, agents
+waiting to take off and sparse UATM links (``motion(seed)``); the session is
+driven through steps, clearances, holds and orders given as time runs, from
+managers who may and may not give them, and after every step the agents'
+positions are compared with the reference's simulation.
 """
 
 from __future__ import annotations
@@ -22,7 +29,7 @@ from typing import Any
 
 import pytest
 from generator import GeneratedScenario, generate
-from reference import Clause, Interpretation, OrderResult, Reference, pairs
+from reference import Clause, Interpretation, Motion, OrderResult, Reference, pairs
 
 #: The documented reading; the reference can also run the others, for exploring.
 READINGS: tuple[Interpretation, ...] = (Interpretation(),)
@@ -98,12 +105,16 @@ def got_order(data: dict[str, Any], refused: bool) -> dict[str, Any]:
 class Differential:
     """One session of the assistant, shadowed by the reference under every reading."""
 
-    def __init__(self, seed: int, scenario: GeneratedScenario, path: Path) -> None:
+    def __init__(
+        self, seed: int, scenario: GeneratedScenario, path: Path, motion: Motion | None = None
+    ) -> None:
         self.seed = seed
         self.scenario = scenario
         self.path = path
         self.rng = random.Random(seed * 31 + 5)
-        self.refs: dict[Interpretation, Reference] = {i: Reference(scenario, i) for i in READINGS}
+        self.refs: dict[Interpretation, Reference] = {
+            i: Reference(scenario, i, motion) for i in READINGS
+        }
         self.transcript: list[str] = []
         self.speaker = self.rng.choice(scenario.speaker_candidates())
         self.uatm = self.ref.speaker_uatm(self.speaker)
@@ -161,7 +172,85 @@ class Differential:
             sentence, data, views, lambda _: (data.get("kind"), sorted(data.get("agents") or []))
         )
 
+    def speak_as(self, speaker: int) -> None:
+        if speaker != self.speaker:
+            self.speaker = speaker
+            self.uatm = self.ref.speaker_uatm(speaker)
+            data = self.handle(f"This is the manager of vp{speaker}.")
+            if not data.get("ok"):
+                self.fail("identifying the speaker failed", data, "ok")
+
+    def clear(self, kind: str, agent: int, where: int, allowed: Sequence[int]) -> None:
+        """A clearance, a hold or a resume, mostly from a manager who may give it."""
+        candidates = self.scenario.speaker_candidates()
+        allowed = [v for v in allowed if v in candidates]
+        if allowed and self.rng.random() < 0.9:
+            self.speak_as(self.speaker if self.speaker in allowed else self.rng.choice(allowed))
+        else:
+            self.speak_as(self.rng.choice(candidates))
+        sentence = {
+            "takeoff": f"Agent {agent}, cleared for take-off.",
+            "land": f"Agent {agent}, cleared to land at vp{where}.",
+            "hold": f"Agent {agent}, hold.",
+            "resume": f"Agent {agent}, resume.",
+        }[kind]
+        data = self.handle(sentence)
+        views = {i: r.clearance(self.speaker, kind, agent, where) for i, r in self.refs.items()}
+        self.keep(sentence, data, views, lambda _: bool(data.get("ok")))
+
+    def step(self) -> None:
+        data = self.handle("Next step.")
+        views: dict[Interpretation, Any] = {}
+        for i, r in self.refs.items():
+            r.advance()
+            views[i] = sorted((a, u, v, p) for a, (u, v, p) in r.positions.items())
+        timeline = data.get("timeline") or [{}]
+        got = sorted(
+            (x["agent"], *x["corridor"], x["waypoint"]) for x in timeline[-1].get("positions", [])
+        )
+        self.keep("Next step.", data, views, lambda _: got)
+
+    def run_in_time(self, steps: int) -> None:
+        self.order([self.congestion()])
+        for k in range(steps):
+            ref, rng = self.ref, self.rng
+            for a, v in sorted(ref.waiting.items()):
+                if ref.asks_from[a] <= ref.now and rng.random() < 0.6:
+                    self.clear("takeoff", a, v, [v])
+            for a, g in sorted(ref.arrived.items()):
+                if rng.random() < 0.6:
+                    self.clear("land", a, g, [g])
+            flying = ref.active()
+            if flying and rng.random() < 0.3:
+                a = rng.choice(flying)
+                self.clear("hold", a, 0, self.ends(a))
+            for a in sorted(ref.halted & set(flying)):
+                if rng.random() < 0.5:
+                    self.clear("resume", a, 0, self.ends(a))
+            if k in (2, 5) and ref.active():
+                self.order([self.congestion()])
+            self.step()
+
+    def ends(self, agent: int) -> list[int]:
+        plan = self.ref.plans.get(agent) or []
+        return [plan[0], plan[-1]] if plan else []
+
     def order(self, clauses: Sequence[Clause]) -> None:
+        # Mostly from a manager who may give the order (encodings/authority.lp);
+        # now and then from one who may not, which must be refused.
+        allowed = [
+            v for v in self.scenario.speaker_candidates() if self.ref.denied(v, clauses) is None
+        ]
+        if allowed and self.rng.random() < 0.85:
+            speaker = self.speaker if self.speaker in allowed else self.rng.choice(allowed)
+        else:
+            speaker = self.rng.choice(self.scenario.speaker_candidates())
+        if speaker != self.speaker:
+            self.speaker = speaker
+            self.uatm = self.ref.speaker_uatm(speaker)
+            data = self.handle(f"This is the manager of vp{speaker}.")
+            if not data.get("ok"):
+                self.fail("identifying the speaker failed", data, "ok")
         sentence = order_sentence(self.uatm, clauses)
         data = self.handle(sentence)
         views = {i: expected_order(r.order(self.speaker, clauses)) for i, r in self.refs.items()}
@@ -274,3 +363,45 @@ def test_differential(seed: int, tmp_path: Path) -> None:
     diff = Differential(seed, scenario, path)
     diff.run()
     print(f"seed {seed}: {len(diff.transcript)} sentences agree; readings left: {list(diff.refs)}")
+
+
+def motion(seed: int, scenario: GeneratedScenario) -> Motion:
+    """Speeds, agents waiting to take off, and UATM links, drawn from the seed."""
+    rng = random.Random(seed * 7 + 3)
+    located = {a for (a, _, _, _) in scenario.locs}
+    speeds = {a: rng.randint(2, 4) for a in sorted(located) if rng.random() < 0.35}
+    ready = tuple(
+        (a, path[0], rng.randint(1, 3))
+        for a, path in scenario.plans
+        if a not in located and len(path) > 1 and rng.random() < 0.7
+    )
+    uatms = list(scenario.uatms)
+    links: tuple[tuple[int, int], ...] | None = None
+    if len(uatms) > 2 and rng.random() < 0.5:
+        rng.shuffle(uatms)
+        links = tuple(zip(uatms, uatms[1:]))  # a chain: relays over several links
+    return Motion(speeds, ready, links)
+
+
+def sized(seed: int) -> GeneratedScenario:
+    """Mostly the paper's size (6-10 agents); every tenth 20-60 agents; every
+    fiftieth 100-200 agents."""
+    if seed % 50 == 49:
+        n = 200 - (seed // 50) * 20
+    elif seed % 10 == 9:
+        n = 20 + (seed * 37) % 41
+    else:
+        return generate(seed)
+    return generate(seed, vertiports=8 + n // 25, agents=n, uatms=3 + seed % 3)
+
+
+@pytest.mark.parametrize("seed", range(300))
+def test_differential_in_time(seed: int, tmp_path: Path) -> None:
+    scenario = sized(seed)
+    moves = motion(seed, scenario)
+    path = tmp_path / f"time{seed}.lp"
+    path.write_text(scenario.to_asp() + "\n" + moves.asp())
+    diff = Differential(seed, scenario, path, moves)
+    n = len(scenario.agents)
+    diff.run_in_time(steps=3 if n > 90 else 5 if n > 15 else 7)
+    print(f"seed {seed}: {len(diff.transcript)} sentences agree")

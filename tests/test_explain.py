@@ -91,7 +91,7 @@ def test_why_not_names_the_failed_condition() -> None:
     assert "does not cover waypoint 17 of the corridor from vp1 to vp2" in reply.text
     assert "waypoints 1-15" in reply.text  # the range, compressed
     steps = steps_of(reply.to_json())
-    assert steps["covers_now(1,3)"]["holds"] is False
+    assert steps["covers(1,3,1)"]["holds"] is False
 
 
 def test_why_not_rerouted_inside_the_corridor(tmp_path: Path) -> None:
@@ -248,7 +248,7 @@ def test_explanations_are_true_to_the_reasoning(seed: int, tmp_path: Path) -> No
     rerouted = model.of("rerouted", 2)
     for atom in rerouted[:6]:
         check_graph(ex.why(atom), model)
-    covered = model.of("covers_now", 2)
+    covered = model.of("covers", 3)
     for atom in covered[:4]:
         check_graph(ex.why(atom), model)
     orders = {a.arguments[0] for a in model.of("order", 1)}
@@ -270,7 +270,7 @@ def test_removing_a_leaf_breaks_or_changes_the_derivation(seed: int, tmp_path: P
     session = generated_session(seed, tmp_path)
     model = session.state_model()
     ex = session.explainer()
-    targets = model.of("rerouted", 2)[:2] or model.of("covers_now", 2)[:2]
+    targets = model.of("rerouted", 2)[:2] or model.of("covers", 3)[:2]
     scenario_atoms = set(session.scenario.atoms)
     for conclusion in targets:
         expl = ex.why(conclusion)

@@ -132,12 +132,16 @@ def test_header_and_turns(capsys: pytest.CaptureFixture[str], tmp_path: Path) ->
     assert j["atoms"] == [f"rerouted(1,{a})" for a in range(1, 7)]
     assert len(j["roots"]) == 6 and j["steps"][j["roots"][-1] - 1]["atom"] == "rerouted(1,6)"
     kinds = [(m["from"], m["to"], m["kind"]) for m in order["messages"]]
-    assert kinds[0] == ("manager:3", "uatm:1", "order")
-    assert ("uatm:1", "agent:1", "route") in kinds
-    assert ("uatm:1", "uatm:2", "relay") in kinds and ("uatm:2", "agent:3", "route") in kinds
-    assert ("uatm:1", "agent:3", "route") not in kinds
-    assert len(kinds) == 1 + 4 + 2 * 2
-    assert order["acks"] == []
+    # the message atoms of the order's step, in the order of the protocol
+    assert kinds[0] == ("manager:3", "uatm:1", "report")
+    assert ("uatm:1", "agent:1", "new_route") in kinds
+    assert ("uatm:1", "uatm:2", "relay") in kinds and ("uatm:2", "agent:3", "new_route") in kinds
+    assert ("uatm:1", "agent:3", "new_route") not in kinds
+    assert kinds.count(("uatm:1", "network", "who_covers")) == 2
+    assert kinds[-1] == ("uatm:1", "manager:3", "done")
+    assert len(kinds) == 1 + 2 + 2 + 6 + 1
+    assert not any(m["derived"] for m in order["messages"])
+    assert order["acks"] == []  # acknowledgements come at the next step
     assert order["state"] == {"speaker": 3, "turn": 2, "now": 1, "orders": [1], "pending": False}
 
     assert bogus["reply"]["kind"] == "error" and bogus["clauses"] == []

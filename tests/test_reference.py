@@ -10,11 +10,29 @@ from itertools import pairwise
 from pathlib import Path
 
 import clingo
+import pytest
 from generator import GeneratedScenario, generate, make_scenario, paper
 from reference import Interpretation, OrderResult, Reference
 
 ROOT = Path(__file__).resolve().parent.parent
 SEEDS = range(50)
+
+
+@pytest.fixture(autouse=True)
+def any_speaker(monkeypatch: pytest.MonkeyPatch) -> None:
+    """These tests are about the rerouting rules: any manager may give any order."""
+    monkeypatch.setattr(Reference, "authority", False)
+
+
+def test_authority_of_the_reference(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(Reference, "authority", True)
+    ref = Reference(paper())
+    assert ref.denied(3, [("congested", 2, 3)]) is None
+    assert ref.denied(1, [("congested", 2, 3)]) is not None
+    assert ref.denied(7, [("via", 3, 7)]) is not None
+    assert ref.denied(1, [("change", 3, (1, 2, 7, 3))]) is None  # its route starts at vp1
+    assert ref.denied(2, [("change", 3, (1, 2, 7, 3))]) is not None
+    assert ref.order(2, [("change", 3, (1, 2, 7, 3))]).refused is not None
 
 
 def ground_atoms(program: str) -> set[str]:
@@ -161,7 +179,7 @@ def test_nobody_covers_unreachable() -> None:
     result = ref.order(1, [("congested", 2, 3)])
     assert set(rerouted(result)) == {1}
     assert result.unreachable == [2]
-    assert ref.route(2) == [1, 2, 3, 6]  # unchanged
+    assert ref.route(2) == [1, 2, 4, 3, 6]  # held for it: the plan in force from now on
 
 
 def test_smallest_relaying_uatm() -> None:

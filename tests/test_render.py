@@ -199,3 +199,18 @@ def test_only_render_imports_rich() -> None:
     assert PACKAGE / "render.py" in modules and len(modules) > 5
     importers = [p.name for p in modules if any(m.split(".")[0] == "rich" for m in imports_of(p))]
     assert importers == ["render.py"]
+
+
+def test_a_step_of_time_names_each_step_in_bold() -> None:
+    session = Session(load_scenario(default_scenario()), speaker=3)
+    reply = session.handle("Run to step 3.")
+    out = plain()
+    render.show_reply(out, reply)
+    lines = out.export_text().splitlines()
+    assert "Step 3:" in lines and any(
+        x.startswith("- Flying: agent 1 at waypoint 5") for x in lines
+    )
+    styled = render.reply_text(reply)
+    bold = [str(styled)[span.start : span.end] for span in styled.spans if span.style == "bold"]
+    assert bold and bold[-1] == "Step 3:"
+    assert bold == [x for x in reply.text.splitlines() if x.startswith("Step ")]

@@ -299,3 +299,30 @@ def test_errors_transcript_replies(capsys: pytest.CaptureFixture[str]) -> None:
     first = by_input["UATM 1, the corridor from vp2 to vp3 is congested."]
     assert first["kind"] == "error" and "reroutes" not in first
     assert replies[-1]["agents"] == [1, 2, 4, 5]
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "transcripts").glob("*.txt")), ids=lambda p: p.name)
+def test_every_shipped_transcript_replays(capsys: pytest.CaptureFixture[str], path: Path) -> None:
+    """Every transcript in ``transcripts/`` replays with every reply as written."""
+    run = run_main(capsys, "replay", str(path), "--check")
+    assert run.code == 0, run.out
+    assert run.err.splitlines()[-1].startswith("all ")
+
+
+def test_update_writes_the_replies_given_now(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """``--update`` fills in missing replies and rewrites changed ones; the
+    result replays clean with ``--check``."""
+    path = tmp_path / "t.txt"
+    path.write_text(
+        "# a comment stays\n\n> Where is agent 3?\nAgent 3 is somewhere else.\n\n"
+        "> Which agents are covered by UATM 1?\n"
+    )
+    assert run_main(capsys, "replay", str(path), "--check").code == 1
+    assert run_main(capsys, "replay", str(path), "--update").code == 0
+    text = path.read_text()
+    assert text.startswith("# a comment stays\n")
+    assert "Agent 3 is at waypoint 17 of the corridor from vp1 to vp2 at step 1." in text
+    assert "UATM 1 covers agents 1, 2, 4 and 5." in text
+    assert run_main(capsys, "replay", str(path), "--check").code == 0

@@ -1,0 +1,57 @@
+"""Time and memory limits of one sentence's reasoning: on expiry the reply is
+Unable, the session goes on, and its state is as before the sentence."""
+
+from __future__ import annotations
+
+import pytest
+
+from assistant.resources import encoding_path
+from assistant.scenario import load_scenario
+from assistant.session import Session
+
+TRIP = encoding_path("scenarios/trip.lp")
+
+
+def snapshot(s: Session) -> tuple[object, ...]:
+    atoms = frozenset(a for a in s.state_model().atoms if a.name not in ("query", "part"))
+    return (s.now, s.turn, len(s.orders), s.speaker, atoms)
+
+
+def test_a_run_past_the_time_limit_is_unable_and_changes_nothing() -> None:
+    s = Session(load_scenario(TRIP), speaker=3)
+    assert s.handle("Next step.").ok
+    s.reasoner.time_limit = 0.05
+    before = snapshot(s)
+    reply = s.handle("Run to step 200.")
+    assert not reply.ok
+    assert reply.text == "Unable: reasoning took longer than 0.05 s"
+    assert snapshot(s) == before
+    s.reasoner.time_limit = 10.0
+    assert s.handle("Next step.").ok and s.now == 3  # the session goes on
+
+
+def test_an_order_past_the_memory_limit_is_unable_and_changes_nothing() -> None:
+    s = Session(load_scenario(TRIP), speaker=3)
+    assert s.handle("Next step.").ok
+    before = snapshot(s)
+    s.reasoner.memory_limit = 1  # any ground call is over it
+    reply = s.handle("UATM 1, the corridor from vp2 to vp3 is congested.")
+    assert not reply.ok and reply.text.startswith("Unable: grounding needs more than")
+    s.reasoner.memory_limit = 2 << 30
+    assert snapshot(s) == before
+    assert s.handle("UATM 1, the corridor from vp2 to vp3 is congested.").ok
+
+
+@pytest.mark.parametrize(
+    "value, ok", [("2G", True), ("512M", True), ("10M", False), ("lots", False)]
+)
+def test_memory_limit_option(value: str, ok: bool) -> None:
+    import argparse
+
+    from assistant.cli import memory_limit
+
+    if ok:
+        assert memory_limit(value) >= 64 << 20
+    else:
+        with pytest.raises(argparse.ArgumentTypeError):
+            memory_limit(value)
