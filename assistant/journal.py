@@ -43,7 +43,7 @@ from .errors import InputError, ScenarioError
 from .explain import Explanation
 from .facts import fn
 from .language import Span, Utterance
-from .reply import ORDER, STEP, Reply
+from .reply import ERROR, ORDER, STEP, Reply
 from .scenario import Scenario, load_scenario
 from .session import CommittedOrder, Session, chain
 
@@ -462,6 +462,8 @@ class Recorder:
         self.warned = False
 
     def __call__(self, session: Session, reply: Reply, utterance: Utterance | None) -> None:
+        if reply.kind == ERROR:
+            return  # an error changes nothing, the journal included
         committed = (
             session.turn != self.turn
             and reply.kind == ORDER

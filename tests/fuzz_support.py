@@ -19,9 +19,8 @@ own, or an answer), when ``handle`` raised, when a file outside the project and
 Python was opened during ``handle`` (an audit hook, ``sys.addaudithook``), or
 when the state changed after an error.  The state is a ``Snapshot``: the orders
 (decisions), the step, the speaker, the turn, the query facts, the pending order,
-the last reply and question; and the journal (``assistant.journal.attach``): an
-error appends exactly one turn record, which says the error and the state as it
-was, and leaves every byte before it as it was.
+the last reply and question; and the journal (``assistant.journal.attach``),
+which an error leaves byte for byte as it was.
 """
 
 from __future__ import annotations
@@ -535,29 +534,5 @@ class Harness:
         self, text: str, reply: Reply, before: Snapshot, journal_before: bytes
     ) -> None:
         assert self.journal_path is not None
-        data = self.journal_path.read_bytes()
-        if not data.startswith(journal_before):
-            raise Failure("state change", text, "the journal's earlier bytes changed")
-        added = data[len(journal_before) :].splitlines()
-        if len(added) != 1:
-            raise Failure("state change", text, f"the journal got {len(added)} lines, not 1")
-        record = json.loads(added[0])
-        problems = []
-        if record.get("type") != journal.TURN:
-            problems.append(f"type {record.get('type')!r}")
-        if record.get("facts") or record.get("decision") is not None:
-            problems.append("facts or a decision journaled")
-        if (record.get("reply") or {}).get("ok") is not False:
-            problems.append("the journaled reply is not an error")
-        state = record.get("state") or {}
-        expected = {
-            "speaker": before.speaker,
-            "turn": before.turn,
-            "now": before.now,
-            "orders": [o[4].order for o in before.orders],
-            "pending": before.pending,
-        }
-        if state != expected:
-            problems.append(f"journaled state {state} != {expected}")
-        if problems:
-            raise Failure("state change", text, "journal: " + "; ".join(problems))
+        if self.journal_path.read_bytes() != journal_before:
+            raise Failure("state change", text, "the journal changed after an error")

@@ -97,7 +97,7 @@ def test_header_and_turns(capsys: pytest.CaptureFixture[str], tmp_path: Path) ->
     )
     capsys.readouterr()
     assert code == 1  # "Bogus." is not understood
-    header, where, order, bogus = records(path)
+    header, where, order = records(path)  # "Bogus." changed nothing: not journaled
     assert header["type"] == "header" and header["format"] == "uatm-journal"
     assert header["version"] == 1 and header["seq"] == 0 and header["prev"] is None
     assert header["program"].startswith("uatm-assistant ")
@@ -144,8 +144,6 @@ def test_header_and_turns(capsys: pytest.CaptureFixture[str], tmp_path: Path) ->
     assert order["acks"] == []  # acknowledgements come at the next step
     assert order["state"] == {"speaker": 3, "turn": 2, "now": 1, "orders": [1], "pending": False}
 
-    assert bogus["reply"]["kind"] == "error" and bogus["clauses"] == []
-    assert bogus["turn"] == 2  # a sentence not understood takes no turn
     assert verify(path).code == 0
 
 
@@ -218,7 +216,9 @@ def test_replay_and_ask_write_journals(uatm: Any, tmp_path: Path) -> None:
     assert run.code == 0
     lines = records(path)
     assert lines[0]["command"] == "replay" and lines[0]["transcript"] == "transcripts/paper.txt"
-    assert len(lines) == 1 + 10
+    # ten sentences; the one that is an error ("Why was agent 7 rerouted?": no
+    # decision about it yet) changes nothing and is not journaled
+    assert len(lines) == 1 + 9
     assert sum(1 for r in lines if r.get("decision")) == 1
 
 
