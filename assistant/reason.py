@@ -3,6 +3,16 @@
 The encodings are stratified: every call has exactly one answer set, which is
 returned whole as a ``Model`` (a set of symbols with an index by predicate), so
 that answers and explanations are read from the same atoms.
+
+A long session is grounded in *windows* of steps: gringo instantiates a rule by
+scanning the whole domain of each predicate its body reads, and the domains of
+the per-step predicates (``pos/5``, ``flies/3``, ...) grow with every step, so
+one control would ground each step a little slower than the one before. When
+a control has grown to twice what it held when it was opened, the next step
+opens a new control seeded with the scenario, the session's facts and every
+atom the rules can still read (the last steps and the orders' atoms); the old
+controls stay, read-only, for the answers and explanations about the past
+(docs/semantics.md, "Windows").
 """
 
 from __future__ import annotations
@@ -11,7 +21,8 @@ import os
 import re
 import resource
 import time
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Mapping
+from dataclasses import dataclass
 from functools import cache
 
 import clingo
@@ -20,8 +31,9 @@ from clingo import Number, Symbol, SymbolType
 from .errors import InputError
 from .facts import InputFact
 from .resources import encoding_path
-from .rules import PART
+from .rules import PART, Const, Lit, Op, Rule, Var, load_program
 from .scenario import Scenario
+from .values import natives
 
 ENCODINGS: tuple[str, ...] = (
     "domain.lp",
@@ -41,39 +53,55 @@ def encoding_text(name: str) -> str:
 
 
 class Model:
-    """The answer set of the session's control, read where it is.
+    """The answer set of the session's controls, read where it is.
 
     Every part of the encodings is stratified over the parts grounded before it,
     so the grounder derives the whole answer set as facts: membership is a
     look-up in the grounder's symbol table and the atoms of one predicate are
     read only when asked for. No Python work is spent on predicates nobody reads.
-    The view is live: it sees what later ground calls add.
+    The view is live: it sees what later ground calls (and windows) add. A
+    session's controls are its windows, oldest first; an atom carried into a
+    newer window is read once.
     """
 
-    def __init__(self, ctl: clingo.Control) -> None:
-        self._ctl = ctl
-        self._index: dict[tuple[str, int], list[Symbol]] = {}
-        self._version = -1
+    def __init__(self, ctls: clingo.Control | list[clingo.Control]) -> None:
+        self._ctls = ctls if isinstance(ctls, list) else [ctls]
 
     def __contains__(self, atom: object) -> bool:
         if not isinstance(atom, Symbol):
             return False
-        found = self._ctl.symbolic_atoms[atom]
-        return found is not None and found.is_fact
+        for ctl in reversed(self._ctls):
+            found = ctl.symbolic_atoms[atom]
+            if found is not None and found.is_fact:
+                return True
+        return False
 
     @property
     def atoms(self) -> frozenset[Symbol]:
         """Every atom that holds (reads the whole symbol table: for tests and small models)."""
-        return frozenset(a.symbol for a in self._ctl.symbolic_atoms if a.is_fact)
+        return frozenset(a.symbol for ctl in self._ctls for a in ctl.symbolic_atoms if a.is_fact)
 
     def of(self, name: str, arity: int) -> list[Symbol]:
         """The atoms of ``name/arity``, in the grounder's (deterministic) order."""
-        return [a.symbol for a in self._ctl.symbolic_atoms.by_signature(name, arity) if a.is_fact]
+        if len(self._ctls) == 1:
+            return _facts_of(self._ctls[0], name, arity)
+        seen: set[Symbol] = set()
+        out: list[Symbol] = []
+        for ctl in self._ctls:
+            for symbol in _facts_of(ctl, name, arity):
+                if symbol not in seen:
+                    seen.add(symbol)
+                    out.append(symbol)
+        return out
 
     def rows(self, name: str, arity: int) -> Iterator[tuple[int, ...]]:
         """The integer arguments of the ``name/arity`` atoms (0 for a non-number)."""
         for atom in self.of(name, arity):
             yield tuple(a.number if a.type == SymbolType.Number else 0 for a in atom.arguments)
+
+
+def _facts_of(ctl: clingo.Control, name: str, arity: int) -> list[Symbol]:
+    return [a.symbol for a in ctl.symbolic_atoms.by_signature(name, arity) if a.is_fact]
 
 
 @cache
@@ -84,6 +112,104 @@ def parameterized_parts() -> tuple[tuple[str, tuple[str, ...]], ...]:
         for m in re.finditer(r"^#program\s+(\w+)\s*\(([^)]*)\)\s*\.", encoding_text(name), re.M):
             found.setdefault(m.group(1), tuple(p.strip() for p in m.group(2).split(",")))
     return tuple(sorted(found.items()))
+
+
+#: The parameter that makes a program part a step of time (``step(t)``, ``send(r, t)``).
+STEP_PARAMETER = "t"
+#: The parts a new window grounds again from the scenario (``state(0)`` too).
+OPENING_PARTS = frozenset({"base", "hop", "near", "lanes"})
+
+
+@dataclass(frozen=True)
+class Carry:
+    """What a new window must be given from the window before it, read off the
+    encodings' rules (``carry_plan``)."""
+
+    #: Per-step predicates (a head argument is a part's step ``t``): which argument.
+    step_args: Mapping[tuple[str, int], int]
+    #: Per-step predicates that rules read: how many steps back from the step of
+    #: the part reading them, at most (a predicate missing is never read back).
+    lag: Mapping[tuple[str, int], int]
+    #: Per-step predicates some rule reads at any step: carried whole.
+    whole: frozenset[tuple[str, int]]
+    #: Predicates the opening parts derive again (or given facts): not carried.
+    reopened: frozenset[tuple[str, int]]
+    #: The parts whose rules derive each predicate (``base`` for base and lanes).
+    parts: Mapping[tuple[str, int], frozenset[str]]
+
+
+def _guard(rule: Rule) -> str | None:
+    """The name of the parameterized part a rule belongs to (``None``: base or lanes)."""
+    first = rule.body[0] if rule.body else None
+    if isinstance(first, Lit) and first.atom.name == PART:
+        name = first.atom.args[0]
+        if isinstance(name, Const) and isinstance(name.value, tuple):
+            return str(name.value[0])
+    return None
+
+
+@cache
+def carry_plan() -> Carry:
+    """Read from the rules which atoms of a window the next one needs.
+
+    A per-step atom is read by the rules of a step part at ``t - k`` and by the
+    rules of an order or question part at the order's or question's step ``T``
+    or ``T - k``, which is the present when the part is grounded. A window opens
+    between ``settle(now)`` and ``step(now + 1)``: every part grounded later has
+    a step after ``now``, so of a predicate read at most ``k`` steps back only
+    the steps from ``now + 1 - k`` are read again; the others stay in their
+    window. A step part that read a per-step predicate at another step would
+    make it ``whole``."""
+    program = load_program(ENCODINGS)
+    params = dict(parameterized_parts())
+    step_var = Var(STEP_PARAMETER.upper())
+    step_args: dict[tuple[str, int], int] = {}
+    heads_in: dict[tuple[str, int], set[str]] = {}
+    for rule in program.rules:
+        part = _guard(rule)
+        sig = (rule.head.name, len(rule.head.args))
+        heads_in.setdefault(sig, set()).add(part or "base")
+        if part is not None and STEP_PARAMETER in params.get(part, ()):
+            for i, arg in enumerate(rule.head.args):
+                if arg == step_var:
+                    step_args.setdefault(sig, i)
+    lag: dict[tuple[str, int], int] = {}
+    whole: set[tuple[str, int]] = set()
+    for rule in program.rules:
+        part = _guard(rule)
+        stepped = part is not None and STEP_PARAMETER in params.get(part, ())
+        for lit in rule.body:
+            if not isinstance(lit, Lit):
+                continue
+            sig = (lit.atom.name, len(lit.atom.args))
+            if sig not in step_args:
+                continue
+            arg = lit.atom.args[step_args[sig]]
+            back: int | None = None
+            if isinstance(arg, Var) and (not stepped or arg == step_var):
+                back = 0
+            elif (
+                isinstance(arg, Op)
+                and arg.op == "-"
+                and isinstance(arg.left, Var)
+                and (not stepped or arg.left == step_var)
+                and isinstance(arg.right, Const)
+                and isinstance(arg.right.value, int)
+            ):
+                back = arg.right.value
+            if back is None:
+                whole.add(sig)
+            else:
+                lag[sig] = max(lag.get(sig, 0), back)
+    reopened = {sig for sig, parts in heads_in.items() if parts <= OPENING_PARTS}
+    reopened |= {sig for sig in program.inputs if sig not in heads_in}
+    return Carry(
+        step_args,
+        lag,
+        frozenset(whole),
+        frozenset(reopened),
+        {sig: frozenset(parts) for sig, parts in heads_in.items()},
+    )
 
 
 #: The predicates of what happens in one step, collected as ``advance`` grounds them.
@@ -148,18 +274,43 @@ class Reasoner:
     evaluates it completely and nothing grounded is ever grounded again. An
     order that is not kept (refused, dropped, undone) leaves parts behind:
     ``reset`` starts again from what is kept.
+
+    Time is grounded in windows (see the module's doc): ``window`` is the
+    factor by which a control may grow before the next step opens a new one
+    (0: one control for the whole session).
     """
 
+    #: The default ``window``: a control twice the size it was opened with is the
+    #: last of its window. A new window costs about what the opening parts and
+    #: the carried atoms cost to ground; a control grown by as many atoms again
+    #: makes each step pay about as much in the grounder's scans.
+    WINDOW = 2.0
+
     def __init__(
-        self, scenario: Scenario, time_limit: float = 10.0, memory_limit: int = 2 << 30
+        self,
+        scenario: Scenario,
+        time_limit: float = 10.0,
+        memory_limit: int = 2 << 30,
+        window: float | None = None,
     ) -> None:
         self.scenario = scenario
         self.time_limit = time_limit
         self.memory_limit = memory_limit
+        self.window = self.WINDOW if window is None else window
         #: ``time.monotonic()`` by which the current sentence must be answered.
         self.deadline: float | None = None
-        self._ctl: clingo.Control | None = None
+        #: The session's controls, oldest first: the last one is grounded on.
+        self._ctls: list[clingo.Control] = []
         self._fresh = _Fresh()
+        #: The session's facts given to ``reset``, and those given since.
+        self._base: list[InputFact] = []
+        self._inputs: list[InputFact] = []
+        #: Symbolic atoms of the newest control when it was opened.
+        self._opened = 0
+        #: The atoms the newest control was given from the one before, by predicate.
+        self._carried: dict[tuple[str, int], list[Symbol]] = {}
+        #: The parts grounded on the newest control since it was opened.
+        self._grounded: set[str] = set()
         #: Increases at every ground call: a model is current while it is equal.
         self.version = 0
         #: The step grounded last (``step(t)``), None before ``reset``.
@@ -167,12 +318,31 @@ class Reasoner:
 
     @property
     def ready(self) -> bool:
-        return self._ctl is not None
+        return bool(self._ctls)
+
+    @property
+    def controls(self) -> tuple[clingo.Control, ...]:
+        """The session's controls (its windows of steps), oldest first."""
+        return tuple(self._ctls)
 
     def reset(self, base: Iterable[InputFact], start: int) -> None:
         """Start again from the scenario and the session's facts, at step ``start``."""
-        ctl = clingo.Control(["--warn=none", "--models=1"])
         self._fresh = _Fresh()
+        self._base = list(base)
+        self._inputs = []
+        self._carried = {}
+        self._grounded = set()
+        ctl = self._open()
+        self._ctls = [ctl]
+        self._ground([("step", [Number(start)])], ())
+        self._opened = len(ctl.symbolic_atoms)
+        self.now = start
+        self.solve()  # the scenario and the session's facts are consistent
+
+    def _open(self) -> clingo.Control:
+        """A new control with the scenario's own reasoning grounded: ``base`` and
+        ``state(0)`` with the facts given to ``reset``, the network's layers."""
+        ctl = clingo.Control(["--warn=none", "--models=1"])
         ctl.register_observer(self._fresh)
         ctl.add("base", [], self.scenario.program)
         for name in ENCODINGS:
@@ -181,21 +351,68 @@ class Reasoner:
             # Each part instance grounded says so: the guard the explainer puts
             # on the part's rules (assistant/rules.py).
             ctl.add(name, list(params), f"{PART}({name}, {', '.join(params)}).")
-        self._ctl = ctl
-        self._ground([("base", []), ("state", [Number(0)])], base)
+        self._ground([("base", []), ("state", [Number(0)])], self._base, ctl)
         d = 1
         while True:
-            self._ground([("hop", [Number(d)])], ())
+            self._ground([("hop", [Number(d)])], (), ctl)
             if not any(
                 a.symbol.arguments[2] == Number(d)
                 for a in ctl.symbolic_atoms.by_signature("hops", 3)
             ):
                 break
-            self._ground([("near", [Number(d)])], ())
+            self._ground([("near", [Number(d)])], (), ctl)
             d += 1
-        self._ground([("lanes", []), ("step", [Number(start)])], ())
-        self.now = start
-        self.solve()  # the scenario and the session's facts are consistent
+        self._ground([("lanes", [])], (), ctl)
+        return ctl
+
+    def _next_window(self) -> None:
+        """Open a new control for the steps to come, seeded with what the rules
+        can still read of the newest one (``carry_plan``); the old control keeps
+        the past."""
+        if self.now is None:
+            raise RuntimeError("the reasoner was not reset")
+        plan = carry_plan()
+        old = self._control()
+        atoms = old.symbolic_atoms
+        carried: dict[tuple[str, int], list[Symbol]] = {}
+        for name, arity, positive in atoms.signatures:
+            sig = (name, arity)
+            if not positive or sig in plan.reopened:
+                continue
+            at = plan.step_args.get(sig)
+            if at is not None and sig not in plan.whole and not plan.lag.get(sig):
+                continue  # never read at an earlier step
+            if not plan.parts.get(sig, frozenset()) & self._grounded:
+                # No rule for it was grounded in this window: what it was given.
+                carried[sig] = self._carried.get(sig, [])
+                continue
+            # Every atom is a fact (the parts are stratified): no need to ask.
+            symbols = [a.symbol for a in atoms.by_signature(name, arity)]
+            if at is not None and sig not in plan.whole:
+                keep = self.now + 1 - plan.lag[sig]
+                symbols = [
+                    symbol
+                    for symbol, value in zip(symbols, natives(symbols))
+                    if not (
+                        isinstance(value, tuple)
+                        and isinstance(value[at + 1], int)
+                        and value[at + 1] < keep
+                    )
+                ]
+            carried[sig] = symbols
+        ctl = self._open()
+        self._check_limits()
+        with ctl.backend() as backend:
+            for fact in self._inputs:
+                backend.add_rule([backend.add_atom(fact.symbol)])
+            for symbols in carried.values():
+                for symbol in symbols:
+                    backend.add_rule([backend.add_atom(symbol)])
+        self._ctls.append(ctl)
+        self._carried = carried
+        self._grounded = set()
+        self._opened = len(ctl.symbolic_atoms)
+        self.version += 1
 
     def order(self, number: int, step: int, facts: Iterable[InputFact]) -> Model:
         """Ground order ``number`` (given at ``step``): whom it concerns, who can be reached."""
@@ -225,6 +442,8 @@ class Reasoner:
             raise RuntimeError("the reasoner was not reset")
         t = self.now + 1
         self._ground([("settle", [Number(t - 1)])], ())
+        if self.window and len(self._control().symbolic_atoms) >= self.window * self._opened:
+            self._next_window()
         self._fresh.atoms = []
         self._fresh.on = True
         try:
@@ -277,10 +496,20 @@ class Reasoner:
                 f"Unable: grounding needs more than {self.memory_limit / (1 << 30):g} GB of memory"
             )
 
-    def _ground(self, parts: list[tuple[str, list[Symbol]]], facts: Iterable[InputFact]) -> None:
+    def _ground(
+        self,
+        parts: list[tuple[str, list[Symbol]]],
+        facts: Iterable[InputFact],
+        ctl: clingo.Control | None = None,
+    ) -> None:
+        """Ground ``parts`` with ``facts`` on the newest control (or on ``ctl``,
+        a window being opened, whose facts are the ones given to ``reset``)."""
         self._check_limits()
-        ctl = self._control()
         facts = list(facts)
+        if ctl is None:
+            ctl = self._control()
+            self._inputs.extend(facts)
+            self._grounded.update(name for name, _ in parts)
         if facts:
             with ctl.backend() as backend:
                 for fact in facts:
@@ -290,15 +519,16 @@ class Reasoner:
         self._check_limits()
 
     def _control(self) -> clingo.Control:
-        if self._ctl is None:
+        if not self._ctls:
             raise RuntimeError("the reasoner was not reset")
-        return self._ctl
+        return self._ctls[-1]
 
     def model(self) -> Model:
         """The answer set of everything grounded so far. The parts are stratified,
         so the grounder has decided every atom (each is a fact) and there is
         nothing left to search: the model is read where the grounder left it."""
-        return Model(self._control())
+        self._control()
+        return Model(self._ctls)
 
     def solve(self) -> Model:
         """The answer set of everything grounded so far, found by the solver
@@ -314,4 +544,4 @@ class Reasoner:
             result = handle.get()
         if not result.satisfiable:
             raise InputError("Unable: the facts of this session contradict each other")
-        return Model(ctl)
+        return Model(self._ctls)

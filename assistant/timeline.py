@@ -16,10 +16,23 @@ from typing import Any
 from clingo import Symbol, SymbolType
 
 from . import english as en
+from .values import natives
 
 
 def _ints(symbol: Symbol) -> tuple[int, ...]:
     return tuple(a.number if a.type == SymbolType.Number else 0 for a in symbol.arguments)
+
+
+def _rows(atoms: Iterable[Symbol]) -> list[tuple[str, tuple[int, ...]]]:
+    """``(name, _ints(atom))`` of many atoms, read from clingo in bulk."""
+    symbols = list(atoms)
+    out: list[tuple[str, tuple[int, ...]]] = []
+    for symbol, value in zip(symbols, natives(symbols)):
+        if isinstance(value, tuple) and all(type(v) is int for v in value[1:]):
+            out.append((value[0], value[1:]))
+        else:
+            out.append((symbol.name, _ints(symbol)))
+    return out
 
 
 @dataclass(frozen=True)
@@ -100,9 +113,7 @@ def step_report(
     before, so that only what is new is told."""
     positions: list[tuple[int, int, int, int]] = []
     events: list[Event] = []
-    for atom in fresh:
-        name = atom.name
-        row = _ints(atom)
+    for name, row in _rows(fresh):
         if name == "pos" and row[1] == step:
             a, _, u, v, p = row
             positions.append((a, u, v, p))
@@ -205,11 +216,11 @@ def carried_rows(fresh: Iterable[Symbol], step: int) -> dict[str, set[tuple[int,
     """The (agent, vertiport) rows of ``arrived`` and ``landed`` at ``step``, from
     the atoms that step's ground call added (what ``step_report`` needs next)."""
     out: dict[str, set[tuple[int, ...]]] = {"arrived": set(), "landed": set()}
-    for atom in fresh:
-        if atom.name in out:
-            a, t, g = _ints(atom)
+    for name, row in _rows(fresh):
+        if name in out:
+            a, t, g = row
             if t == step:
-                out[atom.name].add((a, g))
+                out[name].add((a, g))
     return out
 
 

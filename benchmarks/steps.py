@@ -11,7 +11,11 @@ re-grounded its whole history for every sentence would. Figures, not a test::
     .venv/bin/python benchmarks/steps.py --quick    # 200 agents, 20 steps
 
 Targets: the 50th step no slower than 1.5x the 5th, and at least 5x faster than
-re-grounding by step 50.
+re-grounding by step 50. The session grounds its steps in windows
+(docs/semantics.md, "Windows"): the steps that open a new window are listed
+with what they cost, and the mean of the last ten steps is set beside the mean
+of the first ten, windows included. ``--one-control`` measures one control for
+the whole session (no windows), for comparison.
 """
 
 from __future__ import annotations
@@ -43,7 +47,7 @@ def scenario_file(agents: int, vertiports: int, steps: int) -> Path:
 def from_scratch(session: Session, step: int) -> float:
     """Seconds to build the state at ``step`` in a new control."""
     began = time.perf_counter()
-    reasoner = Reasoner(session.scenario)
+    reasoner = Reasoner(session.scenario, window=0)
     reasoner.reset(session_facts(session.start), session.start)
     while reasoner.now is not None and reasoner.now < step:
         reasoner.advance()
@@ -53,22 +57,30 @@ def from_scratch(session: Session, step: int) -> float:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="200 agents, 20 steps")
+    parser.add_argument("--one-control", action="store_true", help="no windows")
     args = parser.parse_args(argv)
     agents, vertiports, steps = (200, 40, 20) if args.quick else (1000, 100, 50)
     path = scenario_file(agents, vertiports, steps)
     session = Session(load_scenario(path))
+    if args.one_control:
+        session.reasoner.window = 0
     session.handle("Which agents are covered by UATM 1?")  # ground the start
     per_step: dict[int, float] = {}
+    opened: dict[int, float] = {}
     for _ in range(steps - 1):
+        windows = len(session.reasoner.controls)
         began = time.perf_counter()
         reply = session.handle("Next step.")
         per_step[session.now] = time.perf_counter() - began
+        if len(session.reasoner.controls) > windows:
+            opened[session.now] = per_step[session.now]
         if not reply.ok:
             print(f"step {session.now}: {reply.text}", file=sys.stderr)
             return 1
     last = session.now
     marks = sorted({2, 5, 10, 20, 30, 40, last} & set(per_step))
-    print(f"# Steps: {agents} agents, {vertiports} vertiports, steps 1..{last}")
+    mode = "one control" if args.one_control else f"windows (factor {session.reasoner.window:g})"
+    print(f"# Steps: {agents} agents, {vertiports} vertiports, steps 1..{last}, {mode}")
     print()
     print("| step | incremental (ms) | re-grounded from scratch (ms) | ratio |")
     print("|---:|---:|---:|---:|")
@@ -88,6 +100,16 @@ def main(argv: list[str] | None = None) -> int:
         f"(target >= 5x: {'met' if ratios[last] >= 5 else 'missed'})"
     )
     print(f"- median step: {statistics.median(per_step.values()) * 1000:.1f} ms")
+    ordered = [per_step[t] for t in sorted(per_step)]
+    first, final = statistics.mean(ordered[:10]), statistics.mean(ordered[-10:])
+    print(
+        f"- mean of the last 10 steps / the first 10 (windows opened included): "
+        f"{final * 1000:.1f} / {first * 1000:.1f} ms = {final / first:.2f}x"
+    )
+    if opened:
+        listed = ", ".join(f"{t} ({v * 1000:.0f} ms)" for t, v in sorted(opened.items()))
+        print(f"- steps that opened a new window: {listed}")
+    print(f"- controls at the end: {len(session.reasoner.controls)}")
     return 0
 
 

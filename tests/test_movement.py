@@ -326,7 +326,7 @@ def test_every_atom_is_a_fact(seed: int, tmp_path: Path) -> None:
     would leave atoms the solver must guess, and answers read as facts would miss them)."""
     s = drive(seed, tmp_path, steps=6)
     s.state_model()
-    ctl = s.reasoner._ctl
-    assert ctl is not None
-    undecided = [str(a.symbol) for a in ctl.symbolic_atoms if not a.is_fact]
+    controls = s.reasoner.controls
+    assert controls
+    undecided = [str(a.symbol) for ctl in controls for a in ctl.symbolic_atoms if not a.is_fact]
     assert undecided == []

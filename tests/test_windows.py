@@ -1,0 +1,108 @@
+"""Windows of steps: a session grounded in several controls answers as one.
+
+``Reasoner`` opens a new control when the newest has doubled (``WINDOW``),
+seeded with what the rules can still read (``carry_plan``). Each check runs the
+same sentences with windows forced to be short and with one control for the
+whole session, and compares the answer sets (every atom, the past included),
+the replies and the explanations.
+"""
+
+from __future__ import annotations
+
+import random
+from pathlib import Path
+
+import pytest
+from clingo import Symbol
+from conftest import ROOT
+from test_movement import extended
+
+from assistant.reason import Reasoner, carry_plan
+from assistant.scenario import load_scenario
+from assistant.session import Session
+from assistant.transcript import read_transcript, replay
+
+
+def sentences_for(session: Session, rng: random.Random, step: int) -> list[str]:
+    """What a manager says at ``step``, chosen from the state (as tests/test_movement.py's drive)."""
+    model = session.state_model()
+    corridors = sorted(session.scenario.edges)
+    out: list[str] = []
+    speaker = session.speaker
+    uatm = session.uatm_of(speaker) if speaker is not None else 1
+    if step in (0, 4) and corridors:
+        u, v = rng.choice(corridors)
+        out.append(f"UATM {uatm}, the corridor from vp{u} to vp{v} is congested.")
+    if step == 7 and corridors:
+        u, v = rng.choice(corridors)
+        out.append(f"UATM {uatm}, the corridor from vp{u} to vp{v} is clear.")
+    for a, t, v in sorted(model.rows("requests_takeoff", 3)):
+        if t == session.now and rng.random() < 0.6:
+            out += [f"This is the manager of vp{v}.", f"Agent {a}, cleared for take-off."]
+    for a, t, g in sorted(model.rows("arrived", 3)):
+        if t == session.now and rng.random() < 0.5:
+            out.append(f"Agent {a}, cleared to land at vp{g}.")
+    flying = sorted({a for (a, t, *_rest) in model.rows("pos", 5) if t == session.now})
+    if flying and rng.random() < 0.3:
+        out.append(f"Agent {rng.choice(flying)}, hold.")
+    out += [f"This is the manager of vp{speaker}.", "Next step."]
+    return out
+
+
+def run(path: Path, seed: int, window: float, steps: int) -> tuple[Session, list[str]]:
+    """The session after ``steps`` steps of a seeded dialogue, and every reply's text."""
+    scenario = load_scenario(path)
+    speaker = min(a.arguments[1].number for a in scenario.atoms_of("cover", 2))
+    session = Session(scenario, speaker=speaker)
+    session.reasoner.window = window
+    rng = random.Random(seed)
+    said: list[str] = []
+    for step in range(steps):
+        for sentence in sentences_for(session, rng, step):
+            said.append(session.handle(sentence).text)
+    model = session.state_model()
+    rerouted = sorted({a for (_r, a) in model.rows("rerouted", 2)})
+    for agent in rerouted[:2]:
+        said.append(session.handle(f"Why was agent {agent} rerouted?").text)
+    said.append(session.handle("Show the messages of step 2.").text)
+    return session, said
+
+
+def atoms(session: Session) -> frozenset[Symbol]:
+    return session.state_model().atoms
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_windows_answer_as_one_control(seed: int, tmp_path: Path) -> None:
+    path = tmp_path / f"moving{seed}.lp"
+    path.write_text(extended(seed))
+    short, short_said = run(path, seed, window=1.15, steps=12)
+    one, one_said = run(path, seed, window=0, steps=12)
+    assert len(short.reasoner.controls) > 2
+    assert len(one.reasoner.controls) == 1
+    assert short_said == one_said
+    assert atoms(short) == atoms(one)
+
+
+def test_the_trip_in_short_windows(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(Reasoner, "WINDOW", 1.1)
+    transcript = read_transcript(ROOT / "transcripts" / "trip.txt")
+    assert transcript.scenario is not None
+    session = Session(load_scenario(transcript.scenario), speaker=transcript.speaker)
+    outcomes = list(replay(transcript, session.handle))
+    assert len(session.reasoner.controls) > 3
+    assert [o.exchange.line for o in outcomes if o.checked and not o.matches] == []
+
+
+def test_the_carry_plan_reads_the_rules() -> None:
+    plan = carry_plan()
+    # Positions are read one step back (the move), plans on board too.
+    assert plan.step_args[("pos", 5)] == 1
+    assert plan.lag[("pos", 5)] == 1
+    assert plan.lag[("flies", 3)] == 1
+    # The moves within a step are never read again once the step is grounded.
+    assert plan.lag[("moving", 6)] == 0
+    # The scenario's own reasoning is derived again by a new window.
+    assert {("wp", 3), ("link", 2), ("edge", 2)} <= plan.reopened
+    assert ("pos", 5) not in plan.reopened
+    assert "decide" in plan.parts[("leg", 4)] and "base" in plan.parts[("leg", 4)]
