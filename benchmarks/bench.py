@@ -333,13 +333,25 @@ def _recorder() -> Calls:
     log: Calls = []
     original = reason.Reasoner._ground
 
-    def recording(self: Any, parts: Any, facts: Iterable[Any]) -> Any:
+    opening = reason.Reasoner._next_window
+    windows: list[bool] = []
+
+    def recording(self: Any, parts: Any, facts: Iterable[Any], ctl: Any = None) -> Any:
         given = list(facts)
-        named = [(str(n), [str(a) for a in args]) for n, args in parts]
-        log.append((named, [str(f.symbol) for f in given]))
-        return original(self, parts, given)
+        if not windows:  # (a new window's opening repeats what one control has)
+            named = [(str(n), [str(a) for a in args]) for n, args in parts]
+            log.append((named, [str(f.symbol) for f in given]))
+        return original(self, parts, given, ctl)
+
+    def window(self: Any) -> None:
+        windows.append(True)
+        try:
+            opening(self)
+        finally:
+            windows.pop()
 
     reason.Reasoner._ground = recording  # type: ignore[method-assign]
+    reason.Reasoner._next_window = window  # type: ignore[method-assign]
     return log
 
 
