@@ -307,9 +307,12 @@ def decision_record(session: Session, order: CommittedOrder, reply: Reply) -> di
             for r, a, u, v, p in model.rows("at", 5)
             if r == d.order and a in concerned
         ]
+        versions = {
+            a: o for r, a, o in model.rows("version", 3) if r == d.order - 1 and a in concerned
+        }
         before: dict[int, set[tuple[int, int]]] = {}
-        for r, a, u, v in model.rows("plan_in", 4):
-            if r == d.order - 1 and a in concerned:
+        for o, a, u, v in model.rows("leg", 4):
+            if versions.get(a) == o:
                 before.setdefault(a, set()).add((u, v))
         out["old_routes"] = {str(a): list(chain(ls)) for a, ls in sorted(before.items())}
         atoms = [fn("rerouted", d.order, r.agent) for r in d.reroutes]

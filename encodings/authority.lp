@@ -11,15 +11,11 @@
 % ---------------------------------------------------------------- Define
 #program state(s).
 
-% enters_plan(R, A, X): after order R, a corridor of agent A's plan enters vertiport X.
-%   hide
-enters_plan(s, A, X) :- plan_in(s, A, _, X).
-
 % source(R, A, X): after order R, agent A's plan starts at vertiport X.
 %   text: agent {A}'s route starts at vp{X}
 %   not: agent {A}'s route does not start at vp{X}
 %   none: agent {A} has no route
-source(s, A, X) :- plan_in(s, A, X, _), not enters_plan(s, A, X).
+source(s, A, X) :- version(s, A, O), route_start(O, A, X).
 
 
 #program order(r).

@@ -23,6 +23,7 @@
 #defined uatm/1.
 % agent(A): agent A exists.
 %   text: agent {A} exists
+%   hide
 #defined agent/1.
 % cover(M, V): UATM M covers vertiport V.
 %   text: UATM {M} covers vp{V}
@@ -80,29 +81,25 @@
 % refers to atoms of parts grounded before it, so the grounder evaluates every
 % part completely (every atom is a fact).
 
-% plan_in(R, A, U, V): after order R (0: before any order), agent A's plan uses corridor U->V.
-%   text: agent {A}'s plan uses the corridor from vp{U} to vp{V}
-%   not: agent {A}'s plan does not use the corridor from vp{U} to vp{V}
-%   none: agent {A}'s plan has no corridor from vp{U}
-%   none: agent {A}'s plan has no corridor to vp{V}
+% version(R, A, O): after order R (0: before any order), agent A's plan is the
+% route of order O (0: its plan at the start, empty for an agent without one),
+% whose corridors are leg(O, A, U, V).
+% An order copies one atom per agent, not the agent's whole route.
+%   text: agent {A}'s plan is the route of order {O}
+%   not: agent {A}'s plan is not the route of order {O}
 %   none: agent {A} has no plan
 %   hide
-plan_in(0, A, U, V) :- start(T), plan(A, T, U, V).
+version(0, A, 0) :- agent(A).
 
 
 #program state(s).
-
-% plan_leaves(R, A, U): after order R, agent A's plan has a corridor leaving vertiport U.
-%   text: agent {A}'s plan goes on from vp{U}
-%   not: no corridor of agent {A}'s plan leaves vp{U}
-plan_leaves(s, A, U) :- plan_in(s, A, U, _).
 
 % target(R, A, G): after order R, agent A's plan ends at vertiport G.
 %   text: agent {A}'s plan ends at vp{G}
 %   not: agent {A}'s plan does not end at vp{G}
 %   none: agent {A}'s plan has no end
 %   hide
-target(s, A, G) :- plan_in(s, A, _, G), not plan_leaves(s, A, G).
+target(s, A, G) :- version(s, A, O), route_end(O, A, G).
 
 
 #program order(r).
@@ -149,8 +146,8 @@ inside(r, A, U, V) :- at(r, A, U, V, _).
 % (its current corridor, and every plan corridor after it).
 %   text: the corridor from vp{U} to vp{V} is on agent {A}'s remaining route
 %   not: agent {A}'s remaining route does not use the corridor from vp{U} to vp{V}
-ahead(r, A, U, V) :- at(r, A, U, V, _), plan_in(r-1, A, U, V).
-ahead(r, A, V, W) :- ahead(r, A, U, V), plan_in(r-1, A, V, W).
+ahead(r, A, U, V) :- at(r, A, U, V, _), version(r-1, A, O), leg(O, A, U, V).
+ahead(r, A, V, W) :- ahead(r, A, U, V), version(r-1, A, O), leg(O, A, V, W).
 
 % passes(R, A, W): before order R, agent A's remaining route passes vertiport W.
 %   text: agent {A}'s remaining route already passes vp{W}
@@ -166,8 +163,8 @@ heading(r, A, G) :- positioned(r, A), target(r-1, A, G).
 
 #program decide(r).
 
-plan_in(r, A, U, V) :- order(r), plan_in(r-1, A, U, V), not assigned(r, A).
-plan_in(r, A, U, V) :- order(r), assigned(r, A), new_leg(r, A, U, V).
+version(r, A, O) :- order(r), version(r-1, A, O), not assigned(r, A).
+version(r, A, r) :- order(r), assigned(r, A).
 
 #program base.
 % ---------------------------------------------------------------- Display

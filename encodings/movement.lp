@@ -62,24 +62,45 @@ has_speed(A) :- speed(A, _).
 
 % has_plan(A): agent A has a plan at the start.
 %   hide
-has_plan(A) :- plan_in(0, A, _, _).
+has_plan(A) :- leg(0, A, _, _).
 
 % leg(R, A, U, V): the route of order R for agent A (0: its plan at the start) uses corridor U->V.
 %   text: the route agent {A} flies uses the corridor from vp{U} to vp{V}
 %   not: the route agent {A} flies does not use the corridor from vp{U} to vp{V}
 %   none: the route agent {A} flies has no corridor from vp{U}
 %   hide
-leg(0, A, U, V) :- plan_in(0, A, U, V).
+leg(0, A, U, V) :- start(T), plan(A, T, U, V).
 
 % leg_from(R, A, V): the route of order R for agent A goes on from vertiport V.
 %   text: agent {A}'s route goes on from vp{V}
 %   not: agent {A}'s route ends at vp{V}
 leg_from(R, A, V) :- leg(R, A, V, _).
 
+% leg_to(R, A, V): the route of order R for agent A enters vertiport V.
+%   text: agent {A}'s route enters vp{V}
+%   not: no corridor of agent {A}'s route enters vp{V}
+%   hide
+leg_to(R, A, V) :- leg(R, A, _, V).
+
+% route_end(R, A, G): the route of order R for agent A ends at vertiport G.
+%   text: agent {A}'s route ends at vp{G}
+%   not: agent {A}'s route does not end at vp{G}
+%   hide
+route_end(R, A, G) :- leg(R, A, _, G), not leg_from(R, A, G).
+
+% route_start(R, A, X): the route of order R for agent A starts at vertiport X.
+%   text: agent {A}'s route starts at vp{X}
+%   not: agent {A}'s route does not start at vp{X}
+%   hide
+route_start(R, A, X) :- leg(R, A, X, _), not leg_to(R, A, X).
+
 
 #program decide(r).
 leg(r, A, X, Y) :- new_leg(r, A, X, Y).
 leg_from(r, A, X) :- new_leg(r, A, X, _).
+leg_to(r, A, Y) :- new_leg(r, A, _, Y).
+route_end(r, A, G) :- new_leg(r, A, _, G), not leg_from(r, A, G).
+route_start(r, A, X) :- new_leg(r, A, X, _), not leg_to(r, A, X).
 
 
 #program step(t).

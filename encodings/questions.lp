@@ -28,7 +28,7 @@ position(q, A, U, V, P) :- query(q, where(A)), asked_at(q, T), pos(A, T, U, V, P
 
 % current_plan(Q, A, U, V): for question Q, agent A's plan in force uses corridor U->V.
 %   text: agent {A}'s plan uses the corridor from vp{U} to vp{V}
-current_plan(q, A, U, V) :- query(q, route(A)), asked_after(q, L), plan_in(L, A, U, V).
+current_plan(q, A, U, V) :- query(q, route(A)), asked_after(q, L), version(L, A, O), leg(O, A, U, V).
 
 % answer(Q, A): agent A answers question Q.
 %   text: agent {A} answers the question
