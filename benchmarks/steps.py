@@ -31,7 +31,7 @@ sys.path.insert(0, str(ROOT))
 
 from assistant.facts import session_facts  # noqa: E402
 from assistant.generate import generate_scenario  # noqa: E402
-from assistant.reason import Reasoner  # noqa: E402
+from assistant.reason import Reasoner, resident_bytes  # noqa: E402
 from assistant.scenario import load_scenario  # noqa: E402
 from assistant.session import Session  # noqa: E402
 
@@ -78,6 +78,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"step {session.now}: {reply.text}", file=sys.stderr)
             return 1
     last = session.now
+    held = resident_bytes()
     marks = sorted({2, 5, 10, 20, 30, 40, last} & set(per_step))
     mode = "one control" if args.one_control else f"windows (factor {session.reasoner.window:g})"
     print(f"# Steps: {agents} agents, {vertiports} vertiports, steps 1..{last}, {mode}")
@@ -110,6 +111,7 @@ def main(argv: list[str] | None = None) -> int:
         listed = ", ".join(f"{t} ({v * 1000:.0f} ms)" for t, v in sorted(opened.items()))
         print(f"- steps that opened a new window: {listed}")
     print(f"- controls at the end: {len(session.reasoner.controls)}")
+    print(f"- resident memory after the last step: {held / (1 << 20):,.0f} MB")
     return 0
 
 
