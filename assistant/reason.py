@@ -138,6 +138,17 @@ class Carry:
     parts: Mapping[tuple[str, int], frozenset[str]]
 
 
+@dataclass(frozen=True)
+class _Seed:
+    """What a window was opened with: the step it opened after (``settle(step)``
+    was grounded before it), the session's facts given before it and the atoms
+    carried into it, by predicate."""
+
+    step: int
+    inputs: list[InputFact]
+    carried: dict[tuple[str, int], list[Symbol]]
+
+
 def _guard(rule: Rule) -> str | None:
     """The name of the parameterized part a rule belongs to (``None``: base or lanes)."""
     first = rule.body[0] if rule.body else None
@@ -301,6 +312,8 @@ class Reasoner:
         self.deadline: float | None = None
         #: The session's controls, oldest first: the last one is grounded on.
         self._ctls: list[clingo.Control] = []
+        #: What each control was opened with (``None``: the first, by ``reset``).
+        self._seeds: list[_Seed | None] = []
         self._fresh = _Fresh()
         #: The session's facts given to ``reset``, and those given since.
         self._base: list[InputFact] = []
@@ -334,6 +347,7 @@ class Reasoner:
         self._grounded = set()
         ctl = self._open()
         self._ctls = [ctl]
+        self._seeds = [None]
         self._ground([("step", [Number(start)])], ())
         self._opened = len(ctl.symbolic_atoms)
         self.now = start
@@ -400,19 +414,49 @@ class Reasoner:
                     )
                 ]
             carried[sig] = symbols
+        self._seeded(_Seed(self.now, list(self._inputs), carried))
+
+    def _seeded(self, seed: _Seed) -> None:
+        """Open the window ``seed`` starts: the opening parts, the session's
+        facts given before it and the atoms carried into it."""
         ctl = self._open()
         self._check_limits()
         with ctl.backend() as backend:
-            for fact in self._inputs:
+            for fact in seed.inputs:
                 backend.add_rule([backend.add_atom(fact.symbol)])
-            for symbols in carried.values():
+            for symbols in seed.carried.values():
                 for symbol in symbols:
                     backend.add_rule([backend.add_atom(symbol)])
         self._ctls.append(ctl)
-        self._carried = carried
+        self._seeds.append(seed)
+        self._inputs = list(seed.inputs)
+        self._carried = seed.carried
         self._grounded = set()
         self._opened = len(ctl.symbolic_atoms)
         self.version += 1
+
+    def rewind(self, before: int) -> bool:
+        """Take back everything grounded from step ``before`` on (an order not
+        kept, a run of time taken back), down to the newest window opened before
+        it: the windows after it are dropped, it is opened again from its seed
+        and grounded up to its first step, which becomes ``now``; the caller
+        gives again the orders from that step on. ``False`` when no window opened
+        before ``before`` (then only ``reset`` starts again)."""
+        kept = [k for k, seed in enumerate(self._seeds) if seed is not None and seed.step < before]
+        if not kept:
+            return False
+        k = kept[-1]
+        seed = self._seeds[k]
+        assert seed is not None
+        del self._ctls[k:]
+        del self._seeds[k:]
+        self._fresh.on = False
+        self._seeded(seed)
+        self.now = seed.step
+        self._ground([("step", [Number(seed.step + 1)])], ())
+        self._advance_sends(seed.step + 1)
+        self.now = seed.step + 1
+        return True
 
     def order(self, number: int, step: int, facts: Iterable[InputFact]) -> Model:
         """Ground order ``number`` (given at ``step``): whom it concerns, who can be reached."""

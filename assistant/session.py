@@ -289,9 +289,15 @@ class Session:
         to the next one)."""
         reasoner = self.reasoner
         if self._dirty or not reasoner.ready:
-            reasoner.reset(session_facts(self.start), self.start)
+            # What changed (an order not kept, time taken back) is at step ``now``
+            # or later: start again from the newest window opened before it.
+            kept = self.orders
+            if reasoner.ready and reasoner.rewind(self.now):
+                kept = [o for o in self.orders if reasoner.now is not None and o.at >= reasoner.now]
+            else:
+                reasoner.reset(session_facts(self.start), self.start)
             self._carry = None
-            for o in self.orders:
+            for o in kept:
                 while reasoner.now is not None and reasoner.now < o.at:
                     reasoner.advance()
                 reasoner.order(o.number, o.at, o.facts)

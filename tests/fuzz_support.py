@@ -26,7 +26,6 @@ which an error leaves byte for byte as it was.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import random
 import sys

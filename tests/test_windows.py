@@ -18,9 +18,12 @@ from conftest import ROOT
 from test_movement import extended
 
 from assistant.reason import Reasoner, carry_plan
+from assistant.resources import encoding_path
 from assistant.scenario import load_scenario
 from assistant.session import Session
 from assistant.transcript import read_transcript, replay
+
+TRIP = encoding_path("scenarios/trip.lp")
 
 
 def sentences_for(session: Session, rng: random.Random, step: int) -> list[str]:
@@ -36,6 +39,11 @@ def sentences_for(session: Session, rng: random.Random, step: int) -> list[str]:
     if step == 7 and corridors:
         u, v = rng.choice(corridors)
         out.append(f"UATM {uatm}, the corridor from vp{u} to vp{v} is clear.")
+    if step in (5, 9) and corridors:
+        # an order taken back, and one refused: the session starts again from a window
+        u, v = rng.choice(corridors)
+        out += [f"UATM {uatm}, the corridor from vp{u} to vp{v} is congested.", "Undo"]
+        out.append(f"Agent {rng.choice(sorted(session.scenario.agents))}, resume.")
     for a, t, v in sorted(model.rows("requests_takeoff", 3)):
         if t == session.now and rng.random() < 0.6:
             out += [f"This is the manager of vp{v}.", f"Agent {a}, cleared for take-off."]
@@ -81,6 +89,56 @@ def test_windows_answer_as_one_control(seed: int, tmp_path: Path) -> None:
     assert len(short.reasoner.controls) > 2
     assert len(one.reasoner.controls) == 1
     assert short_said == one_said
+    assert atoms(short) == atoms(one)
+
+
+def test_an_order_not_kept_starts_again_from_a_window(tmp_path: Path) -> None:
+    """After a refusal the session is rebuilt from its newest window, not from
+    the start: the first control stays, and the answer set is the one a single
+    control rebuilt from the start has."""
+    path = tmp_path / "moving.lp"
+    path.write_text(extended(3))
+    sessions = []
+    for window in (1.15, 0):
+        scenario = load_scenario(path)
+        speaker = min(a.arguments[1].number for a in scenario.atoms_of("cover", 2))
+        session = Session(scenario, speaker=speaker)
+        session.reasoner.window = window
+        session.handle("Run to step 12.")
+        first = session.reasoner.controls[0]
+        refused = session.handle(f"Agent {min(scenario.agents)}, resume.")
+        assert refused.ok is False or "Unable" in refused.text
+        session.handle("Next step.")
+        # windows: rebuilt from the newest; one control: from the start
+        assert (session.reasoner.controls[0] is first) == (window > 0)
+        sessions.append(session)
+    short, one = sessions
+    assert len(short.reasoner.controls) > 2
+    assert atoms(short) == atoms(one)
+
+
+def test_time_taken_back_starts_again_before_it() -> None:
+    """A run that cannot end is taken back to the step it started from, with the
+    windows it opened: orders given then are grounded before that step settles."""
+    sessions = []
+    for window in (1.0001, 0):
+        session = Session(load_scenario(TRIP), speaker=1)
+        session.reasoner.window = window
+        for sentence in (
+            "Next step.",
+            "Next step.",
+            "This is the manager of vp1.",
+            "Agent 2, hold.",
+        ):
+            assert session.handle(sentence).ok
+        stuck = session.handle("Run until agent 2 lands.")
+        assert not stuck.ok and "time stays at step 3" in stuck.text, stuck.text
+        assert session.now == 3
+        for sentence in ("Agent 2, resume.", "Next step.", "Next step."):
+            assert session.handle(sentence).ok, sentence
+        sessions.append(session)
+    short, one = sessions
+    assert len(short.reasoner.controls) > 1
     assert atoms(short) == atoms(one)
 
 
