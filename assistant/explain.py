@@ -27,7 +27,7 @@ from typing import Any
 from clingo import Symbol
 
 from .english import ranges
-from .match import Evaluator, Failure, Instance, call_pattern, failures, instances
+from .match import Evaluator, Failure, Instance, Table, call_pattern, failures, instances
 from .rules import Cmp, Doc, Program
 from .values import ANY, Atom, Value, native, text
 
@@ -149,7 +149,7 @@ class Explainer:
     def __init__(
         self,
         program: Program,
-        facts: Callable[[str, int], Iterable[Atom]],
+        facts: Callable[[str, int], Iterable[Atom] | Table],
         source: Source,
         describe: Describe | None = None,
         computed: Premises | None = None,

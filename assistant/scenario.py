@@ -139,6 +139,21 @@ class Location:
 
 
 @dataclass(frozen=True, eq=False)
+class FactRows:
+    """The atoms of one predicate that the scenario's fact lines give, as plain
+    values: one row of arguments per fact line, an interval (``plan(1..5, 1, 3,
+    4).``) as a ``range`` (every value of it; an empty one gives no atom), and
+    the 1-based line of each row (``lines[i]`` is the line of ``rows[i]``).  The
+    first ``plain`` rows have no interval, the others have one; each group is in
+    the file's order.  An atom may be given by several rows."""
+
+    name: str
+    rows: tuple[tuple[int | range, ...], ...]
+    lines: tuple[int, ...]
+    plain: int
+
+
+@dataclass(frozen=True, eq=False)
 class Scenario:
     """A checked scenario: its program text, its unique model and a few views on it."""
 
@@ -185,6 +200,15 @@ class Scenario:
                 found = tuple(sorted(self._groups.get(sig, ())))
             self._sorted[sig] = found
         return found
+
+    def fact_rows(self, name: str, arity: int) -> FactRows | None:
+        """The atoms of predicate name/arity as the fact lines give them, read when
+        loading (no clingo symbol is made): for a predicate of the vocabulary that
+        only fact lines give (no rule, no fact clingo's parser read), else None.
+        The model's atoms of the predicate are exactly those of the rows, and the
+        first row (by line) that gives an atom, preferring a row without an
+        interval, is the line ``source_of`` names."""
+        return self._lines.given.get((name, arity))
 
     def source_of(self, atom: Symbol) -> Location | None:
         """The statement (fact or rule) that gives ``atom``, or None."""
@@ -480,16 +504,25 @@ class _FactLines:
 
     ``args`` holds the argument text of each fact line of a predicate of ``_CORE``,
     for the views built when loading; ``release`` drops them.  Other predicates'
-    lines are found again in the text when asked for (``_SIG_LINES``).
+    lines are found again in the text when asked for (``_SIG_LINES``).  ``given``
+    holds the atoms of each predicate of ``sole`` as plain values with their
+    lines (``FactRows``), read once when loading.
     """
 
     def __init__(
-        self, text: str, sole: frozenset[Signature], whole: bool, args: dict[Signature, list[str]]
+        self,
+        text: str,
+        sole: frozenset[Signature],
+        whole: bool,
+        args: dict[Signature, list[str]],
+        given: Mapping[Signature, FactRows] | None = None,
     ) -> None:
         self.text = text
         self.sole = sole
         self.whole = whole
         self.args = args
+        #: The rows of each predicate of ``sole`` (kept: explanations read them).
+        self.given: Mapping[Signature, FactRows] = given or {}
 
     def release(self) -> None:
         self.args = {}
@@ -864,10 +897,14 @@ def _parse(text: str, file: str) -> _Parsed:
     # One pass over the fact lines: blank them, keep the arguments of those the
     # views need, count the atoms their intervals add.
     pieces: list[str] = []
-    args_of: dict[Signature, list[str]] = {sig: [] for sig in _CORE}
+    # The arguments of every fact line of each predicate, and its line: for the
+    # views, and for the predicates' atoms as plain values (``Scenario.fact_rows``).
+    args_of: dict[Signature, list[str]] = {sig: [] for sig in VOCABULARY}
+    lines_of: dict[Signature, list[int]] = {sig: [] for sig in VOCABULARY}
     extra: dict[Signature, int] = {}
     largest = (0, -1)  # (atoms, offset) of the fact line with most atoms
     position = 0
+    line_no, counted = 1, 0  # the line of offset ``counted``
     arities = _ARITY
     for found in _ANY_FACT_LINE.finditer(text):
         name, args = found.groups()
@@ -878,9 +915,10 @@ def _parse(text: str, file: str) -> _Parsed:
         pieces.append(text[position:start])
         position = end
         sig = (name, arity)
-        kept = args_of.get(sig)
-        if kept is not None:
-            kept.append(args)
+        args_of[sig].append(args)
+        line_no += text.count("\n", counted, start)
+        counted = start
+        lines_of[sig].append(line_no)
         if ".." in args or text.find("..", start, end) >= 0:
             size = 1
             for low, high in _INTERVAL.findall(args):
@@ -912,14 +950,18 @@ def _parse(text: str, file: str) -> _Parsed:
         reader.stmts,
         extra,
         (largest[0], line),
-        _fact_lines(text, fast, reader.stmts, args_of),
+        _fact_lines(text, fast, reader.stmts, args_of, lines_of),
     )
 
 
 def _fact_lines(
-    text: str, fast: bool, stmts: Sequence[_Stmt], args: dict[Signature, list[str]]
+    text: str,
+    fast: bool,
+    stmts: Sequence[_Stmt],
+    args: dict[Signature, list[str]],
+    lines: Mapping[Signature, list[int]],
 ) -> _FactLines:
-    """Which predicates only fact lines give (see ``_FactLines``)."""
+    """Which predicates only fact lines give (see ``_FactLines``), and their rows."""
     if not fast or (_COMMENT is None and "%*" in text):
         # Not read by the regular expression; or clingo 5.7, whose parser does not
         # report comments, so that a fact line inside a block comment would count.
@@ -928,7 +970,35 @@ def _fact_lines(
     # term has no argument patterns to count).
     headed = {head.name.lstrip("-") for stmt in stmts for head in stmt.heads}
     sole = frozenset(sig for sig in VOCABULARY if sig[0] not in headed)
-    return _FactLines(text, sole, not stmts, args)
+    rows = {sig: _fact_rows(sig[0], args[sig], lines[sig]) for sig in sole}
+    return _FactLines(text, sole, not stmts, {sig: args[sig] for sig in _CORE}, rows)
+
+
+def _fact_rows(name: str, args: Sequence[str], lines: Sequence[int]) -> FactRows:
+    """The rows of fact lines, from their argument texts (in the order of the file).
+
+    The lines without an interval (most) are read as one JSON text, several
+    times faster than splitting each; their arguments are integers as JSON
+    writes them (``_INT``: no leading zero), with blanks around.
+    """
+    if not any(".." in a for a in args):
+        read: list[list[int]] = json.loads("[[" + "],[".join(args) + "]]") if args else []
+        return FactRows(name, tuple(map(tuple, read)), tuple(lines), len(args))
+    plain = [i for i, a in enumerate(args) if ".." not in a]
+    read = json.loads("[[" + "],[".join([args[i] for i in plain]) + "]]") if plain else []
+    rows: list[tuple[int | range, ...]] = list(map(tuple, read))
+    wide = [i for i, a in enumerate(args) if ".." in a]
+    for i in wide:
+        row: list[int | range] = []
+        for arg in args[i].split(","):
+            if ".." in arg:
+                low, high = arg.split("..")
+                row.append(range(int(low), int(high) + 1))
+            else:
+                row.append(int(arg))
+        rows.append(tuple(row))
+    order = plain + wide
+    return FactRows(name, tuple(rows), tuple([lines[i] for i in order]), len(plain))
 
 
 def _read(text: str) -> tuple[_Reader | None, list[str]]:

@@ -9,9 +9,11 @@ a sentence that fails changes nothing.
 from __future__ import annotations
 
 import re
-from collections.abc import Callable, Sequence
+import weakref
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from weakref import WeakKeyDictionary
 
 from clingo import Number, Symbol
 
@@ -56,14 +58,66 @@ from .language import (
     WhyRelayed,
     WhyRerouted,
 )
+from .match import Table
 from .parse import parse
 from .reason import ENCODINGS, Model, Reasoner
 from .reply import ANSWER, EXPLANATION, ORDER, STEP, Reply, Reroute, Unable, error_reply
 from .routes import Network, plan_route
-from .rules import load_program
-from .scenario import Scenario
+from .rules import PART, load_program
+from .scenario import VOCABULARY, FactRows, Scenario
 from .timeline import Message, StepReport, carried_rows, messages, step_report
-from .values import ANY, Atom, Value, atom_of, to_symbol
+from .values import ANY, Atom, Value, atoms_of, to_symbol
+
+#: The tables of a scenario's fact rows, shared by every explainer of every
+#: session on the scenario (they never change, and their indexes are built
+#: when first used): ``_table``.
+_TABLES: WeakKeyDictionary[FactRows, Table] = WeakKeyDictionary()
+
+
+def _table(rows: FactRows) -> Table:
+    """The ``Table`` of a predicate's fact rows (one per scenario and predicate)."""
+    found = _TABLES.get(rows)
+    if found is None:
+        found = _TABLES[rows] = Table(rows.name, rows.rows, rows.lines, rows.plain)
+    return found
+
+
+def _atoms(facts: Sequence[InputFact]) -> list[Atom]:
+    """The atoms of ``facts``: ``InputFact.atom``, those not read yet read in bulk
+    (``atoms_of``) and kept where ``InputFact.atom`` (a cached property) keeps
+    its value, so that each fact is read once."""
+    unread = [f for f in facts if "atom" not in f.__dict__]
+    for f, atom in zip(unread, atoms_of([f.symbol for f in unread])):
+        f.__dict__["atom"] = atom
+    return [f.atom for f in facts]
+
+
+def _given_facts(
+    scenario: Scenario, model: Model, inputs: Sequence[Atom]
+) -> Callable[[str, int], Iterable[Atom] | Table]:
+    """The given atoms of each input predicate of the encodings, for a session's
+    explainer, equal to those of its controls (``tests/test_explain.py`` checks
+    it): a predicate of the scenario's vocabulary is read from the scenario's
+    fact lines (``Scenario.fact_rows``: plain values, read when loading) when
+    only they give it, else from the controls; ``part`` (the program parts
+    grounded, the reasoner's) from the controls; any other from the session's
+    facts (``inputs``: those of the orders kept, the questions asked and the
+    sentence not yet committed, all in the controls)."""
+    told: dict[tuple[str, int], list[Atom]] = {}
+    for atom in inputs:
+        told.setdefault((atom[0], len(atom) - 1), []).append(atom)
+
+    def facts(name: str, arity: int) -> Iterable[Atom] | Table:
+        if (name, arity) in VOCABULARY:
+            rows = scenario.fact_rows(name, arity)
+            if rows is not None:
+                return _table(rows)
+        elif name != PART:
+            return told.get((name, arity), [])
+        return atoms_of(model.of(name, arity))
+
+    return facts
+
 
 ORDER_CLAUSES = (
     ReportCongested,
@@ -584,7 +638,14 @@ class Session:
         scenario's lines and the manager's words (``pending``: the facts of a
         sentence not yet committed). It derives what it needs top-down from the
         scenario's and the session's facts. Without ``pending`` the explainer is
-        kept while nothing is grounded, so that what it derived serves again."""
+        kept while nothing is grounded, so that what it derived serves again.
+
+        The given facts are plain values, not read from clingo where that can be
+        avoided (reading a symbol costs microseconds, and a scenario has a
+        hundred thousand): ``_given_facts``.  The explainer's callbacks do not
+        hold the session (nor the explainer itself but weakly), so that a session
+        and its controls are freed as soon as they are dropped, not at the next
+        collection of cycles."""
         # A sentence not yet committed is grounded already: read the control as it is.
         model = self.reasoner.model() if pending else self.state_model()
         if (
@@ -593,21 +654,21 @@ class Session:
             and self._explainer[0] == self.reasoner.version
         ):
             return self._explainer[1]
-        inputs = [*self._facts(), *self._query_facts, *pending]
-        origins = {f.atom: f.origin for f in inputs if f.origin}
+        # Questions asked before the control was last made again are not in it.
+        asked = [f for f in self._query_facts if f.symbol in model]
+        inputs = [*self._facts(), *asked, *pending]
+        atoms = _atoms(inputs)
+        origins = {a: f.origin for a, f in zip(atoms, inputs) if f.origin}
         routes: dict[tuple[Value, Value], set[tuple[int, int]]] = {}
         speakers: dict[Value, Value] = {}
-        for f in inputs:
-            atom = f.atom
+        for atom in atoms:
             if atom[0] == "proposal" and len(atom) == 5:
                 routes.setdefault((atom[1], atom[2]), set()).add((atom[3], atom[4]))
             elif atom[0] == "order_by" and len(atom) == 3:
                 speakers[atom[1]] = atom[2]
-        extra = [f.atom for f in pending]
-
-        def facts(name: str, arity: int) -> list[Atom]:
-            given = [atom_of(s) for s in model.of(name, arity)]
-            return given + [a for a in extra if a[0] == name and len(a) == arity + 1]
+        facts = _given_facts(self.scenario, model, atoms)
+        scenario, network = self.scenario, self.network
+        made: list[weakref.ref[Explainer]] = []  # the explainer, once made
 
         def source(atom: Atom) -> str | None:
             if atom[0] in ("proposal", "no_proposal"):
@@ -615,11 +676,17 @@ class Session:
             origin = origins.get(atom)
             if origin is not None:
                 return f'turn {origin.turn}: "{origin.words}"'
-            where = self.scenario.source_of(to_symbol(atom))
+            rows = scenario.fact_rows(atom[0], len(atom) - 1)
+            if rows is not None:
+                # The first fact line that gives it, as ``Scenario.source_of`` finds it.
+                line = _table(rows).line_of(atom)
+                return f"{scenario.path.name}:{line}" if line is not None else None
+            where = scenario.source_of(to_symbol(atom))
             return f"{Path(where.file).name}:{where.line}" if where else None
 
         def computed(atom: Atom) -> list[Atom]:
-            if atom[0] not in ("proposal", "no_proposal"):
+            explainer = made[0]() if made else None
+            if atom[0] not in ("proposal", "no_proposal") or explainer is None:
                 return []
             return sorted(
                 explainer.ev.answers(("wants_route", atom[1], atom[2], ANY, ANY, ANY, ANY))
@@ -631,7 +698,7 @@ class Session:
                 stops = chain(routes.get((args[0], args[1]), set()))
                 return (
                     f"the shortest route for agent {args[1]} around the closed corridors is "
-                    f"{en.route(stops)} ({self.network.length(stops)} waypoints)"
+                    f"{en.route(stops)} ({network.length(stops)} waypoints)"
                 )
             if name == "wants_route" and holds and args[4] == args[5]:
                 return (
@@ -657,6 +724,7 @@ class Session:
         explainer = Explainer(
             load_program(ENCODINGS), facts, source, describe, computed, oracle=holds
         )
+        made.append(weakref.ref(explainer))
         if not pending:
             self._explainer = (self.reasoner.version, explainer)
         return explainer

@@ -38,6 +38,8 @@ def native(symbol: Symbol) -> Value:
 
 #: Identifiers (names of functions and constants) in clingo's text.
 _NAME = re.compile(r"([a-z_][A-Za-z0-9_']*)(\()?")
+#: The start of a function term in clingo's text: its name and "(".
+_OPENING = re.compile(r"([a-z_][A-Za-z0-9_']*)\(")
 #: What is left of flat atoms of one name once the name is taken out.
 _FLAT_ROWS = re.compile(r"[\d,\-\[\]]*")
 
@@ -64,6 +66,18 @@ def natives(symbols: Sequence[Symbol]) -> list[Value]:
             # One "[" per symbol and a list per symbol: no list inside another.
             if rows is not None and all(type(row) is list for row in rows):
                 return [(first, *row) for row in rows]
+    if written.count("(") == len(symbols) == written.count(")"):
+        # Atoms of several names, each a name and numbers (``name(1,2)``): one
+        # list each, each name replaced where it follows a comma (the text's
+        # own replace: a regular expression would call back into Python).
+        flat = "," + written
+        for name in set(_OPENING.findall(written)):
+            flat = flat.replace(f",{name}(", f',["{name}",')
+        # One "[" per symbol (no term inside another), and JSON (numbers only).
+        if flat.count("[") == len(symbols):
+            rows = _json_rows(flat[1:].replace(")", "]"), len(symbols))
+            if rows is not None and all(type(row) is list for row in rows):
+                return list(map(tuple, rows))
     body = _NAME.sub(_json_name, written)
     if "(" not in body:  # else a tuple: read one by one
         rows = _json_rows(body.replace(")", "]"), len(symbols))
@@ -119,12 +133,24 @@ def _native(symbol: Symbol) -> Value:
     return ("#sup",) if kind == SymbolType.Supremum else ("#inf",)
 
 
+#: Number symbols made so far (making one is a call into clingo), up to ``_NUMBERS_KEPT``.
+_NUMBERS: dict[int, Symbol] = {}
+_NUMBERS_KEPT = 1 << 16
+
+
 def to_symbol(value: Value) -> Symbol:
     """A plain Python value as a clingo symbol."""
-    if isinstance(value, int):
-        return Number(value)
+    if type(value) is int:
+        found = _NUMBERS.get(value)
+        if found is None:
+            found = Number(value)
+            if len(_NUMBERS) < _NUMBERS_KEPT:
+                _NUMBERS[value] = found
+        return found
     if isinstance(value, str):
         return String(value)
+    if isinstance(value, int):
+        return Number(value)
     return Function(value[0], [to_symbol(v) for v in value[1:]])
 
 

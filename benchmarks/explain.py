@@ -16,9 +16,10 @@ few runs:
   scenario is loaded and the grammar built before the clock starts);
 - one explanation of a relayed agent's reroute after solving
   (``session.explainer(...).why(rerouted(1, A))``): the first call in the process
-  (fresh explainer), the second (a fresh explainer, another relayed agent: what
-  the session's next ``Why`` question costs), and the second on the same
-  explainer;
+  (fresh explainer; the encodings' rules are read before the clock starts, once
+  per process, as the grammar is built), the second (a fresh explainer, another
+  relayed agent: what the session's next ``Why`` question costs), and the second
+  on the same explainer;
 - every reroute explained, one ``why`` per rerouted agent on one explainer;
 - xclingo 2 explaining ``detour_request(A, 2)`` of the same relayed agent, and
   every ``detour_request``, on the paper's Code 7 scaled the same way, with trace
@@ -192,11 +193,14 @@ def child_plain(program: str, runs: int) -> dict[str, Any]:
 def _session(scenario: str) -> tuple[Any, Callable[[], Any]]:
     """The loaded scenario and a factory of sessions of the manager of vp3."""
     from assistant.parse import parse
+    from assistant.reason import ENCODINGS
+    from assistant.rules import load_program
     from assistant.scenario import load_scenario
     from assistant.session import Session
 
     loaded = load_scenario(scenario, time_budget=600)
     parse(SENTENCE)  # the grammar is built once per process
+    load_program(ENCODINGS)  # and the encodings' rules read (as benchmarks/bench.py does)
     return loaded, lambda: Session(loaded, speaker=SPEAKER, time_limit=600)
 
 

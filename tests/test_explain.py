@@ -79,7 +79,7 @@ def test_agent_3_explanation_is_short_and_plain() -> None:
     assert "see step" in reply.text
     words = re.sub(r"\[[^\]]*\]|\([^)]*\.lp:\d+[^)]*\)", "", reply.text)
     assert "_" not in words and "{" not in words
-    for name in ("rerouted(", "plan_in", "covers(", "wants_route", "concerns("):
+    for name in ("rerouted(", "version(", "covers(", "wants_route", "concerns("):
         assert name not in words
     assert not re.search(r"\b[A-Z]\b(?! ->)", words.replace("UATM", ""))
 
@@ -343,3 +343,57 @@ def test_explanations_do_not_depend_on_hashing() -> None:
         )
         outputs.add(done.stdout.splitlines()[-1])
     assert len(outputs) == 1
+
+
+# ------------------------------------------------------------ given facts
+
+
+def assert_facts_as_clingo(session: Session, where: str) -> None:
+    """The explainer's given atoms of every input predicate are clingo's."""
+    model = session.state_model()
+    ex = session.explainer()
+    for name, arity in sorted(PROGRAM.inputs):
+        mine = ex.ev.table(name, arity).atoms()
+        theirs = set(atoms_of_model(model, name, arity))
+        assert mine == theirs, (where, name, arity, sorted(mine ^ theirs)[:5])
+
+
+def atoms_of_model(model: Model, name: str, arity: int) -> list[tuple[Any, ...]]:
+    return [atom_of(s) for s in model.of(name, arity)]
+
+
+def test_given_facts_are_clingos_on_the_transcripts() -> None:
+    """Over the shipped transcripts (orders, questions, movement over many steps
+    and windows, refusals, errors), after every few sentences."""
+    from assistant.transcript import read_transcript
+
+    root = Path(__file__).resolve().parent.parent / "transcripts"
+    for name in ("paper.txt", "trip.txt", "errors.txt"):
+        transcript = read_transcript(root / name)
+        scenario = transcript.scenario or default_scenario()
+        session = Session(load_scenario(scenario), speaker=transcript.speaker)
+        for k, exchange in enumerate(transcript.exchanges):
+            session.handle(exchange.sentence)
+            if k % 3 == 2 or k == len(transcript.exchanges) - 1:
+                assert_facts_as_clingo(session, f"{name}: {exchange.sentence}")
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_given_facts_are_clingos_on_generated_scenarios(seed: int, tmp_path: Path) -> None:
+    """After reports, a question, steps, and an order taken back after a question
+    (the control is made again: that question is no longer in it)."""
+    session = generated_session(seed, tmp_path)
+    assert_facts_as_clingo(session, "after the reports")
+    session.handle(f"Which agents are covered by UATM {min(session.scenario.uatms)}?")
+    session.handle("Why?")
+    assert_facts_as_clingo(session, "after a question")
+    for _ in range(2):
+        session.handle("Next step.")
+    assert_facts_as_clingo(session, "after two steps")
+    uatm = session.uatm_of(session.speaker) if session.speaker is not None else None
+    u, v = sorted(session.scenario.edges)[seed % len(session.scenario.edges)]
+    session.handle(f"UATM {uatm}, the corridor from vp{u} to vp{v} is congested.")
+    session.handle(f"Which agents are covered by UATM {max(session.scenario.uatms)}?")
+    if session.orders and session.orders[-1].at == session.now:
+        assert session.handle("Undo.").ok
+    assert_facts_as_clingo(session, "after an undo")
