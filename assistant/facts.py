@@ -12,7 +12,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
 
-from clingo import Function, Number, Symbol
+from clingo import Function, Symbol
 
 from .language import (
     AskCovered,
@@ -28,7 +28,7 @@ from .language import (
     Resume,
     Span,
 )
-from .values import Atom, atom_of
+from .values import Atom, atom_of, to_symbol
 
 
 @dataclass(frozen=True)
@@ -57,10 +57,17 @@ class InputFact:
         """The fact as a plain tuple (read from clingo once)."""
         return atom_of(self.symbol)
 
+    @classmethod
+    def of_atom(cls, atom: Atom, origin: Origin | None = None) -> InputFact:
+        """The fact of a plain tuple: its ``atom`` is known without reading clingo."""
+        fact = cls(to_symbol(atom), origin)
+        fact.__dict__["atom"] = atom
+        return fact
+
 
 def fn(name: str, *args: int | Symbol) -> Symbol:
     """``name(args...)`` as a symbol; ints become numbers."""
-    return Function(name, [Number(a) if isinstance(a, int) else a for a in args])
+    return Function(name, [to_symbol(a) if isinstance(a, int) else a for a in args])
 
 
 def session_facts(start: int) -> list[InputFact]:

@@ -539,8 +539,8 @@ def _ready(lit: Body, b: Mapping[str, Value]) -> int:
     free = lit.names - b.keys()
     if lit.negated:
         # Negated atoms last: the positive ones bind the domain first, which
-        # also keeps a recursion through negation (plan_in(R) -> rerouted(R)
-        # -> ... -> plan_in(R-1)) from descending below the first order.
+        # also keeps a recursion through negation (version(R) -> assigned(R)
+        # -> ... -> version(R-1)) from descending below the first order.
         return 1 if not {v for v in free if not v.startswith("_")} else -1
     return 50 - len(free)
 

@@ -95,9 +95,11 @@ class Model:
         return out
 
     def rows(self, name: str, arity: int) -> Iterator[tuple[int, ...]]:
-        """The integer arguments of the ``name/arity`` atoms (0 for a non-number)."""
-        for atom in self.of(name, arity):
-            yield tuple(a.number if a.type == SymbolType.Number else 0 for a in atom.arguments)
+        """The integer arguments of the ``name/arity`` atoms (0 for a non-number),
+        read from clingo in bulk."""
+        for value in natives(self.of(name, arity)):
+            if isinstance(value, tuple):
+                yield tuple(v if isinstance(v, int) else 0 for v in value[1:])
 
 
 def _facts_of(ctl: clingo.Control, name: str, arity: int) -> list[Symbol]:

@@ -1042,11 +1042,11 @@ class Session:
                 continue
             route = plan_route(self.network, (u, v), g, closed, None if w == g else w)
             if route is None:
-                out.append(InputFact(fn("no_proposal", number, a), origin))
+                out.append(InputFact.of_atom(("no_proposal", number, a), origin))
                 continue
             routes[a] = route
             for x, y in zip(route, route[1:]):
-                out.append(InputFact(fn("proposal", number, a, x, y), origin))
+                out.append(InputFact.of_atom(("proposal", number, a, x, y), origin))
         return out, routes
 
     def _order_reply(

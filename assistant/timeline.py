@@ -16,11 +16,18 @@ from typing import Any
 from clingo import Symbol, SymbolType
 
 from . import english as en
-from .values import natives
+from .values import Value, native, natives, text
 
 
 def _ints(symbol: Symbol) -> tuple[int, ...]:
     return tuple(a.number if a.type == SymbolType.Number else 0 for a in symbol.arguments)
+
+
+def _int_args(value: Value) -> tuple[int, ...]:
+    """The arguments of a function term as ``_ints`` reads them (0: not a number)."""
+    if not isinstance(value, tuple):
+        return ()
+    return tuple(v if isinstance(v, int) else 0 for v in value[1:])
 
 
 def _rows(atoms: Iterable[Symbol]) -> list[tuple[str, tuple[int, ...]]]:
@@ -260,37 +267,45 @@ class Message:
         }
 
 
-def party_id(term: Symbol) -> str:
+def _value(term: Symbol | Value) -> Value:
+    return native(term) if isinstance(term, Symbol) else term
+
+
+def party_id(term: Symbol | Value) -> str:
     """``manager:3``, ``uatm:1``, ``agent:5`` or ``network``."""
-    if term.type == SymbolType.Function and term.arguments:
-        return f"{term.name}:{term.arguments[0]}"
-    return str(term)
+    value = _value(term)
+    if isinstance(value, tuple) and len(value) > 1:
+        return f"{value[0]}:{text(value[1])}"
+    return text(value)
 
 
-def party(term: Symbol) -> str:
+def party(term: Symbol | Value) -> str:
     """``the manager of vp3``, ``UATM 1``, ``agent 5``, ``the UATM network``."""
-    if term.type == SymbolType.Function and term.arguments:
-        n = term.arguments[0].number if term.arguments[0].type == SymbolType.Number else 0
-        if term.name == "manager":
+    value = _value(term)
+    if isinstance(value, tuple) and len(value) > 1:
+        n = value[1] if isinstance(value[1], int) else 0
+        if value[0] == "manager":
             return f"the manager of vp{n}"
-        if term.name == "uatm":
+        if value[0] == "uatm":
             return f"UATM {n}"
-        if term.name == "agent":
+        if value[0] == "agent":
             return f"agent {n}"
-    if term.name == "network":
+    if value == ("network",):
         return "the UATM network"
-    return str(term)
+    return text(value)
 
 
 def content_text(
-    term: Symbol,
+    term: Symbol | Value,
     routes: Mapping[tuple[int, int], Sequence[int]],
     outcome: Mapping[int, tuple[Sequence[int], Sequence[int]]],
 ) -> tuple[str, int | None]:
     """The English of a message's content, and the order it belongs to.
     ``routes``: the new route of (order, agent); ``outcome``: the agents each
     order rerouted and holds a route for."""
-    name, args = term.name, _ints(term)
+    value = _value(term)
+    name = value[0] if isinstance(value, tuple) else ""
+    args = _int_args(value)
     if name == "report":
         return f"{en.corridor(*args)} is congested", None
     if name == "clear":
@@ -338,7 +353,7 @@ def content_text(
         return f"request take-off at vp{args[0]}", None
     if name == "request_landing":
         return f"request landing at vp{args[0]}", None
-    return str(term), None
+    return text(value), None
 
 
 _KIND_RANK = {
@@ -371,14 +386,18 @@ def messages(
     """The messages of ``step``, in the order of the protocol."""
     outcome = outcome or {}
     out: list[tuple[tuple[int, ...], Message]] = []
-    for atom in atoms:
-        sender, receiver, content, t = atom.arguments
-        if t.type != SymbolType.Number or t.number != step:
+    symbols = list(atoms)
+    for atom in natives(symbols):  # read in bulk: a report may send thousands
+        if not isinstance(atom, tuple) or len(atom) != 5:
             continue
-        text, order = content_text(content, {}, outcome)
+        _, sender, receiver, content, t = atom
+        if t != step:
+            continue
+        said, order = content_text(content, {}, outcome)
         frm, to = party(sender), party(receiver)
-        key = (_KIND_RANK.get(content.name, 9), order or 0, *_ints(content), len(frm), len(to))
-        stop = "" if text.endswith("?") else "."
+        kind = content[0] if isinstance(content, tuple) else ""
+        key = (_KIND_RANK.get(kind, 9), order or 0, *_int_args(content), len(frm), len(to))
+        stop = "" if said.endswith("?") else "."
         out.append(
             (
                 key,
@@ -386,8 +405,8 @@ def messages(
                     step,
                     frm,
                     to,
-                    str(content),
-                    f"{en.capital(frm)} -> {to}: {text}{stop}",
+                    text(content),
+                    f"{en.capital(frm)} -> {to}: {said}{stop}",
                     order,
                     party_id(sender),
                     party_id(receiver),
