@@ -322,8 +322,6 @@ class Reasoner:
         self._inputs: list[InputFact] = []
         #: Symbolic atoms of the newest control when it was opened.
         self._opened = 0
-        #: The atoms the newest control was given from the one before, by predicate.
-        self._carried: dict[tuple[str, int], list[Symbol]] = {}
         #: The parts grounded on the newest control since it was opened.
         self._grounded: set[str] = set()
         #: Increases at every ground call: a model is current while it is equal.
@@ -345,7 +343,6 @@ class Reasoner:
         self._fresh = _Fresh()
         self._base = list(base)
         self._inputs = []
-        self._carried = {}
         self._grounded = set()
         ctl = self._open()
         self._ctls = [ctl]
@@ -400,7 +397,8 @@ class Reasoner:
                 continue  # never read at an earlier step
             if not plan.parts.get(sig, frozenset()) & self._grounded:
                 # No rule for it was grounded in this window: what it was given.
-                carried[sig] = self._carried.get(sig, [])
+                newest = self._seeds[-1]
+                carried[sig] = newest.carried.get(sig, []) if newest else []
                 continue
             # Every atom is a fact (the parts are stratified): no need to ask.
             symbols = [a.symbol for a in atoms.by_signature(name, arity)]
@@ -432,7 +430,6 @@ class Reasoner:
         self._ctls.append(ctl)
         self._seeds.append(seed)
         self._inputs = list(seed.inputs)
-        self._carried = seed.carried
         self._grounded = set()
         self._opened = len(ctl.symbolic_atoms)
         self.version += 1

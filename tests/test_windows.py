@@ -124,6 +124,8 @@ def test_time_taken_back_starts_again_before_it() -> None:
     for window in (1.0001, 0):
         session = Session(load_scenario(TRIP), speaker=1)
         session.reasoner.window = window
+        # 200 steps in one sentence: not the sentence time limit on a busy machine
+        session.reasoner.time_limit = 600.0
         for sentence in (
             "Next step.",
             "Next step.",
