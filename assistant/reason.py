@@ -286,7 +286,8 @@ class Reasoner:
     Each part only reads atoms of parts grounded before it, so the grounder
     evaluates it completely and nothing grounded is ever grounded again. An
     order that is not kept (refused, dropped, undone) leaves parts behind:
-    ``reset`` starts again from what is kept.
+    ``rewind`` starts again from the newest window opened before it (``reset``
+    from the start, when there is none).
 
     Time is grounded in windows (see the module's doc): ``window`` is the
     factor by which a control may grow before the next step opens a new one
