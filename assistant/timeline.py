@@ -16,7 +16,7 @@ from typing import Any
 from clingo import Symbol, SymbolType
 
 from . import english as en
-from .values import Value, native, natives, text
+from .values import Value, natives, text
 
 
 def _ints(symbol: Symbol) -> tuple[int, ...]:
@@ -267,21 +267,15 @@ class Message:
         }
 
 
-def _value(term: Symbol | Value) -> Value:
-    return native(term) if isinstance(term, Symbol) else term
-
-
-def party_id(term: Symbol | Value) -> str:
+def party_id(value: Value) -> str:
     """``manager:3``, ``uatm:1``, ``agent:5`` or ``network``."""
-    value = _value(term)
     if isinstance(value, tuple) and len(value) > 1:
         return f"{value[0]}:{text(value[1])}"
     return text(value)
 
 
-def party(term: Symbol | Value) -> str:
+def party(value: Value) -> str:
     """``the manager of vp3``, ``UATM 1``, ``agent 5``, ``the UATM network``."""
-    value = _value(term)
     if isinstance(value, tuple) and len(value) > 1:
         n = value[1] if isinstance(value[1], int) else 0
         if value[0] == "manager":
@@ -296,14 +290,13 @@ def party(term: Symbol | Value) -> str:
 
 
 def content_text(
-    term: Symbol | Value,
+    value: Value,
     routes: Mapping[tuple[int, int], Sequence[int]],
     outcome: Mapping[int, tuple[Sequence[int], Sequence[int]]],
 ) -> tuple[str, int | None]:
     """The English of a message's content, and the order it belongs to.
     ``routes``: the new route of (order, agent); ``outcome``: the agents each
     order rerouted and holds a route for."""
-    value = _value(term)
     name = value[0] if isinstance(value, tuple) else ""
     args = _int_args(value)
     if name == "report":
