@@ -22,7 +22,8 @@ from __future__ import annotations
 import re
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from functools import cache
+from typing import Any, NamedTuple
 
 from clingo import Symbol
 
@@ -32,11 +33,14 @@ from .rules import Cmp, Doc, Program
 from .values import ANY, Atom, Value, native, text
 
 INFINITY = 10**9
+#: About how many atoms, steps and look-ups an explainer keeps from one
+#: explanation for the next (``Explainer._trim``).
+KEPT = 20_000
 
 
-@dataclass(frozen=True)
-class Step:
-    """One step of a justification."""
+class Step(NamedTuple):
+    """One step of a justification (immutable; a named tuple, which is built
+    several times faster than a frozen dataclass: an explanation has dozens)."""
 
     id: int
     atom: str
@@ -163,6 +167,14 @@ class Explainer:
         self.computed = computed
         self.max_depth = max_depth
         self._best: dict[Atom, tuple[int, Instance | None, int]] = {}
+        #: The English of steps (``describe``) and the sources of given facts,
+        #: as found, for the next explanations (``_trim`` bounds them).
+        self._said: dict[Key, str] = {}
+        self._where: dict[Atom, str] = {}
+        self._written: dict[Atom, str] = {}  # atoms as clingo writes them
+        self._leaf: dict[tuple[str, int], bool] = {}
+        self._hide: dict[tuple[str, int], bool] = {}
+        self._stack: set[Atom] = set()
 
     def holds(self, atom: Atom) -> bool:
         """Whether an atom holds (derived top-down from the facts)."""
@@ -202,25 +214,63 @@ class Explainer:
         return sorted(a[-1] for a in found if isinstance(a[-1], int))
 
     def hidden(self, atom: Atom) -> bool:
-        doc = self.program.doc(atom[0], len(atom) - 1)
-        return doc is not None and doc.hide
+        sig = (atom[0], len(atom) - 1)
+        found = self._hide.get(sig)
+        if found is None:
+            doc = self.program.doc(*sig)
+            found = self._hide[sig] = doc is not None and doc.hide
+        return found
 
     def is_leaf(self, atom: Atom) -> bool:
-        return self.program.is_input(atom[0], len(atom) - 1)
+        sig = (atom[0], len(atom) - 1)
+        found = self._leaf.get(sig)
+        if found is None:
+            found = self._leaf[sig] = self.program.is_input(*sig)
+        return found
+
+    def _said_of(self, atom: Atom, holds: bool) -> str:
+        """``describe``, once per step while the explainer is kept."""
+        key = (atom, holds)
+        said = self._said.get(key)
+        if said is None:
+            said = self._said[key] = self.describe(atom, holds)
+        return said
+
+    def _source_of(self, atom: Atom) -> str:
+        """Where a given fact that holds comes from (``given`` when unknown)."""
+        where = self._where.get(atom)
+        if where is None:
+            where = self._where[atom] = self.source(atom) or "given"
+        return where
+
+    def _trim(self) -> None:
+        """Forget what was found for earlier explanations when it has grown past
+        ``KEPT`` entries: an explanation's own atoms are mostly its own (an
+        agent's position, route, coverage), so keeping every one would grow the
+        memory with each explanation; what several share is found again."""
+        if len(self._best) + len(self._said) + len(self._where) + len(self._written) > KEPT:
+            self._best.clear()
+            self._said.clear()
+            self._where.clear()
+            self._written.clear()
+        self.ev.trim(KEPT)
 
     # ------------------------------------------------------------ why
 
-    def best(
-        self, atom: Atom, stack: frozenset[Atom] = frozenset()
-    ) -> tuple[int, Instance | None, int]:
-        """(size, instance, number of derivations) of the smallest derivation of ``atom``."""
+    def best(self, atom: Atom) -> tuple[int, Instance | None, int]:
+        """(size, instance, number of derivations) of the smallest derivation of
+        ``atom`` (one that does not rest on an atom it is deriving already)."""
+        stack = self._stack
         if self.is_leaf(atom):
             extra = self.computed(atom) if self.computed else []
-            return (
-                1 + sum(self.best(p, stack | {atom})[0] for p in extra if p not in stack),
-                None,
-                1,
-            )
+            todo = [p for p in extra if p not in stack]
+            if not todo:
+                return (1, None, 1)
+            stack.add(atom)
+            try:
+                return (1 + sum(self.best(p)[0] for p in todo), None, 1)
+            finally:
+                stack.discard(atom)
         cached = self._best.get(atom)
         if cached is not None:
             return cached
@@ -228,17 +278,20 @@ class Explainer:
             return (INFINITY, None, 0)
         best: tuple[int, Instance | None] = (INFINITY, None)
         count = 0
-        inner = stack | {atom}
-        for rule in self.program.rules_for(atom[0], len(atom) - 1):
-            for inst in instances(rule, atom, self.ev):
-                count += 1
-                size = 1 + len(inst.negative)
-                for p in inst.positive:
-                    size += self.best(p, inner)[0]
-                    if size >= best[0]:
-                        break
-                if size < best[0]:
-                    best = (size, inst)
+        stack.add(atom)
+        try:
+            for rule in self.program.rules_for(atom[0], len(atom) - 1):
+                for inst in instances(rule, atom, self.ev):
+                    count += 1
+                    size = 1 + len(inst.negative)
+                    for p in inst.positive:
+                        size += self.best(p)[0]
+                        if size >= best[0]:
+                            break
+                    if size < best[0]:
+                        best = (size, inst)
+        finally:
+            stack.discard(atom)
         result = (best[0], best[1], count)
         if best[0] < INFINITY:
             self._best[atom] = result
@@ -246,6 +299,7 @@ class Explainer:
 
     def why(self, *atoms: Atom | Symbol) -> Explanation:
         """The shortest justification of atoms that hold (one graph)."""
+        self._trim()
         nodes: dict[Key, _Node] = {}
         others = False
         goals = [_atom(a) for a in atoms]
@@ -261,9 +315,7 @@ class Explainer:
         if key in nodes:
             return False
         if self.is_leaf(atom):
-            node = _Node(
-                atom, True, self.describe(atom, True), self.source(atom) or "given", None, True
-            )
+            node = _Node(atom, True, self._said_of(atom, True), self._source_of(atom), None, True)
             nodes[key] = node
             others = False
             for p in self.computed(atom) if self.computed else []:
@@ -273,9 +325,9 @@ class Explainer:
             return others
         _, inst, count = self.best(atom)
         if inst is None:
-            nodes[key] = _Node(atom, True, self.describe(atom, True), "no derivation found", None)
+            nodes[key] = _Node(atom, True, self._said_of(atom, True), "no derivation found", None)
             return False
-        node = _Node(atom, True, self.describe(atom, True), inst.rule.where, inst.rule.where)
+        node = _Node(atom, True, self._said_of(atom, True), inst.rule.where, inst.rule.where)
         nodes[key] = node
         others = count > 1 and not self.hidden(atom)
         for p in inst.positive:
@@ -291,6 +343,7 @@ class Explainer:
     def why_not(self, *atoms: Atom | Symbol) -> Explanation:
         """For atoms that do not hold: each way they could have been derived and
         the condition that failed."""
+        self._trim()
         nodes: dict[Key, _Node] = {}
         goals = [_atom(a) for a in atoms]
         for atom in goals:
@@ -304,11 +357,11 @@ class Explainer:
         if key in nodes:
             return
         if self.is_leaf(atom):
-            nodes[key] = _Node(atom, False, self.describe(atom, False), "not given", None, True)
+            nodes[key] = _Node(atom, False, self._said_of(atom, False), "not given", None, True)
             return
         rules = self.program.rules_for(atom[0], len(atom) - 1)
         where = ", ".join(r.where for r in rules) or None
-        node = _Node(atom, False, self.describe(atom, False), where or "no rule derives it", where)
+        node = _Node(atom, False, self._said_of(atom, False), where or "no rule derives it", where)
         nodes[key] = node
         if depth >= limit:
             return
@@ -350,34 +403,45 @@ class Explainer:
         """Number the steps so that every premise comes before its conclusion."""
         order: list[Key] = []
         placed: set[Key] = set()
-
-        def place(key: Key, path: frozenset[Key]) -> None:
-            if key in placed or key in path:
-                return
-            for p in nodes[key].premises:
-                if p in nodes:
-                    place(p, path | {key})
-            placed.add(key)
-            order.append(key)
-
-        for root in roots:
-            place(root, frozenset())
+        path: set[Key] = set()  # the steps being placed, each below the one before
+        for root in roots:  # depth first, each step after its premises
+            if root in placed:
+                continue
+            path.add(root)
+            todo = [(root, iter(nodes[root].premises))]
+            while todo:
+                key, below = todo[-1]
+                for p in below:
+                    if p in nodes and p not in placed and p not in path:
+                        path.add(p)
+                        todo.append((p, iter(nodes[p].premises)))
+                        break
+                else:
+                    todo.pop()
+                    path.discard(key)
+                    placed.add(key)
+                    order.append(key)
         ids = {key: i for i, key in enumerate(order, start=1)}
         root_keys = set(roots)
         steps = []
+        written = self._written
         for key in order:
             n = nodes[key]
-            premises = tuple(ids[p] for p in n.premises if p in ids and ids[p] < ids[key])
+            i = ids[key]
+            cited = tuple([ids[p] for p in n.premises if p in ids and ids[p] < i])
             hidden = self.hidden(n.atom) and key not in root_keys
+            atom = written.get(n.atom)
+            if atom is None:
+                atom = written[n.atom] = text(n.atom)
             steps.append(
                 Step(
-                    ids[key],
-                    text(n.atom),
+                    i,
+                    atom,
                     n.holds,
                     n.text,
                     n.source,
                     n.rule,
-                    premises,
+                    cited,
                     hidden,
                     n.leaf,
                 )
@@ -399,11 +463,30 @@ _FIELD = re.compile(r"\{([A-Za-z_][A-Za-z0-9_]*)\}")
 def fill(
     template: str, doc: Doc, args: Iterable[Value], override: Mapping[str, str] | None = None
 ) -> str:
-    """A template with ``{Param}`` replaced by the atom's arguments."""
-    values = {name: _word(value) for name, value in zip(doc.params, args)}
+    """A template with ``{Param}`` replaced by the atom's arguments (a name that
+    is not a parameter by ``some``)."""
+    words = [_word(value) for value in args]
     if override:
-        values.update(override)
-    return _FIELD.sub(lambda m: values.get(m.group(1), "some"), template)
+        named = dict(zip(doc.params, words))
+        named.update(override)
+        words = [named[p] for p in doc.params]
+    parts, slots = _pieces(template, doc.params)
+    if not slots:
+        return template
+    out = [parts[0]]
+    for slot, part in zip(slots, parts[1:]):
+        out.append(words[slot] if 0 <= slot < len(words) else "some")
+        out.append(part)
+    return "".join(out)
+
+
+@cache
+def _pieces(template: str, params: tuple[str, ...]) -> tuple[tuple[str, ...], tuple[int, ...]]:
+    """A template cut at its fields: the text around them, and for each field the
+    index of its parameter (-1: not a parameter)."""
+    parts = _FIELD.split(template)  # text, name, text, name, ..., text
+    index = {name: i for i, name in enumerate(params)}
+    return tuple(parts[0::2]), tuple(index.get(name, -1) for name in parts[1::2])
 
 
 def _word(value: Value) -> str:

@@ -431,6 +431,16 @@ class Evaluator:
     def is_input(self, name: str, arity: int) -> bool:
         return self.program.is_input(name, arity)
 
+    def trim(self, kept: int) -> None:
+        """Forget the answers found so far when there are more than ``kept``
+        (between top-level calls only: not while a call is being answered)."""
+        if self._stack:
+            return
+        if len(self._given) + len(self._known) + len(self._done) > kept:
+            self._given.clear()
+            self._known.clear()
+            self._done.clear()
+
     def table(self, name: str, arity: int) -> Table:
         """The given atoms of an input predicate, as a ``Table`` (read once)."""
         key = (name, arity)
@@ -582,6 +592,11 @@ def solve(body: list[Body], b: Binding, ev: Evaluator) -> Iterator[Binding]:
 
 #: ``run(pattern, evaluator, found, emit)`` of a compiled rule: see ``_Plan``.
 Run = Callable[[Atom, "Evaluator", "set[Atom] | None", "Callable[[Binding], bool] | None"], bool]
+#: A ground instance's premises: the atoms of its positive body literals and of
+#: its negated ones whose variables are all bound, each in the order written.
+Premises = tuple[tuple[Atom, ...], tuple[Atom, ...]]
+#: ``each(pattern, evaluator, out, limit)`` of a rule: see ``_Plan``.
+Each = Callable[[Atom, "Evaluator", "list[Premises]", int], bool]
 
 
 class _Plan:
@@ -602,9 +617,25 @@ class _Plan:
     Compiling a rule costs about as much as a few runs through ``solve``; a
     compiled run is several times faster (no choice of literals, no copies of
     bindings, no generators).
+
+    ``each(pattern, ev, out, limit)`` is what ``instances`` needs: for each
+    ground instance (the head unified with ``pattern``, which it must equal), the
+    instance's premises appended to ``out``, until there are ``limit``
+    (``each`` then returns ``True``); compiled the same way once used often
+    (``each_source``), building the premises from its locals.
     """
 
-    __slots__ = ("program", "rule", "shape", "run", "source", "uses")
+    __slots__ = (
+        "program",
+        "rule",
+        "shape",
+        "run",
+        "source",
+        "uses",
+        "each",
+        "each_source",
+        "each_uses",
+    )
 
     def __init__(self, program: Program, rule: Rule, shape: tuple[bool, ...]) -> None:
         self.program = program
@@ -613,6 +644,25 @@ class _Plan:
         self.run: Run = self._solve
         self.source: str | None = None
         self.uses = 0
+        self.each: Each = self._each
+        self.each_source: str | None = None
+        self.each_uses = 0
+
+    def _each(self, pattern: Atom, ev: Evaluator, out: list[Premises], limit: int) -> bool:
+        self.each_uses += 1
+        if self.each_uses >= _HOT:
+            compiler = _Compiler(self.program, self.rule, self.shape, premises=True)
+            self.each, self.each_source = compiler.compile()  # type: ignore[assignment]
+            return self.each(pattern, ev, out, limit)
+        rule = self.rule
+
+        def emit(full: Binding) -> bool:
+            if evaluate(rule.head, full) != pattern:
+                return False
+            out.append(premises(rule, full))
+            return len(out) >= limit
+
+        return self._interpret(pattern, ev, None, emit)
 
     def _solve(
         self,
@@ -625,6 +675,16 @@ class _Plan:
         if self.uses >= _HOT:
             self.run, self.source = _Compiler(self.program, self.rule, self.shape).compile()
             return self.run(pattern, ev, found, emit)
+        return self._interpret(pattern, ev, found, emit)
+
+    def _interpret(
+        self,
+        pattern: Atom,
+        ev: Evaluator,
+        found: set[Atom] | None,
+        emit: Callable[[Binding], bool] | None,
+    ) -> bool:
+        """``run`` through ``solve``."""
         rule = self.rule
         b: Binding = {}
         if not unify_head(rule.head, pattern, b):
@@ -676,10 +736,14 @@ def _any(value: Value | None) -> Value:
 class _Compiler:
     """Writes the code of a ``_Plan``."""
 
-    def __init__(self, program: Program, rule: Rule, shape: tuple[bool, ...]) -> None:
+    def __init__(
+        self, program: Program, rule: Rule, shape: tuple[bool, ...], premises: bool = False
+    ) -> None:
         self.program = program
         self.rule = rule
         self.shape = shape
+        #: Whether the code is ``_Plan.each`` (else ``_Plan.run``).
+        self.premises = premises
         self.lines: list[str] = []
         self.depth = 1
         self.loops = 0  # loops open around the code being written
@@ -792,7 +856,9 @@ class _Compiler:
             "_any": _any,
             "_k": self.consts,
         }
-        source = "def run(p, ev, found, emit):\n" + "\n".join(self.lines) + "\n"
+        namespace["_must"] = _must
+        head = "def run(p, ev, out, limit):" if self.premises else "def run(p, ev, found, emit):"
+        source = head + "\n" + "\n".join(self.lines) + "\n"
         exec(compile(source, f"<plan {rule.where}>", "exec"), namespace)
         run: Run = namespace["run"]
         return run, source
@@ -881,6 +947,9 @@ class _Compiler:
             self.match(lit.atom.args[k], f"{answer}[{k + 1}]")
 
     def leaf(self) -> None:
+        if self.premises:
+            self.leaf_premises()
+            return
         head = self.rule.head
         binding = ", ".join(f"{n!r}: {self.local[n]}" for n in self.order)
         if not self.is_bound(head):  # no head to add (``evaluate`` gives None)
@@ -900,6 +969,50 @@ class _Compiler:
         self.put("return True")
         self.depth -= 1
 
+    def leaf_premises(self) -> None:
+        """The end of ``_Plan.each``: the instance's premises, as ``premises``
+        makes them (the head checked against the pattern where unifying it did
+        not already make them equal)."""
+        head = self.rule.head
+        if not all(isinstance(t, (Var, Const)) for t in head.args):
+            code, _ = self.expr(head)
+            self.open(f"if {code} == p:")
+        pos: list[str] = []
+        neg: list[str] = []
+        for lit in self.rule.body:
+            if not isinstance(lit, Lit):
+                continue
+            if lit.negated and not self.is_bound(lit.atom):
+                continue
+            code, maybe = self.expr(lit.atom)
+            (neg if lit.negated else pos).append(f"_must({code})" if maybe else code)
+        self.put(
+            f"out.append((({''.join(c + ', ' for c in pos)}), ({''.join(c + ', ' for c in neg)})))"
+        )
+        self.put("if len(out) >= limit: return True")
+
+
+def _must(value: Value | None) -> Atom:
+    """A premise's atom (``ground``'s error when an argument has no value)."""
+    if not isinstance(value, tuple):
+        raise ValueError("unbound variable in a premise")
+    return value
+
+
+def premises(rule: Rule, full: Mapping[str, Value]) -> Premises:
+    """The premises of the instance of ``rule`` under ``full``: the atoms of its
+    positive body literals, and of its negated ones whose variables ``full``
+    binds, each in the order written."""
+    pos = tuple(
+        ground(lit.atom, full) for lit in rule.body if isinstance(lit, Lit) and not lit.negated
+    )
+    neg = tuple(
+        ground(lit.atom, full)
+        for lit in rule.body
+        if isinstance(lit, Lit) and lit.negated and not variables(lit) - full.keys()
+    )
+    return pos, neg
+
 
 def ground(term: Fn, b: Mapping[str, Value]) -> Atom:
     value = evaluate(term, b)
@@ -908,14 +1021,30 @@ def ground(term: Fn, b: Mapping[str, Value]) -> Atom:
     return value
 
 
-@dataclass(frozen=True)
 class Instance:
-    """A ground instance of a rule whose body holds."""
+    """A ground instance of a rule whose body holds: the atoms of its positive
+    body literals and of its negated ones (those with every variable bound)."""
 
-    rule: Rule
-    binding: Mapping[str, Value]
-    positive: tuple[Atom, ...]
-    negative: tuple[Atom, ...]
+    __slots__ = ("rule", "positive", "negative")
+
+    def __init__(self, rule: Rule, positive: tuple[Atom, ...], negative: tuple[Atom, ...]) -> None:
+        self.rule = rule
+        self.positive = positive
+        self.negative = negative
+
+    def __eq__(self, other: object) -> bool:
+        return (
+            isinstance(other, Instance)
+            and self.rule is other.rule
+            and self.positive == other.positive
+            and self.negative == other.negative
+        )
+
+    def __hash__(self) -> int:
+        return hash((id(self.rule), self.positive, self.negative))
+
+    def __repr__(self) -> str:
+        return f"Instance({self.rule.where}, {self.positive!r}, {self.negative!r})"
 
 
 def instances(rule: Rule, atom: Atom, ev: Evaluator, limit: int = 50) -> list[Instance]:
@@ -923,26 +1052,12 @@ def instances(rule: Rule, atom: Atom, ev: Evaluator, limit: int = 50) -> list[In
     fixed order (by their premises), whatever the hashing of this process."""
     if len(atom) != len(rule.head.args) + 1 or atom[0] != rule.head.name:
         return []
-    found: list[Instance] = []
-
-    def emit(full: Binding) -> bool:
-        if evaluate(rule.head, full) != atom:
-            return False
-        pos = tuple(
-            ground(lit.atom, full) for lit in rule.body if isinstance(lit, Lit) and not lit.negated
-        )
-        neg = tuple(
-            ground(lit.atom, full)
-            for lit in rule.body
-            if isinstance(lit, Lit) and lit.negated and not variables(lit) - full.keys()
-        )
-        found.append(Instance(rule, full, pos, neg))
-        return len(found) >= limit
-
+    out: list[Premises] = []
     # As ``solve`` over the body, from the head unified with ``atom``.
-    plan(ev.program, rule, tuple([a == ANY for a in atom[1:]])).run(atom, ev, None, emit)
-    found.sort(key=lambda i: [text(p) for p in i.positive + i.negative])
-    return found
+    plan(ev.program, rule, tuple([a == ANY for a in atom[1:]])).each(atom, ev, out, limit)
+    if len(out) > 1:
+        out.sort(key=lambda i: [text(p) for p in i[0] + i[1]])
+    return [Instance(rule, pos, neg) for pos, neg in out]
 
 
 @dataclass(frozen=True)

@@ -24,7 +24,7 @@ from __future__ import annotations
 import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
-from functools import cache
+from functools import cache, cached_property
 from pathlib import Path
 
 import clingo.ast as ast
@@ -102,7 +102,7 @@ class Rule:
     line: int
     text: str
 
-    @property
+    @cached_property
     def where(self) -> str:
         return f"{self.file}:{self.line}"
 

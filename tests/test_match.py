@@ -217,6 +217,40 @@ def test_compiled_rules_find_what_solve_finds_in_the_same_order() -> None:
     assert compared > 1000
 
 
+def test_compiled_premises_are_those_of_solve() -> None:
+    """``_Plan.each`` compiled gives, for every rule and every atom of the model
+    it derives (and a few it does not), the premises ``solve``'s bindings give,
+    in the same order; and stops at its limit."""
+    ev, session = paper_evaluator()
+    model = session.state_model()
+    compared = 0
+    for rule in PROGRAM.rules:
+        name, arity = rule.head.name, len(rule.head.args)
+        atoms = atoms_of(model.of(name, arity))[:3]
+        atoms += [(name, *(a + 1 if isinstance(a, int) else a for a in atom[1:])) for atom in atoms]
+        shape = tuple(False for _ in range(arity))
+        run, source = _Compiler(PROGRAM, rule, shape, premises=True).compile()
+        for atom in atoms:
+            got: list[match.Premises] = []
+            run(atom, ev, got, 50)
+            b: dict[str, Any] = {}
+            want = (
+                [
+                    match.premises(rule, full)
+                    for full in solve(list(rule.body), b, ev)
+                    if match.evaluate(rule.head, full) == atom
+                ]
+                if unify_head(rule.head, atom, b)
+                else []
+            )
+            assert got == want, (rule.where, atom, source)
+            if len(want) > 1:
+                one: list[match.Premises] = []
+                assert run(atom, ev, one, 1) and one == want[:1]
+            compared += bool(want)
+    assert compared > 100
+
+
 def test_a_compiled_rule_stops_when_told() -> None:
     ev, session = paper_evaluator()
     rule = next(r for r in PROGRAM.rules if r.head.name == "covers")
