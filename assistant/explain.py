@@ -20,16 +20,17 @@ renderings pass through them.
 from __future__ import annotations
 
 import re
-from collections.abc import Callable, Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from functools import cache
+from itertools import repeat
 from typing import Any, NamedTuple
 
 from clingo import Symbol
 
 from .english import ranges
 from .match import Evaluator, Failure, Instance, Table, call_pattern, failures, instances
-from .rules import Cmp, Doc, Program
+from .rules import Cmp, Doc, Program, Rule
 from .values import ANY, Atom, Value, native, text
 
 INFINITY = 10**9
@@ -142,6 +143,8 @@ class _Node:
 
 
 Key = tuple[Atom, bool]
+#: ``map(ids.get, premises, _NEVER)``: a premise not placed gets an id after every step.
+_NEVER = repeat(INFINITY)
 Describe = Callable[[Atom, bool], str | None]
 Source = Callable[[Atom], str | None]
 Premises = Callable[[Atom], list[Atom]]
@@ -172,6 +175,7 @@ class Explainer:
         self._said: dict[Key, str] = {}
         self._where: dict[Atom, str] = {}
         self._written: dict[Atom, str] = {}  # atoms as clingo writes them
+        self._fails: dict[Atom, list[Key]] = {}  # ``_failed_premises``
         self._leaf: dict[tuple[str, int], bool] = {}
         self._hide: dict[tuple[str, int], bool] = {}
         self._stack: set[Atom] = set()
@@ -248,11 +252,16 @@ class Explainer:
         ``KEPT`` entries: an explanation's own atoms are mostly its own (an
         agent's position, route, coverage), so keeping every one would grow the
         memory with each explanation; what several share is found again."""
-        if len(self._best) + len(self._said) + len(self._where) + len(self._written) > KEPT:
-            self._best.clear()
-            self._said.clear()
-            self._where.clear()
-            self._written.clear()
+        kept: tuple[dict[Any, Any], ...] = (
+            self._best,
+            self._said,
+            self._where,
+            self._written,
+            self._fails,
+        )
+        if sum(len(d) for d in kept) > KEPT:
+            for d in kept:
+                d.clear()
         self.ev.trim(KEPT)
 
     # ------------------------------------------------------------ why
@@ -365,37 +374,45 @@ class Explainer:
         nodes[key] = node
         if depth >= limit:
             return
-        for rule in rules:
-            for fail in failures(rule, atom, self.ev):
-                for premise in self._failed(fail, nodes, depth, limit):
-                    if premise not in node.premises:
-                        node.premises.append(premise)
+        for premise in self._failed_premises(atom, rules):
+            if premise[1]:
+                self._true(premise[0], nodes)
+            else:
+                self._false(premise[0], nodes, depth + 1, limit)
+            if premise not in node.premises:
+                node.premises.append(premise)
 
-    def _failed(
-        self, fail: Failure, nodes: dict[Key, _Node], depth: int, limit: int
-    ) -> Iterator[Key]:
-        """The step that stands for the condition that failed."""
+    def _failed_premises(self, atom: Atom, rules: Iterable[Rule]) -> list[Key]:
+        """For each way ``rules`` could have derived ``atom``, the step that stands
+        for the condition that failed (once per atom while the explainer is kept)."""
+        found = self._fails.get(atom)
+        if found is None:
+            found = self._fails[atom] = []
+            for rule in rules:
+                for fail in failures(rule, atom, self.ev):
+                    premise = self._failed(fail)
+                    if premise is not None:
+                        found.append(premise)
+        return found
+
+    def _failed(self, fail: Failure) -> Key | None:
+        """The step that stands for the condition that failed (``None``: none)."""
         lit = fail.failed
         if isinstance(lit, Cmp):
-            return
+            return None
         if lit.negated:
-            for found in sorted(self.ev.answers(call_pattern(lit.atom, fail.binding)), key=text)[
-                :1
-            ]:
-                self._true(found, nodes)
-                yield (found, True)
-            return
+            found = self.ev.answers(call_pattern(lit.atom, fail.binding))
+            return (min(found, key=text), True) if found else None
         atom = call_pattern(lit.atom, fail.binding)
         if self.is_leaf(atom) and self.hidden(atom):
-            return  # bookkeeping of the session (no such order, step): does not apply
+            return None  # bookkeeping of the session (no such order, step): does not apply
         if ANY in atom[1:] and lit.atom.name == fail.rule.head.name:
-            return  # a recursive rule tried with less known: says nothing new
+            return None  # a recursive rule tried with less known: says nothing new
         if ANY in atom[1:] and self.is_leaf(atom):
             doc = self.program.doc(atom[0], len(atom) - 1)
             if doc is None or not doc.none:
-                return  # nothing of that kind was given: this way does not apply
-        self._false(atom, nodes, depth + 1, limit)
-        yield (atom, False)
+                return None  # nothing of that kind was given: this way does not apply
+        return (atom, False)
 
     # ------------------------------------------------------------ output
 
@@ -424,12 +441,10 @@ class Explainer:
         ids = {key: i for i, key in enumerate(order, start=1)}
         root_keys = set(roots)
         steps = []
-        written = self._written
-        for key in order:
+        written, hidden = self._written, self.hidden
+        for i, key in enumerate(order, start=1):
             n = nodes[key]
-            i = ids[key]
-            cited = tuple([ids[p] for p in n.premises if p in ids and ids[p] < i])
-            hidden = self.hidden(n.atom) and key not in root_keys
+            cited = tuple([j for j in map(ids.get, n.premises, _NEVER) if j < i])
             atom = written.get(n.atom)
             if atom is None:
                 atom = written[n.atom] = text(n.atom)
@@ -442,7 +457,7 @@ class Explainer:
                     n.source,
                     n.rule,
                     cited,
-                    hidden,
+                    hidden(n.atom) and key not in root_keys,
                     n.leaf,
                 )
             )
