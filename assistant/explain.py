@@ -35,8 +35,12 @@ from .values import ANY, Atom, Value, native, text
 
 INFINITY = 10**9
 #: About how many atoms, steps and look-ups an explainer keeps from one
-#: explanation for the next (``Explainer._trim``).
+#: explanation for the next (``Explainer._begin``).
 KEPT = 20_000
+#: How many rules (for a shape of call) one explanation may compile to Python
+#: (``match._Plan``): compiling is paid once per process, spread over the first
+#: explanations, so that none of them pays for all (about 0.2 ms a rule).
+COMPILES = 6
 
 
 class Step(NamedTuple):
@@ -171,7 +175,7 @@ class Explainer:
         self.max_depth = max_depth
         self._best: dict[Atom, tuple[int, Instance | None, int]] = {}
         #: The English of steps (``describe``) and the sources of given facts,
-        #: as found, for the next explanations (``_trim`` bounds them).
+        #: as found, for the next explanations (``_begin`` bounds them).
         self._said: dict[Key, str] = {}
         self._where: dict[Atom, str] = {}
         self._written: dict[Atom, str] = {}  # atoms as clingo writes them
@@ -247,8 +251,9 @@ class Explainer:
             where = self._where[atom] = self.source(atom) or "given"
         return where
 
-    def _trim(self) -> None:
-        """Forget what was found for earlier explanations when it has grown past
+    def _begin(self) -> None:
+        """Before an explanation: allow it ``COMPILES`` compiled rules, and
+        forget what was found for earlier explanations when it has grown past
         ``KEPT`` entries: an explanation's own atoms are mostly its own (an
         agent's position, route, coverage), so keeping every one would grow the
         memory with each explanation; what several share is found again."""
@@ -263,6 +268,7 @@ class Explainer:
             for d in kept:
                 d.clear()
         self.ev.trim(KEPT)
+        self.ev.allow_compiles(COMPILES)
 
     # ------------------------------------------------------------ why
 
@@ -308,7 +314,7 @@ class Explainer:
 
     def why(self, *atoms: Atom | Symbol) -> Explanation:
         """The shortest justification of atoms that hold (one graph)."""
-        self._trim()
+        self._begin()
         nodes: dict[Key, _Node] = {}
         others = False
         goals = [_atom(a) for a in atoms]
@@ -352,7 +358,7 @@ class Explainer:
     def why_not(self, *atoms: Atom | Symbol) -> Explanation:
         """For atoms that do not hold: each way they could have been derived and
         the condition that failed."""
-        self._trim()
+        self._begin()
         nodes: dict[Key, _Node] = {}
         goals = [_atom(a) for a in atoms]
         for atom in goals:

@@ -427,9 +427,22 @@ class Evaluator:
         self._depth: dict[Atom, int] = {}
         self._incomplete: set[Atom] = set()
         self._reentered: set[Atom] = set()
+        self._compiles = 1 << 30  # unbounded unless told (``allow_compiles``)
 
     def is_input(self, name: str, arity: int) -> bool:
         return self.program.is_input(name, arity)
+
+    def allow_compiles(self, count: int) -> None:
+        """Let the next calls compile ``count`` more plans (``_Plan``): the rest
+        are evaluated through ``solve`` until allowed again."""
+        self._compiles = count
+
+    def may_compile(self) -> bool:
+        """Whether a plan may be compiled now (and one fewer may, if so)."""
+        if self._compiles <= 0:
+            return False
+        self._compiles -= 1
+        return True
 
     def trim(self, kept: int) -> None:
         """Forget the answers found so far when there are more than ``kept``
@@ -609,7 +622,9 @@ class _Plan:
     ``pattern``) or calls ``emit`` with the binding (which returns ``True`` to
     stop; ``run`` then returns ``True``).
 
-    The first runs go through ``solve``.  A plan run ``_HOT`` times is compiled
+    The first runs go through ``solve``.  A plan run ``_HOT`` times is compiled,
+    when the evaluator allows it (``Evaluator.may_compile``: a few plans per
+    explanation, so that no one explanation pays for compiling them all)
     (``_Compiler``): Python code that takes the body literals in the order
     ``solve`` takes them (by ``_ready``, which depends only on which variables
     are bound, which the shape fixes), each variable a local, and makes the
@@ -650,7 +665,7 @@ class _Plan:
 
     def _each(self, pattern: Atom, ev: Evaluator, out: list[Premises], limit: int) -> bool:
         self.each_uses += 1
-        if self.each_uses >= _HOT:
+        if self.each_uses >= _HOT and ev.may_compile():
             compiler = _Compiler(self.program, self.rule, self.shape, premises=True)
             self.each, self.each_source = compiler.compile()  # type: ignore[assignment]
             return self.each(pattern, ev, out, limit)
@@ -672,7 +687,7 @@ class _Plan:
         emit: Callable[[Binding], bool] | None,
     ) -> bool:
         self.uses += 1
-        if self.uses >= _HOT:
+        if self.uses >= _HOT and ev.may_compile():
             self.run, self.source = _Compiler(self.program, self.rule, self.shape).compile()
             return self.run(pattern, ev, found, emit)
         return self._interpret(pattern, ev, found, emit)
