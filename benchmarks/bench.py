@@ -52,7 +52,7 @@ import re
 import subprocess
 import sys
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from itertools import pairwise
 from pathlib import Path
@@ -63,13 +63,17 @@ sys.path.insert(0, str(HERE))
 
 from common import (  # noqa: E402
     ROOT,
+    BareCalls,
+    Calls,
     Outcome,
     children_peak_rss_mb,
     crossing,
     loglog_fit,
     median,
     peak_rss_mb,
+    recorder,
     run_child,
+    save_calls,
     seconds,
     verdict,
 )
@@ -322,48 +326,6 @@ def _rss_now_mb() -> float:
         return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / (1 << 20)
 
 
-Calls = list[tuple[list[tuple[str, list[str]]], list[str]]]
-
-
-def _recorder() -> Calls:
-    """Record every ground call of the session's reasoner (its parts and facts):
-    what the bare baseline does again, and the program xclingo gets."""
-    from assistant import reason
-
-    log: Calls = []
-    original = reason.Reasoner._ground
-
-    opening = reason.Reasoner._next_window
-    windows: list[bool] = []
-
-    def recording(self: Any, parts: Any, facts: Iterable[Any], ctl: Any = None) -> Any:
-        given = list(facts)
-        if not windows:  # (a new window's opening repeats what one control has)
-            named = [(str(n), [str(a) for a in args]) for n, args in parts]
-            log.append((named, [str(f.symbol) for f in given]))
-        return original(self, parts, given, ctl)
-
-    def window(self: Any) -> None:
-        windows.append(True)
-        try:
-            opening(self)
-        finally:
-            windows.pop()
-
-    reason.Reasoner._ground = recording  # type: ignore[method-assign]
-    reason.Reasoner._next_window = window  # type: ignore[method-assign]
-    return log
-
-
-def _save_calls(
-    path: str, scenario: str, calls: Calls, read: Sequence[str], timed_from: int = 0
-) -> None:
-    """The recorded calls for the bare baseline, which times them from ``timed_from``
-    on (the calls before it were made before the measured sentence)."""
-    spec = {"scenario": scenario, "calls": calls, "read": list(read), "timed_from": timed_from}
-    Path(path).write_text(json.dumps(spec), encoding="utf-8")
-
-
 def warm_calls(path: str) -> str:
     """Where the calls of the report on a warm session go, beside the report's."""
     return path.replace("report-calls", "warm-calls")
@@ -426,7 +388,7 @@ def child_load(scenario: str, runs: int, budget: float) -> dict[str, Any]:
 def child_coverage(
     scenario: str, speaker: int, runs: int, budget: float, calls_out: str
 ) -> dict[str, Any]:
-    log = _recorder()
+    log = recorder()
     loaded = _loaded(scenario)
     start = _rss_now_mb()
     first: list[float] = []
@@ -448,7 +410,7 @@ def child_coverage(
         answer[:] = sorted(reply.agents or ())
 
     _runs(runs, budget, once)
-    _save_calls(calls_out, scenario, calls, ["answer"])
+    save_calls(calls_out, scenario, calls, ["answer"])
     return {
         "first": first,
         "second": second,
@@ -475,7 +437,7 @@ def _reroutes(reply: Any) -> dict[str, Any]:
 def child_report(
     scenario: str, speaker: int, sentence: str, runs: int, budget: float, calls_out: str
 ) -> dict[str, Any]:
-    log = _recorder()
+    log = recorder()
     loaded = _loaded(scenario)
     start = _rss_now_mb()
     times: list[float] = []
@@ -509,8 +471,8 @@ def child_report(
 
     _runs(runs, budget, once)
     read = ["rerouted", "direct", "relay", "unreachable"]
-    _save_calls(calls_out, scenario, calls, read)
-    _save_calls(warm_calls(calls_out), scenario, warmed, read, before[0])
+    save_calls(calls_out, scenario, calls, read)
+    save_calls(warm_calls(calls_out), scenario, warmed, read, before[0])
     return {"times": times, "warm": warm, "rss": peak_rss_mb(), "start_rss": start, **got}
 
 
@@ -573,67 +535,20 @@ def child_explain(
 def child_bare(calls_file: str, runs: int, budget: float) -> dict[str, Any]:
     """The recorded ground calls again on a fresh control, one solve, the answer's
     atoms read (no parsing, no explanation support, no Python in between)."""
-    import clingo
-
-    from assistant.reason import ENCODINGS, encoding_text
-
-    spec = json.loads(Path(calls_file).read_text(encoding="utf-8"))
-    if not spec["calls"]:
+    bare = BareCalls(calls_file)
+    if not bare.calls:
         return {"error": "no ground call was recorded"}
-    program = Path(spec["scenario"]).read_text(encoding="utf-8")
-    encodings = [encoding_text(name) for name in ENCODINGS]
-    calls = [
-        (
-            [(name, [clingo.parse_term(a) for a in args]) for name, args in parts],
-            [clingo.parse_term(f) for f in facts],
-        )
-        for parts, facts in spec["calls"]
-    ]
     start = _rss_now_mb()
     times: list[float] = []
-    counts: dict[str, int] = {}
-    size = [0]
-
-    timed_from = int(spec.get("timed_from", 0))
-
-    def once(_: int) -> None:
-        t0 = time.perf_counter()
-        ctl = clingo.Control(["--warn=none", "--models=1"])
-        ctl.add("base", [], program)
-        for text in encodings:
-            ctl.add("base", [], text)
-        for i, (parts, facts) in enumerate(calls):
-            if i == timed_from and i > 0:  # what came before the measured sentence
-                ctl.solve()
-                t0 = time.perf_counter()
-            if facts:
-                with ctl.backend() as backend:
-                    for symbol in facts:
-                        backend.add_rule([backend.add_atom(symbol)])
-            ctl.ground(parts)
-        ctl.solve()
-        counts.clear()
-        for sig in ctl.symbolic_atoms.signatures:
-            if sig[0] in spec["read"]:
-                counts[sig[0]] = counts.get(sig[0], 0) + sum(
-                    1 for a in ctl.symbolic_atoms.by_signature(*sig) if a.is_fact
-                )
-        times.append(time.perf_counter() - t0)
-        size[0] = len(ctl.symbolic_atoms)
-
-    _runs(runs, budget, once)
+    _runs(runs, budget, lambda _: times.append(bare.once()))
     return {
         "times": times,
         "rss": peak_rss_mb(),
         "start_rss": start,
-        "counts": counts,
-        "atoms": size[0],
-        "calls": len(calls) - timed_from,
-        "parts": [
-            f"{n}({', '.join(a)})" if a else n
-            for parts, _ in spec["calls"][timed_from:]
-            for n, a in parts
-        ],
+        "counts": bare.counts,
+        "atoms": bare.size,
+        "calls": len(bare.calls) - bare.timed_from,
+        "parts": bare.parts(),
     }
 
 

@@ -26,7 +26,7 @@ import statistics
 import subprocess
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -105,6 +105,116 @@ def xclingo_program(n: int, show: str) -> str:
     )
     lines.append(f"%!show_trace {{{show}}}.")
     return setting + "\n" + "\n".join(lines) + "\n"
+
+
+# --- The bare baseline: the session's own ground calls, recorded ---------------
+
+#: Recorded ground calls: for each, its parts (name, arguments) and its facts.
+Calls = list[tuple[list[tuple[str, list[str]]], list[str]]]
+
+
+def recorder() -> Calls:
+    """Record every ground call of the session's reasoner (its parts and facts):
+    what the bare baseline does again, and the program xclingo gets."""
+    from assistant import reason
+
+    log: Calls = []
+    original = reason.Reasoner._ground
+
+    opening = reason.Reasoner._next_window
+    windows: list[bool] = []
+
+    def recording(self: Any, parts: Any, facts: Iterable[Any], ctl: Any = None) -> Any:
+        given = list(facts)
+        if not windows:  # (a new window's opening repeats what one control has)
+            named = [(str(n), [str(a) for a in args]) for n, args in parts]
+            log.append((named, [str(f.symbol) for f in given]))
+        return original(self, parts, given, ctl)
+
+    def window(self: Any) -> None:
+        windows.append(True)
+        try:
+            opening(self)
+        finally:
+            windows.pop()
+
+    reason.Reasoner._ground = recording  # type: ignore[method-assign]
+    reason.Reasoner._next_window = window  # type: ignore[method-assign]
+    return log
+
+
+def save_calls(
+    path: str, scenario: str, calls: Calls, read: Sequence[str], timed_from: int = 0
+) -> None:
+    """The recorded calls for the bare baseline, which times them from ``timed_from``
+    on (the calls before it were made before the measured sentence)."""
+    spec = {"scenario": scenario, "calls": calls, "read": list(read), "timed_from": timed_from}
+    Path(path).write_text(json.dumps(spec), encoding="utf-8")
+
+
+class BareCalls:
+    """The bare baseline: the calls ``save_calls`` wrote, done again by clingo alone
+    on a fresh ``Control`` (the scenario and the encodings as program text, each
+    call's facts through the backend, then its parts grounded), one solve, and
+    the atoms of the predicates ``read`` counted (``counts``)."""
+
+    def __init__(self, calls_file: str) -> None:
+        import clingo
+
+        from assistant.reason import ENCODINGS, encoding_text
+
+        spec = json.loads(Path(calls_file).read_text(encoding="utf-8"))
+        self.spec = spec
+        self.program = Path(spec["scenario"]).read_text(encoding="utf-8")
+        self.encodings = [encoding_text(name) for name in ENCODINGS]
+        self.calls = [
+            (
+                [(name, [clingo.parse_term(a) for a in args]) for name, args in parts],
+                [clingo.parse_term(f) for f in facts],
+            )
+            for parts, facts in spec["calls"]
+        ]
+        self.read = frozenset(spec["read"])
+        self.timed_from = int(spec.get("timed_from", 0))
+        self.counts: dict[str, int] = {}
+        self.size = 0
+
+    def once(self) -> float:
+        """One run; its seconds, from the call ``timed_from`` on."""
+        import clingo
+
+        t0 = time.perf_counter()
+        ctl = clingo.Control(["--warn=none", "--models=1"])
+        ctl.add("base", [], self.program)
+        for text in self.encodings:
+            ctl.add("base", [], text)
+        for i, (parts, facts) in enumerate(self.calls):
+            if i == self.timed_from and i > 0:  # what came before the measured sentence
+                ctl.solve()
+                t0 = time.perf_counter()
+            if facts:
+                with ctl.backend() as backend:
+                    for symbol in facts:
+                        backend.add_rule([backend.add_atom(symbol)])
+            ctl.ground(parts)
+        ctl.solve()
+        self.counts = {}
+        for sig in ctl.symbolic_atoms.signatures:
+            if sig[0] in self.read:
+                self.counts[sig[0]] = self.counts.get(sig[0], 0) + sum(
+                    1 for a in ctl.symbolic_atoms.by_signature(*sig) if a.is_fact
+                )
+        elapsed = time.perf_counter() - t0
+        self.size = len(ctl.symbolic_atoms)
+        return elapsed
+
+    def parts(self) -> list[str]:
+        """The parts of the timed calls, as ``name(args)``."""
+        return [
+            f"{n}({', '.join(a)})" if a else n
+            for parts, _ in self.spec["calls"][self.timed_from :]
+            for n, a in parts
+        ]
 
 
 # --- Child processes ---------------------------------------------------------------

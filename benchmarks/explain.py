@@ -5,12 +5,11 @@ Run as ``.venv/bin/python benchmarks/explain.py`` (``--quick``: the paper and
 1,000 and 10,000 agents (``benchmarks/common.py``) it prints, with medians of a
 few runs:
 
-- bare: one clingo ground+solve (Python API, a fresh ``Control``) of the
-  assistant's encodings with the scenario and the session's facts after the
-  congestion report (the manager's facts and the route planner's proposals, taken
-  from the assistant's own run), reading only the decision atoms; where the
-  encodings are split into ``#program`` parts, the parts are grounded in turn
-  (``program_parts``), then solved once;
+- bare: clingo alone doing the ground calls the session's reasoner did for the
+  report, recorded from the assistant's own run (``common.recorder``: the same
+  parts with the same arguments, the same facts: the manager's and the route
+  planner's proposals), on a fresh ``Control``, then one solve, reading only the
+  decision atoms (``common.BareCalls``, as ``benchmarks/bench.py`` does);
 - the assistant end to end: ``Session.handle("UATM 1, the corridor from vp2 to
   vp3 is congested.")`` from the manager of vp3 (a fresh session each run; the
   scenario is loaded and the grammar built before the clock starts);
@@ -45,7 +44,6 @@ import json
 import os
 import platform
 import pstats
-import re
 import subprocess
 import sys
 import tempfile
@@ -60,6 +58,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import (  # noqa: E402
     RELAYED_WAYPOINTS,
     ROOT,
+    BareCalls,
     Outcome,
     children_peak_rss_mb,
     median,
@@ -67,8 +66,10 @@ from common import (  # noqa: E402
     peak_rss_mb,
     positions,
     ratio,
+    recorder,
     repeat,
     run_child,
+    save_calls,
     seconds,
     spread,
     table,
@@ -103,71 +104,21 @@ def _rss_now_mb() -> float:
         return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / (1 << 20)
 
 
-def program_parts(texts: list[str], order: int = 1) -> list[tuple[str, list[int]]]:
-    """The program parts to ground for the session after order ``order``:
-    ``base``, and, where the encodings are split into ``#program`` parts,
-    ``state(0)`` then ``X(order)`` for each other part with a parameter in the
-    order they appear (``order``, ``decide``, ``state``), questions left out.
-    Grounded one after the other (each reads only those before it, so the
-    grounder evaluates it completely), they leave the solver nothing to search:
-    grounded in one call they take about twice as long."""
-    parts: list[tuple[str, list[int]]] = [("base", [])]
-    named: list[str] = []
-    for text in texts:
-        for name, params in re.findall(r"#program\s+(\w+)\s*(\([^)]*\))?\s*\.", text):
-            if params and name not in named and name != "query":
-                named.append(name)
-    if "state" in named:
-        parts.append(("state", [0]))
-        named = [n for n in named if n != "state"] + ["state"]
-    return parts + [(name, [order]) for name in named]
-
-
-def child_bare(scenario: str, facts: str, runs: int) -> dict[str, Any]:
-    """One ground+solve per run, reading only the decision atoms."""
-    import clingo
-
-    from assistant.reason import ENCODINGS, encoding_text
-
-    program = Path(scenario).read_text(encoding="utf-8")
-    encodings = [encoding_text(name) for name in ENCODINGS]
-    parts = [(name, [clingo.Number(x) for x in args]) for name, args in program_parts(encodings)]
-    inputs = [clingo.parse_term(line) for line in Path(facts).read_text().splitlines() if line]
+def child_bare(calls: str, runs: int) -> dict[str, Any]:
+    """The recorded ground calls again (``common.BareCalls``), one solve, reading
+    only the decision atoms."""
+    bare = BareCalls(calls)
     start_rss = _rss_now_mb()
-    counts: dict[str, int] = {}
-
-    def once() -> None:
-        ctl = clingo.Control(["--warn=none", "--models=1"])
-        ctl.add("base", [], program)
-        for text in encodings:
-            ctl.add("base", [], text)
-        with ctl.backend() as backend:
-            for symbol in inputs:
-                backend.add_rule([backend.add_atom(symbol)])
-        for part in parts:  # in order: each part reads only the parts before it
-            ctl.ground([part])
-        found: list[list[clingo.Symbol]] = []
-
-        def on_model(m: clingo.Model) -> None:
-            found.append([s for s in m.symbols(shown=True) if s.name in DECISIONS])
-
-        ctl.solve(on_model=on_model)
-        counts.clear()
-        for s in found[-1]:
-            counts[s.name] = counts.get(s.name, 0) + 1
-
-    times = []
+    times: list[float] = []
     for _ in range(runs):
         gc.collect()
-        times += repeat(once, 1)
+        times.append(bare.once())
     return {
         "times": times,
         "rss": peak_rss_mb(),
         "start_rss": start_rss,
-        "counts": counts,
-        "parts": [
-            f"{n}({', '.join(map(str, a))})" if a else n for n, a in program_parts(encodings)
-        ],
+        "counts": bare.counts,
+        "parts": bare.parts(),
     }
 
 
@@ -215,25 +166,26 @@ def _explainer_factory(session: Any) -> Callable[[], Any]:
     return lambda: session.explainer()
 
 
-def child_assistant(scenario: str, runs: int, facts_out: str) -> dict[str, Any]:
-    """``Session.handle`` of the report, a fresh session per run."""
+def child_assistant(scenario: str, runs: int, calls_out: str) -> dict[str, Any]:
+    """``Session.handle`` of the report, a fresh session per run; the ground
+    calls of the last run are written to ``calls_out`` for the bare baseline."""
     began = time.perf_counter()
     _, new_session = _session(scenario)
     load = time.perf_counter() - began
     start_rss = _rss_now_mb()
     times: list[float] = []
     reply: Any = None
-    session: Any = None
+    log = recorder()
     for _ in range(runs):
         session = None
         gc.collect()
         session = new_session()
+        log.clear()
         t0 = time.perf_counter()
         reply = session.handle(SENTENCE)
         times.append(time.perf_counter() - t0)
     assert reply is not None and reply.ok, reply and reply.text
-    # The bare baseline's input: every fact of the session after the order.
-    Path(facts_out).write_text("".join(f"{f.symbol}\n" for f in session._facts()))
+    save_calls(calls_out, scenario, list(log), sorted(DECISIONS))
     relayed = [r.agent for r in reply.reroutes if len(r.via) == 2]
     return {
         "times": times,
@@ -395,7 +347,7 @@ def _short(file: str) -> str:
 def run_as_child(argv: list[str]) -> int:
     kind, *rest = argv
     if kind == "bare":
-        out = child_bare(rest[0], rest[1], int(rest[2]))
+        out = child_bare(rest[0], int(rest[1]))
     elif kind == "assistant":
         out = child_assistant(rest[0], int(rest[1]), rest[2])
     elif kind == "explain":
@@ -455,10 +407,10 @@ def bench_tier(name: str, n: int, runs: int, work: Path, xclingo: bool) -> list[
     """Measure one tier; its printed lines (and a line of ``SUMMARY``)."""
     scenario = work / f"scenario{n}.lp"
     scenario.write_text(paper_scenario(n), encoding="utf-8")
-    facts = work / f"facts{n}.txt"
+    calls = work / f"calls{n}.json"
 
-    a = _data(run_child(["assistant", str(scenario), str(runs), str(facts)]), "assistant")
-    b = _data(run_child(["bare", str(scenario), str(facts), str(runs)]), "bare")
+    a = _data(run_child(["assistant", str(scenario), str(runs), str(calls)]), "assistant")
+    b = _data(run_child(["bare", str(calls), str(runs)]), "bare")
     e = _data(run_child(["explain", str(scenario), str(runs)]), "explain")
     agent = e["agent"]
     assert positions(n)[agent - 1] in RELAYED_WAYPOINTS
@@ -562,8 +514,8 @@ def bench_tier(name: str, n: int, runs: int, work: Path, xclingo: bool) -> list[
         f"== {name}: {n:,} agents on vp1 -> vp2; {a['rerouted']} rerouted "
         f"({a['direct']} direct, {a['n_relayed']} relayed), {a['unreachable']} unreachable; "
         f"bare solve found {b['counts'].get('rerouted', 0)} rerouted",
-        f"   (bare grounds {', '.join(b['parts'])} in turn, then solves once, with the "
-        "session's facts and the planner's proposals)",
+        f"   (bare does the session's ground calls again, parts {', '.join(b['parts'])}, "
+        "with the session's facts and the planner's proposals, then solves once)",
         f"   (load_scenario {seconds(a['load'])}, not in the figures; "
         f"process RSS before measuring: bare {b['start_rss']:.0f} MB, assistant "
         f"{a['start_rss']:.0f} MB, explanations {e['start_rss']:.0f} MB)",
@@ -627,9 +579,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="paper and 1,000 agents, 3 runs")
     parser.add_argument("--runs", type=int, default=None, help="runs per measurement (5)")
     parser.add_argument("--no-xclingo", action="store_true", help="leave xclingo out")
+    parser.add_argument(
+        "--agents",
+        default=None,
+        help="the tiers, as numbers of agents (6: the paper's scenario); default 6,1000,10000",
+    )
     opts = parser.parse_args(args)
     runs = opts.runs or (3 if opts.quick else 5)
-    tiers = [("paper", 6), ("scaled", 1000)] + ([] if opts.quick else [("scaled", 10_000)])
+    if opts.agents:
+        counts = [int(x) for x in opts.agents.split(",")]
+    else:
+        counts = [6, 1000] + ([] if opts.quick else [10_000])
+    tiers = [("paper" if n == 6 else "scaled", n) for n in counts]
     print("Explanations: the assistant against bare clingo and xclingo 2 (issue 3)")
     print(f"{_versions()}; {runs} runs a measurement; {time.strftime('%Y-%m-%d %H:%M')}")
     print(
