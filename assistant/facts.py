@@ -28,7 +28,7 @@ from .language import (
     Resume,
     Span,
 )
-from .values import Atom, atom_of, to_symbol
+from .values import Atom, atom_of, to_symbol, to_symbols
 
 
 @dataclass(frozen=True)
@@ -63,6 +63,16 @@ class InputFact:
         fact = cls(to_symbol(atom), origin)
         fact.__dict__["atom"] = atom
         return fact
+
+    @classmethod
+    def of_atoms(cls, atoms: Sequence[Atom], origin: Origin | None = None) -> list[InputFact]:
+        """``[of_atom(a, origin) for a in atoms]``, the symbols made at once (``to_symbols``)."""
+        facts = []
+        for atom, symbol in zip(atoms, to_symbols(atoms)):
+            fact = cls(symbol, origin)
+            fact.__dict__["atom"] = atom
+            facts.append(fact)
+        return facts
 
 
 def fn(name: str, *args: int | Symbol) -> Symbol:

@@ -97,7 +97,14 @@ class Model:
     def rows(self, name: str, arity: int) -> Iterator[tuple[int, ...]]:
         """The integer arguments of the ``name/arity`` atoms (0 for a non-number),
         read from clingo in bulk."""
-        for value in natives(self.of(name, arity)):
+        values = natives(self.of(name, arity))
+        if all(type(v) is int for value in values if type(value) is tuple for v in value[1:]):
+            # Numbers only (the common case): the arguments as they are.
+            for value in values:
+                if type(value) is tuple:
+                    yield value[1:]
+            return
+        for value in values:
             if isinstance(value, tuple):
                 yield tuple(v if isinstance(v, int) else 0 for v in value[1:])
 
@@ -245,9 +252,20 @@ EVENTS: frozenset[str] = frozenset(
 )
 
 
+#: The messages an order sends: read from the model after it (``Reasoner.fresh``).
+MESSAGE = ("message", 4)
+
+
 class _Fresh(clingo.Observer):
     """A ground-program observer that keeps the event atoms of the ground calls
-    it is switched on for: what one step added, without reading older steps."""
+    it is switched on for: what one step added, without reading older steps.
+
+    clingo calls it back once for every shown atom of every ground call of the
+    control it is registered on, switched on or not, so it is registered on a
+    control only when a step is first grounded there (``Reasoner._watch``): an
+    order's parts, which show tens of thousands of atoms for a large network,
+    are not observed until then (its messages are told apart from those there
+    before instead: ``Reasoner.order``/``decide``)."""
 
     def __init__(self) -> None:
         self.on = False
@@ -318,6 +336,10 @@ class Reasoner:
         #: What each control was opened with (``None``: the first, by ``reset``).
         self._seeds: list[_Seed | None] = []
         self._fresh = _Fresh()
+        #: Whether ``_fresh`` is registered on the newest control.
+        self._watched = False
+        #: The messages of the newest control before the order being grounded.
+        self._sent: set[Symbol] = set()
         #: The session's facts given to ``reset``, and those given since.
         self._base: list[InputFact] = []
         self._inputs: list[InputFact] = []
@@ -348,6 +370,7 @@ class Reasoner:
         ctl = self._open()
         self._ctls = [ctl]
         self._seeds = [None]
+        self._watched = False
         self._ground([("step", [Number(start)])], ())
         self._opened = len(ctl.symbolic_atoms)
         self.now = start
@@ -357,7 +380,6 @@ class Reasoner:
         """A new control with the scenario's own reasoning grounded: ``base`` and
         ``state(0)`` with the facts given to ``reset``, the network's layers."""
         ctl = clingo.Control(["--warn=none", "--models=1"])
-        ctl.register_observer(self._fresh)
         ctl.add("base", [], self.scenario.program)
         for name in ENCODINGS:
             ctl.add("base", [], encoding_text(name))
@@ -430,6 +452,7 @@ class Reasoner:
                     backend.add_rule([backend.add_atom(symbol)])
         self._ctls.append(ctl)
         self._seeds.append(seed)
+        self._watched = False
         self._inputs = list(seed.inputs)
         self._grounded = set()
         self._opened = len(ctl.symbolic_atoms)
@@ -462,22 +485,31 @@ class Reasoner:
         """Ground order ``number`` (given at ``step``): whom it concerns, who can be reached."""
         r = Number(number)
         self._fresh.atoms = []
-        self._fresh.on = True
-        try:
-            self._ground([("order", [r]), ("send", [r, Number(step)])], facts)
-        finally:
-            self._fresh.on = False
+        if not self._watched:  # the messages there are already, to tell the new ones
+            self._sent = set(_facts_of(self._control(), *MESSAGE))
+        self._observed([("order", [r]), ("send", [r, Number(step)])], facts)
         return self.model()
 
     def decide(self, number: int, step: int, facts: Iterable[InputFact]) -> Model:
-        """Ground the rest of order ``number`` with the planner's ``facts`` and solve."""
+        """Ground the rest of order ``number`` with the planner's ``facts`` and solve;
+        ``fresh`` then holds the messages the order sent."""
         r = Number(number)
-        self._fresh.on = True
+        self._observed([("decide", [r]), ("state", [r]), ("sent", [r, Number(step)])], facts)
+        if self._watched:
+            self._fresh.atoms = [a for a in self._fresh.atoms if a.name == MESSAGE[0]]
+        else:
+            sent, self._sent = self._sent, set()
+            self._fresh.atoms = [s for s in _facts_of(self._control(), *MESSAGE) if s not in sent]
+        return self.model()
+
+    def _observed(self, parts: list[tuple[str, list[Symbol]]], facts: Iterable[InputFact]) -> None:
+        """``_ground``, with the observer switched on where it is registered (the
+        event atoms it keeps are then the messages, as they are added)."""
+        self._fresh.on = self._watched
         try:
-            self._ground([("decide", [r]), ("state", [r]), ("sent", [r, Number(step)])], facts)
+            self._ground(parts, facts)
         finally:
             self._fresh.on = False
-        return self.model()
 
     def advance(self) -> Model:
         """Ground the move to the next step, and the deliveries it makes possible;
@@ -488,6 +520,7 @@ class Reasoner:
         self._ground([("settle", [Number(t - 1)])], ())
         if self.window and len(self._control().symbolic_atoms) >= self.window * self._opened:
             self._next_window()
+        self._watch()
         self._fresh.atoms = []
         self._fresh.on = True
         try:
@@ -498,10 +531,17 @@ class Reasoner:
         self.now = t
         return self.model()
 
+    def _watch(self) -> None:
+        """Register the observer on the newest control, if it is not yet."""
+        if not self._watched:
+            self._control().register_observer(self._fresh)
+            self._watched = True
+
     @property
     def fresh(self) -> list[Symbol]:
         """The event atoms (``EVENTS``) of the last step ``advance`` grounded, or
-        of the last order (``order`` and ``decide``)."""
+        the messages (``message/4``) of the last order (``order`` and ``decide``):
+        those its ground calls added."""
         return list(self._fresh.atoms)
 
     def _advance_sends(self, t: int) -> None:

@@ -903,7 +903,7 @@ class Session:
             number: (tuple(r.agent for r in decision.reroutes), decision.pending),
             **self._outcomes(),
         }
-        said = messages([a for a in reasoner.fresh if a.name == "message"], self.now, outcome)
+        said = messages(reasoner.fresh, self.now, outcome)  # the order's messages
         reply = replace(reply, extra={**reply.extra, "messages": [m.to_json() for m in said]})
         self._last_order = (number, model, [*facts, *proposals])
         if decision.refused:
@@ -1036,18 +1036,18 @@ class Session:
         facts and as routes by agent."""
         routes: dict[int, tuple[int, ...]] = {}
         closed = frozenset((u, v) for (r, u, v) in model.rows("closed", 3) if r == number)
-        out: list[InputFact] = []
+        out: list[Atom] = []
         for r, a, u, v, w, g in model.rows("wants_route", 6):
             if r != number:
                 continue
             route = plan_route(self.network, (u, v), g, closed, None if w == g else w)
             if route is None:
-                out.append(InputFact.of_atom(("no_proposal", number, a), origin))
+                out.append(("no_proposal", number, a))
                 continue
             routes[a] = route
             for x, y in zip(route, route[1:]):
-                out.append(InputFact.of_atom(("proposal", number, a, x, y), origin))
-        return out, routes
+                out.append(("proposal", number, a, x, y))
+        return InputFact.of_atoms(out, origin), routes
 
     def _order_reply(
         self, utterance: Utterance, clauses: list[Order], d: Decision, through: int

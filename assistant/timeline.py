@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from operator import itemgetter
 from typing import Any
 
 from clingo import Symbol, SymbolType
@@ -234,9 +235,9 @@ def carried_rows(fresh: Iterable[Symbol], step: int) -> dict[str, set[tuple[int,
 # ------------------------------------------------------------------ messages
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Message:
-    """One message of the protocol."""
+    """One message of the protocol (a report may send thousands: slots keep them small)."""
 
     step: int
     sender: str
@@ -378,33 +379,44 @@ def messages(
 ) -> list[Message]:
     """The messages of ``step``, in the order of the protocol."""
     outcome = outcome or {}
-    out: list[tuple[tuple[int, ...], Message]] = []
+    out: list[tuple[tuple[tuple[int, ...], str, str], Message]] = []
     symbols = list(atoms)
-    for atom in natives(symbols):  # read in bulk: a report may send thousands
+    # A report may send thousands of messages, of a few contents and parties:
+    # each is put in words once.
+    contents: dict[Value, tuple[tuple[int, ...], str, str, int | None]] = {}
+    parties: dict[Value, tuple[str, str, str]] = {}
+    for atom in natives(symbols):  # read in bulk
         if not isinstance(atom, tuple) or len(atom) != 5:
             continue
         _, sender, receiver, content, t = atom
         if t != step:
             continue
-        said, order = content_text(content, {}, outcome)
-        frm, to = party(sender), party(receiver)
-        kind = content[0] if isinstance(content, tuple) else ""
-        key = (_KIND_RANK.get(kind, 9), order or 0, *_int_args(content), len(frm), len(to))
-        stop = "" if said.endswith("?") else "."
-        out.append(
-            (
-                key,
-                Message(
-                    step,
-                    frm,
-                    to,
-                    text(content),
-                    f"{en.capital(frm)} -> {to}: {said}{stop}",
-                    order,
-                    party_id(sender),
-                    party_id(receiver),
-                ),
-            )
+        said = contents.get(content)
+        if said is None:
+            words, order = content_text(content, {}, outcome)
+            kind = content[0] if isinstance(content, tuple) else ""
+            rank = (_KIND_RANK.get(kind, 9), order or 0, *_int_args(content))
+            stop = "" if words.endswith("?") else "."
+            said = contents[content] = (rank, text(content), words + stop, order)
+        frm = parties.get(sender)
+        if frm is None:
+            said_by = party(sender)
+            frm = parties[sender] = (said_by, party_id(sender), en.capital(said_by))
+        to = parties.get(receiver)
+        if to is None:
+            said_to = party(receiver)
+            to = parties[receiver] = (said_to, party_id(receiver), en.capital(said_to))
+        rank, written, words, order = said
+        message = Message(
+            step,
+            frm[0],
+            to[0],
+            written,
+            f"{frm[2]} -> {to[0]}: {words}",
+            order,
+            frm[1],
+            to[1],
         )
-    out.sort(key=lambda kv: (kv[0], kv[1].sender, kv[1].receiver))
+        out.append((((*rank, len(frm[0]), len(to[0])), frm[0], to[0]), message))
+    out.sort(key=itemgetter(0))
     return [m for _, m in out]

@@ -12,7 +12,7 @@ import re
 from collections.abc import Sequence
 from typing import Any
 
-from clingo import Function, Number, String, Symbol, SymbolType
+from clingo import Function, Number, String, Symbol, SymbolType, parse_term
 
 Value = int | str | tuple[Any, ...]
 Atom = tuple[Any, ...]
@@ -36,10 +36,11 @@ def native(symbol: Symbol) -> Value:
     return _native(symbol)
 
 
-#: Identifiers (names of functions and constants) in clingo's text.
-_NAME = re.compile(r"([a-z_][A-Za-z0-9_']*)(\()?")
-#: The start of a function term in clingo's text: its name and "(".
-_OPENING = re.compile(r"([a-z_][A-Za-z0-9_']*)\(")
+#: The name of a function term in ``_json_body``'s text before it is quoted.
+_OPENING = re.compile(r",([a-z_][A-Za-z0-9_']*)\",")
+#: A constant in ``_json_body``'s text once the names of function terms are
+#: quoted: after a comma, before a comma or ")".
+_CONSTANT = re.compile(r",([a-z_][A-Za-z0-9_']*)(?=[,)])")
 #: What is left of flat atoms of one name once the name is taken out.
 _FLAT_ROWS = re.compile(r"[\d,\-\[\]]*")
 
@@ -66,27 +67,38 @@ def natives(symbols: Sequence[Symbol]) -> list[Value]:
             # One "[" per symbol and a list per symbol: no list inside another.
             if rows is not None and all(type(row) is list for row in rows):
                 return [(first, *row) for row in rows]
-    if written.count("(") == len(symbols) == written.count(")"):
-        # Atoms of several names, each a name and numbers (``name(1,2)``): one
-        # list each, each name replaced where it follows a comma (the text's
-        # own replace: a regular expression would call back into Python).
-        flat = "," + written
-        for name in set(_OPENING.findall(written)):
-            flat = flat.replace(f",{name}(", f',["{name}",')
-        # One "[" per symbol (no term inside another), and JSON (numbers only).
-        if flat.count("[") == len(symbols):
-            rows = _json_rows(flat[1:].replace(")", "]"), len(symbols))
-            if rows is not None and all(type(row) is list for row in rows):
-                return list(map(tuple, rows))
-    body = _NAME.sub(_json_name, written)
-    if "(" not in body:  # else a tuple: read one by one
-        rows = _json_rows(body.replace(")", "]"), len(symbols))
+    body = _json_body(written)
+    if body is not None:
+        rows = _json_rows(body, len(symbols))
         if rows is not None:
-            try:
-                return [_from_json(row) for row in rows]
-            except ValueError:
-                pass
+            return [_tuples(row) if type(row) is list else row for row in rows]
     return [native(s) for s in symbols]
+
+
+def _json_body(written: str) -> str | None:
+    """clingo's text of terms (no strings, no ``#sup``/``#inf``) as the body of a
+    JSON list: ``name(a,b)`` as ``["name",a,b]``, a constant ``c`` as ``["c"]``;
+    ``None`` for a tuple.
+
+    With every "(" written ``",``, each name of a function term follows a comma
+    and is followed by ``",``: it is replaced there by the text's own replace
+    (a regular expression would call back into Python for each), again where a
+    term of a name is the first argument of one of the same name (a replace
+    does not see its own output). A "(" that opens no function term (a tuple)
+    leaves fewer terms than "(".
+    """
+    flat = "," + written.replace("(", '",') + ","
+    found = _OPENING.search(flat)
+    while found:  # one search per name: the names before it are quoted
+        name = found.group(1)
+        while f',{name}",' in flat:
+            flat = flat.replace(f',{name}",', f',["{name}",')
+        found = _OPENING.search(flat, found.start())
+    if flat.count('["') != written.count("("):
+        return None
+    if _CONSTANT.search(flat):
+        flat = _CONSTANT.sub(_json_constant, flat)
+    return flat[1:-1].replace(")", "]")
 
 
 def atoms_of(symbols: Sequence[Symbol]) -> list[Atom]:
@@ -99,9 +111,9 @@ def atoms_of(symbols: Sequence[Symbol]) -> list[Atom]:
     return out
 
 
-def _json_name(found: re.Match[str]) -> str:
-    """A name in clingo's text as the start of a JSON list (a constant: the whole list)."""
-    return f'["{found.group(1)}",' if found.group(2) else f'["{found.group(1)}"]'
+def _json_constant(found: re.Match[str]) -> str:
+    """A constant in ``_json_body``'s text (with the comma before it) as a JSON list."""
+    return f',["{found.group(1)}"]'
 
 
 def _json_rows(body: str, count: int) -> list[Any] | None:
@@ -112,14 +124,15 @@ def _json_rows(body: str, count: int) -> list[Any] | None:
     return rows if isinstance(rows, list) and len(rows) == count else None
 
 
-def _from_json(row: Any) -> Value:
-    if type(row) is int:
-        return row
-    if type(row) is list and row and type(row[0]) is str:
-        if all(type(v) is int for v in row[1:]):
-            return tuple(row)
-        return (row[0], *(_from_json(v) for v in row[1:]))
-    raise ValueError(row)
+def _tuples(row: list[Any]) -> Atom:
+    """A JSON list of ``_json_body`` (a name, then numbers and lists) as a tuple;
+    the lists in it of numbers only (the common case) without a call each."""
+    return tuple(
+        [
+            (tuple(v) if list not in map(type, v) else _tuples(v)) if type(v) is list else v
+            for v in row
+        ]
+    )
 
 
 def _native(symbol: Symbol) -> Value:
@@ -154,6 +167,21 @@ def to_symbol(value: Value) -> Symbol:
     return Function(value[0], [to_symbol(v) for v in value[1:]])
 
 
+def to_symbols(values: Sequence[Value]) -> list[Symbol]:
+    """``[to_symbol(v) for v in values]``, made by clingo at once.
+
+    Making symbols one by one costs calls into clingo for each term; here
+    clingo reads the text of one tuple of them all (one call), its elements
+    being the symbols. Values with strings are made one by one.
+    """
+    if len(values) < 2:
+        return [to_symbol(v) for v in values]
+    written = ",".join(map(text, values))
+    if '"' in written:
+        return [to_symbol(v) for v in values]
+    return list(parse_term(f"({written})").arguments)
+
+
 def text(value: Value) -> str:
     """A value written as clingo writes it."""
     if isinstance(value, int):
@@ -164,7 +192,7 @@ def text(value: Value) -> str:
     args = value[1:]
     if not args:
         return name
-    inner = ",".join(text(a) for a in args)
+    inner = ",".join([str(a) if type(a) is int else text(a) for a in args])
     if not name and len(args) == 1:
         inner += ","
     return f"{name}({inner})"
