@@ -22,7 +22,9 @@ give (no rule or other statement has it in its head) are read from those lines
 instead (``_FactLines``): the views (vertiports, agents, corridors, waypoints,
 first step) and ``atoms_of``.  When every statement is such a fact line, clingo's
 atoms are not read at all, and the scenario and ``check.lp`` are grounded in one
-call and solved once.
+call and solved once.  Explanations read the atoms of every predicate as plain
+values (``Scenario.rows_of``): those of the predicates rules give are read once
+when loading, from clingo's text of the whole model (``_model_rows``: one call).
 
 Grounding cannot be interrupted in clingo, so the time budget works in two tiers.
 A program that is provably small (no recursion, normal rules whose variables are
@@ -44,7 +46,8 @@ import subprocess
 import sys
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
-from itertools import permutations, product
+from itertools import groupby, permutations, product
+from operator import itemgetter
 from pathlib import Path
 from typing import Any
 
@@ -54,8 +57,11 @@ from clingo import Symbol, SymbolType
 
 from assistant.errors import ScenarioError
 from assistant.resources import encoding_path
+from assistant.values import atom_of, native
 
 Signature = tuple[str, int]
+#: The arguments of an atom, as plain values (``FactRows``).
+Row = tuple[Any, ...]
 
 # --------------------------------------------------------------- vocabulary
 
@@ -140,16 +146,24 @@ class Location:
 
 @dataclass(frozen=True, eq=False)
 class FactRows:
-    """The atoms of one predicate that the scenario's fact lines give, as plain
-    values: one row of arguments per fact line, an interval (``plan(1..5, 1, 3,
-    4).``) as a ``range`` (every value of it; an empty one gives no atom), and
-    the 1-based line of each row (``lines[i]`` is the line of ``rows[i]``).  The
-    first ``plain`` rows have no interval, the others have one; each group is in
-    the file's order.  An atom may be given by several rows."""
+    """The atoms of one predicate of the scenario's model, as plain values.
+
+    For a predicate only fact lines give (``Scenario.fact_rows``): one row of
+    arguments per fact line, an interval (``plan(1..5, 1, 3, 4).``) as a
+    ``range`` (every value of it; an empty one gives no atom), and the 1-based
+    line of each row (``lines[i]`` is the line of ``rows[i]``).  The first
+    ``plain`` rows have no interval, the others have one; each group is in the
+    file's order.  An atom may be given by several rows.
+
+    For a predicate rules give (``Scenario.rows_of``): the atoms of the model
+    (values as ``assistant.values`` has them), one row each, but those that
+    differ only by consecutive integers at the argument the rules vary, one row
+    with a ``range`` there (after the ``plain`` rows: ``_ranged``); and no
+    ``lines`` (``Scenario.source_of`` finds the statement of each atom)."""
 
     name: str
-    rows: tuple[tuple[int | range, ...], ...]
-    lines: tuple[int, ...]
+    rows: tuple[Row, ...]
+    lines: tuple[int, ...] | None
     plain: int
 
 
@@ -171,6 +185,9 @@ class Scenario:
     _waypoints: Mapping[tuple[int, int], tuple[int, ...]] = field(repr=False)
     _sources: _SourceIndex = field(repr=False)
     _lines: _FactLines = field(repr=False)
+    #: The rows of the predicates of the vocabulary that fact lines alone do not give.
+    _derived: Mapping[Signature, FactRows] = field(repr=False)
+    _members: _Members = field(repr=False)
 
     @property
     def atoms(self) -> frozenset[Symbol]:
@@ -210,9 +227,18 @@ class Scenario:
         interval, is the line ``source_of`` names."""
         return self._lines.given.get((name, arity))
 
+    def rows_of(self, name: str, arity: int) -> FactRows | None:
+        """The model's atoms of predicate name/arity of the vocabulary as plain
+        values, read when loading (None for another predicate): ``fact_rows``
+        when only fact lines give it, else every atom of the model, read from
+        clingo in bulk when loading (``_model_rows``)."""
+        sig = (name, arity)
+        given = self._lines.given.get(sig)
+        return given if given is not None else self._derived.get(sig)
+
     def source_of(self, atom: Symbol) -> Location | None:
         """The statement (fact or rule) that gives ``atom``, or None."""
-        return self._sources.lookup(atom, self._model.atoms)
+        return self._sources.lookup(atom, self._members)
 
     def _group_all(self) -> None:
         # Names are unique in the vocabulary, so the name alone tells the signature.
@@ -251,6 +277,150 @@ class _Model:
         if self._set is None:
             self._set = frozenset(self.symbols)
         return self._set
+
+
+#: An atom of one name in clingo's text of flat atoms (``_flat_rows``): its
+#: arguments.  It starts with a literal, which the search looks for quickly.
+_FLAT_ATOM = r",{name}\(([^()]*)\)"
+
+
+def _model_rows(
+    symbols: Sequence[Symbol], sigs: Iterable[Signature], ranged: Mapping[Signature, int]
+) -> dict[Signature, FactRows]:
+    """The model's atoms (``symbols``) of each predicate of ``sigs``, as plain rows;
+    for a predicate of ``ranged``, the atoms that differ only by consecutive
+    integers at that argument as one row with a ``range`` there (``_ranged``).
+
+    Reading symbols one by one costs calls into clingo for each (a scenario's
+    rules give tens of thousands of atoms); here clingo writes them all as the
+    text of one tuple (one call), read by ``_flat_rows`` when every atom is a
+    name and integers; else (strings, constants, terms) the symbols are read
+    one by one.
+    """
+    out: dict[Signature, FactRows] = {}
+    written = "," + str(clingo.Function("", symbols))[1:-1] if len(symbols) > 1 else ""
+    # Every atom of the model is of the vocabulary, with arguments: as many "("
+    # as atoms means that none has a term inside another.
+    flat = '"' not in written and "#" not in written and written.count("(") == len(symbols)
+    for name, arity in sorted(sigs):
+        read = _flat_rows(written, name) if written and flat else None
+        if read is not None and set(map(len, read)) <= {arity}:
+            rows: list[Row] = list(map(tuple, read))
+        else:
+            rows = [
+                atom_of(sym)[1:]
+                for sym in symbols
+                if sym.type == SymbolType.Function
+                and sym.positive
+                and sym.name == name
+                and len(sym.arguments) == arity
+            ]
+        pos = ranged.get((name, arity))
+        plain, wide = _ranged(rows, pos) if pos is not None else (rows, [])
+        out[(name, arity)] = FactRows(name, (*plain, *wide), None, len(plain))
+    return out
+
+
+#: Consecutive integers at least this many become one row with a range (``_ranged``).
+_RUN = 4
+
+
+def _ranged(rows: Sequence[Row], pos: int) -> tuple[list[Row], list[Row]]:
+    """``rows`` with those that differ only by ``_RUN`` or more consecutive integers
+    at argument ``pos`` as one row with a ``range`` there: the rows left as
+    they are, then those with a range.  A scenario's rules give an atom per
+    agent or per waypoint (``plan(A, 1, 1, 2) :- agent(A), ...``): a few rows
+    instead of tens of thousands, which explanations look through at once.
+
+    The rows are sorted and grouped with built-ins (``itemgetter``); a group
+    whose values at ``pos`` are one run (most) is taken whole."""
+    if not rows or set(map(type, map(itemgetter(pos), rows))) != {int}:
+        return list(rows), []  # a value at ``pos`` that is not an integer
+    others = [i for i in range(len(rows[0])) if i != pos]
+    try:
+        ordered = sorted(rows, key=itemgetter(*others, pos))
+    except TypeError:  # values of several kinds (integers, names) in another argument
+        return list(rows), []
+    runs: Iterable[tuple[object, Iterable[Row]]] = (
+        groupby(ordered, itemgetter(*others)) if others else [((), ordered)]
+    )
+    plain: list[Row] = []
+    wide: list[Row] = []
+    for _, run in runs:
+        group = list(run)
+        values = list(map(itemgetter(pos), group))
+        if values[-1] - values[0] == len(values) - 1 and len(values) >= _RUN:
+            row = group[0]
+            wide.append((*row[:pos], range(values[0], values[-1] + 1), *row[pos + 1 :]))
+            continue
+        start = 0
+        for i in range(1, len(values) + 1):
+            if i < len(values) and values[i] == values[i - 1] + 1:
+                continue
+            if i - start >= _RUN:
+                row = group[start]
+                wide.append((*row[:pos], range(values[start], values[i - 1] + 1), *row[pos + 1 :]))
+            else:
+                plain.extend(group[start:i])
+            start = i
+    return plain, wide
+
+
+def _flat_rows(written: str, name: str) -> list[Any] | None:
+    """The arguments of the atoms of ``name`` in ``written``, clingo's text of flat
+    atoms (no term inside another) with a comma before each, as JSON reads them
+    (None unless they are integers).
+
+    Each ``,name(`` starts an atom of that name (a classically negated one is
+    ``,-name(``), and its arguments end at the next ")".  Clingo writes the
+    atoms of a predicate together: when the text from the first such atom to
+    the end of the last holds only atoms of the name (as many "(" as
+    ``,name(``), it is read as it is, with the text's own replace; else the
+    atoms are found one by one (``_FLAT_ATOM``).
+    """
+    opening = f",{name}("
+    first = written.find(opening)
+    if first < 0:
+        return []
+    run = written[first : written.find(")", written.rfind(opening)) + 1]
+    if run.count("(") == run.count(opening):
+        text = run.replace(opening, ",[").replace(")", "]")
+    else:
+        text = ",[" + "],[".join(re.findall(_FLAT_ATOM.format(name=re.escape(name)), written)) + "]"
+    try:
+        read: list[Any] = json.loads("[" + text[1:] + "]")
+    except ValueError:
+        return None
+    return read
+
+
+class _Members:
+    """Whether an atom is in the model, from the plain rows of its predicate
+    (``Scenario.rows_of``), without asking clingo: a set of the rows without an
+    interval, made when first asked about the predicate, and the others."""
+
+    def __init__(
+        self, given: Mapping[Signature, FactRows], derived: Mapping[Signature, FactRows]
+    ) -> None:
+        self._rows = {**derived, **given}
+        self._sets: dict[Signature, tuple[frozenset[tuple[Any, ...]], tuple[Row, ...]]] = {}
+
+    def __call__(self, atom: Symbol) -> bool:
+        value = native(atom)
+        if not isinstance(value, tuple) or atom.negative:
+            return False
+        sig = (value[0], len(value) - 1)
+        rows = self._rows.get(sig)
+        if rows is None:
+            return False
+        found = self._sets.get(sig)
+        if found is None:
+            found = self._sets[sig] = (frozenset(rows.rows[: rows.plain]), rows.rows[rows.plain :])
+        plain, wide = found
+        args = value[1:]
+        return args in plain or any(
+            all(v in x if type(x) is range else v == x for x, v in zip(row, args)) for row in wide
+        )
 
 
 def load_scenario(path: str | Path, *, time_budget: float = DEFAULT_BUDGET) -> Scenario:
@@ -516,6 +686,7 @@ class _FactLines:
         whole: bool,
         args: dict[Signature, list[str]],
         given: Mapping[Signature, FactRows] | None = None,
+        mixed: Mapping[Signature, tuple[Sequence[str], Sequence[int]]] | None = None,
     ) -> None:
         self.text = text
         self.sole = sole
@@ -523,6 +694,9 @@ class _FactLines:
         self.args = args
         #: The rows of each predicate of ``sole`` (kept: explanations read them).
         self.given: Mapping[Signature, FactRows] = given or {}
+        #: The argument texts and lines of the fact lines of each other predicate
+        #: (kept: ``_SourceIndex`` reads them instead of scanning the text again).
+        self.mixed: Mapping[Signature, tuple[Sequence[str], Sequence[int]]] = mixed or {}
 
     def release(self) -> None:
         self.args = {}
@@ -971,7 +1145,9 @@ def _fact_lines(
     headed = {head.name.lstrip("-") for stmt in stmts for head in stmt.heads}
     sole = frozenset(sig for sig in VOCABULARY if sig[0] not in headed)
     rows = {sig: _fact_rows(sig[0], args[sig], lines[sig]) for sig in sole}
-    return _FactLines(text, sole, not stmts, {sig: args[sig] for sig in _CORE}, rows)
+    # The fact lines of the predicates rules give too, for ``_SourceIndex``.
+    mixed = {sig: (args[sig], lines[sig]) for sig in VOCABULARY if sig not in sole}
+    return _FactLines(text, sole, not stmts, {sig: args[sig] for sig in _CORE}, rows, mixed)
 
 
 def _fact_rows(name: str, args: Sequence[str], lines: Sequence[int]) -> FactRows:
@@ -1223,9 +1399,10 @@ def _check_models(models: int, file: str, line: int) -> None:
 class _SourceIndex:
     """Which statement gives an atom; built per predicate on first use.
 
-    Fact lines (read by a regular expression when loading) are found again by a
-    scan of the text for the one predicate asked about; the other statements are
-    the rules and facts clingo's parser read.  A fact line with an interval
+    Fact lines (read by a regular expression when loading) of a predicate rules
+    give too are kept when loading (``_FactLines.mixed``); those of another are
+    found again by a scan of the text for the one predicate asked about.  The
+    other statements are the rules and facts clingo's parser read.  A fact line with an interval
     (``plan(1..40, 1, 3, 4).``) is indexed by its other arguments, so that finding
     the line of an atom does not try every such line of its predicate.
     """
@@ -1258,34 +1435,47 @@ class _SourceIndex:
     def _build_facts(self, sig: Signature) -> None:
         facts = self._facts.setdefault(sig, {})
         rules = self._rules.setdefault(sig, [])
-        pattern = _SIG_LINES.get(sig)
-        if self._parsed.fast and pattern is not None:
-            text = self._text
-            prefix = sig[0] + "("
-            line_no, position = 1, 0
-            for found in pattern.finditer(text):
-                start = found.start()
-                line_no += text.count("\n", position, start)
-                position = start
-                args = found.group(1)
-                if ".." in args:
-                    terms = [_fact_arg(a) for a in args.split(",")]
-                    shape = tuple(isinstance(t, _Interval) for t in terms)
-                    others = tuple(t.value.number for t in terms if isinstance(t, _Const))
-                    bounds = tuple(
-                        (i, t.low, t.high) for i, t in enumerate(terms) if isinstance(t, _Interval)
-                    )
-                    ranges = self._ranges.setdefault(sig, {}).setdefault(shape, {})
-                    ranges.setdefault(others, []).append((line_no, bounds))
-                else:
-                    key = prefix + args.replace(" ", "").replace("\t", "") + ")"
-                    if facts.get(key, line_no) >= line_no:
-                        facts[key] = line_no
+        prefix = sig[0] + "("
+        for line_no, args in self._fact_lines(sig):
+            if ".." in args:
+                terms = [_fact_arg(a) for a in args.split(",")]
+                shape = tuple(isinstance(t, _Interval) for t in terms)
+                others = tuple(t.value.number for t in terms if isinstance(t, _Const))
+                bounds = tuple(
+                    (i, t.low, t.high) for i, t in enumerate(terms) if isinstance(t, _Interval)
+                )
+                ranges = self._ranges.setdefault(sig, {}).setdefault(shape, {})
+                ranges.setdefault(others, []).append((line_no, bounds))
+            else:
+                key = prefix + args.replace(" ", "").replace("\t", "") + ")"
+                if facts.get(key, line_no) >= line_no:
+                    facts[key] = line_no
         rules.sort(key=lambda entry: entry[0])
         self._built.add(sig)
 
-    def lookup(self, atom: Symbol, atoms: Callable[[], frozenset[Symbol]]) -> Location | None:
-        """The location of the statement that gives ``atom`` (None if there is none)."""
+    def _fact_lines(self, sig: Signature) -> Iterator[tuple[int, str]]:
+        """The line and argument text of each fact line of ``sig``, in order: as
+        read when loading for a predicate rules give too (``_FactLines.mixed``),
+        else found again in the text."""
+        pattern = _SIG_LINES.get(sig)
+        if not self._parsed.fast or pattern is None:
+            return
+        known = self._parsed.lines.mixed.get(sig)
+        if known is not None:
+            args, lines = known
+            yield from zip(lines, args)
+            return
+        text = self._text
+        line_no, position = 1, 0
+        for found in pattern.finditer(text):
+            start = found.start()
+            line_no += text.count("\n", position, start)
+            position = start
+            yield line_no, found.group(1)
+
+    def lookup(self, atom: Symbol, holds: Callable[[Symbol], bool]) -> Location | None:
+        """The location of the statement that gives ``atom`` (None if there is none);
+        ``holds`` tells whether an atom is in the model (``_Members``)."""
         if atom.type != SymbolType.Function:
             return None
         if not self._ready:
@@ -1305,7 +1495,7 @@ class _SourceIndex:
             binding: _Binding = {}
             if not all(_match(t, a, binding) for t, a in zip(head.args, args, strict=True)):
                 continue
-            if stmt is None or _body_holds(stmt, binding, atoms):
+            if stmt is None or _body_holds(stmt, binding, holds):
                 return self._at(line_no, stmt)
             if fallback is None:
                 fallback = (line_no, stmt)
@@ -1353,7 +1543,7 @@ def _fact_arg(text: str) -> _Term:
     return _Const(clingo.Number(int(text.strip())))
 
 
-def _body_holds(stmt: _Stmt, binding: _Binding, atoms: Callable[[], frozenset[Symbol]]) -> bool:
+def _body_holds(stmt: _Stmt, binding: _Binding, holds: Callable[[Symbol], bool]) -> bool:
     """False when a body literal is known to fail under ``binding``."""
     for lit in stmt.body:
         if lit.compare is not None:
@@ -1365,7 +1555,7 @@ def _body_holds(stmt: _Stmt, binding: _Binding, atoms: Callable[[], frozenset[Sy
             values = [_eval(t, binding) for t in lit.atom.args]
             if all(v is not None for v in values):
                 ground = clingo.Function(lit.atom.name, [v for v in values if v is not None])
-                if (ground in atoms()) != lit.positive:
+                if holds(ground) != lit.positive:
                     return False
     return True
 
@@ -1425,6 +1615,12 @@ def _load_text(text: str, file: str, path: Path, budget: float) -> Scenario:
     _check_models(models, file, _first_line(parsed))
     model = _Model(symbols, lines)
     sources = _SourceIndex(file, text, parsed)
+    derived = (
+        {}
+        if model.whole
+        else _model_rows(model.symbols, set(VOCABULARY) - lines.sole, _ranged_args(parsed))
+    )
+    members = _Members(lines.given, derived)
 
     if checked is None:  # the check has not run in a child process: run it here
         checked = []
@@ -1440,7 +1636,7 @@ def _load_text(text: str, file: str, path: Path, budget: float) -> Scenario:
     warnings: list[tuple[int, str]] = []
     for sym in checked:
         kind, atom = sym.arguments
-        where = sources.lookup(atom, model.atoms)
+        where = sources.lookup(atom, members)
         line = where.line if where is not None else 0
         if sym.name == "err":
             errors.append((line, _ERRORS.index(kind.name), atom))
@@ -1491,9 +1687,22 @@ def _load_text(text: str, file: str, path: Path, budget: float) -> Scenario:
         _waypoints={edge: tuple(sorted(ps)) for edge, ps in waypoints.items()},
         _sources=sources,
         _lines=lines,
+        _derived=derived,
+        _members=members,
     )
     lines.release()
     return scenario
+
+
+def _ranged_args(parsed: _Parsed) -> dict[Signature, int]:
+    """The predicates whose rules' heads have one argument that is not a constant
+    (the same in each, ``plan(A, 1, 1, 2)``): that argument (``_ranged``)."""
+    found: dict[Signature, set[int]] = {}
+    for stmt in parsed.stmts:
+        for head in stmt.heads:
+            varying = {i for i, term in enumerate(head.args) if not isinstance(term, _Const)}
+            found.setdefault(head.sig, set()).update(varying)
+    return {sig: min(args) for sig, args in found.items() if len(args) == 1}
 
 
 def _least_step(lines: _FactLines, groups: Mapping[Signature, Sequence[Symbol]]) -> int:

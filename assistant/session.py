@@ -12,6 +12,8 @@ import re
 import weakref
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, replace
+from itertools import groupby
+from operator import itemgetter
 from pathlib import Path
 from weakref import WeakKeyDictionary
 
@@ -64,18 +66,18 @@ from .reason import ENCODINGS, Model, Reasoner
 from .reply import ANSWER, EXPLANATION, ORDER, STEP, Reply, Reroute, Unable, error_reply
 from .routes import Network, plan_route
 from .rules import PART, load_program
-from .scenario import VOCABULARY, FactRows, Scenario
+from .scenario import FactRows, Scenario
 from .timeline import Message, StepReport, carried_rows, messages, step_report
 from .values import ANY, Atom, Value, atoms_of, to_symbol
 
-#: The tables of a scenario's fact rows, shared by every explainer of every
-#: session on the scenario (they never change, and their indexes are built
-#: when first used): ``_table``.
+#: The tables of a scenario's rows (``Scenario.rows_of``), shared by every
+#: explainer of every session on the scenario (they never change, and their
+#: indexes are built when first used): ``_table``.
 _TABLES: WeakKeyDictionary[FactRows, Table] = WeakKeyDictionary()
 
 
 def _table(rows: FactRows) -> Table:
-    """The ``Table`` of a predicate's fact rows (one per scenario and predicate)."""
+    """The ``Table`` of a predicate's rows (one per scenario and predicate)."""
     found = _TABLES.get(rows)
     if found is None:
         found = _TABLES[rows] = Table(rows.name, rows.rows, rows.lines, rows.plain)
@@ -92,27 +94,55 @@ def _atoms(facts: Sequence[InputFact]) -> list[Atom]:
     return [f.atom for f in facts]
 
 
+#: The session's facts by predicate (name and arity), each in the order given.
+Told = dict[tuple[str, int], list[Atom]]
+#: The predicates of the route planner's facts: their source is the planner.
+_PLANNER = ("proposal", "no_proposal")
+
+
+def _told(facts: Sequence[InputFact], atoms: Sequence[Atom]) -> tuple[Told, dict[Atom, Origin]]:
+    """The atoms of ``facts`` (``atoms[i]`` is that of ``facts[i]``) by predicate,
+    and the origin of each, but the route planner's (``_PLANNER``).
+
+    A session has tens of thousands of facts, mostly the planner's proposals,
+    and the facts of a predicate mostly come together (an order's proposals):
+    each run of atoms of one name is taken whole, with built-ins."""
+    told: Told = {}
+    origins: dict[Atom, Origin] = {}
+    end = 0
+    for name, run in groupby(map(itemgetter(0), atoms)):
+        start, end = end, end + len(list(run))
+        group = atoms[start:end]
+        sizes = set(map(len, group))
+        if len(sizes) == 1:
+            told.setdefault((name, sizes.pop() - 1), []).extend(group)
+        else:
+            for atom in group:
+                told.setdefault((name, len(atom) - 1), []).append(atom)
+        if name not in _PLANNER:
+            origins.update(
+                (a, f.origin) for a, f in zip(group, facts[start:end]) if f.origin is not None
+            )
+    return told, origins
+
+
 def _given_facts(
-    scenario: Scenario, model: Model, inputs: Sequence[Atom]
+    scenario: Scenario, model: Model, told: Told
 ) -> Callable[[str, int], Iterable[Atom] | Table]:
     """The given atoms of each input predicate of the encodings, for a session's
     explainer, equal to those of its controls (``tests/test_explain.py`` checks
-    it): a predicate of the scenario's vocabulary is read from the scenario's
-    fact lines (``Scenario.fact_rows``: plain values, read when loading) when
-    only they give it, else from the controls; ``part`` (the program parts
-    grounded, the reasoner's) from the controls; any other from the session's
-    facts (``inputs``: those of the orders kept, the questions asked and the
-    sentence not yet committed, all in the controls)."""
-    told: dict[tuple[str, int], list[Atom]] = {}
-    for atom in inputs:
-        told.setdefault((atom[0], len(atom) - 1), []).append(atom)
+    it): a predicate of the scenario's vocabulary is the scenario's
+    (``Scenario.rows_of``: plain values, read when loading, from its fact lines
+    or its model); ``part`` (the program parts grounded, the reasoner's) is read
+    from the controls; any other from the session's facts (``told``: the atoms of
+    the orders kept, the questions asked and the sentence not yet committed, all
+    in the controls, by predicate)."""
 
     def facts(name: str, arity: int) -> Iterable[Atom] | Table:
-        if (name, arity) in VOCABULARY:
-            rows = scenario.fact_rows(name, arity)
-            if rows is not None:
-                return _table(rows)
-        elif name != PART:
+        rows = scenario.rows_of(name, arity)
+        if rows is not None:
+            return _table(rows)
+        if name != PART:
             return told.get((name, arity), [])
         return atoms_of(model.of(name, arity))
 
@@ -657,21 +687,14 @@ class Session:
         # Questions asked before the control was last made again are not in it.
         asked = [f for f in self._query_facts if f.symbol in model]
         inputs = [*self._facts(), *asked, *pending]
-        atoms = _atoms(inputs)
-        origins = {a: f.origin for a, f in zip(atoms, inputs) if f.origin}
-        routes: dict[tuple[Value, Value], set[tuple[int, int]]] = {}
-        speakers: dict[Value, Value] = {}
-        for atom in atoms:
-            if atom[0] == "proposal" and len(atom) == 5:
-                routes.setdefault((atom[1], atom[2]), set()).add((atom[3], atom[4]))
-            elif atom[0] == "order_by" and len(atom) == 3:
-                speakers[atom[1]] = atom[2]
-        facts = _given_facts(self.scenario, model, atoms)
+        told, origins = _told(inputs, _atoms(inputs))
+        speakers: dict[Value, Value] = {a[1]: a[2] for a in told.get(("order_by", 2), ())}
+        facts = _given_facts(self.scenario, model, told)
         scenario, network = self.scenario, self.network
         made: list[weakref.ref[Explainer]] = []  # the explainer, once made
 
         def source(atom: Atom) -> str | None:
-            if atom[0] in ("proposal", "no_proposal"):
+            if atom[0] in _PLANNER:
                 return "the route planner"
             origin = origins.get(atom)
             if origin is not None:
@@ -686,7 +709,7 @@ class Session:
 
         def computed(atom: Atom) -> list[Atom]:
             explainer = made[0]() if made else None
-            if atom[0] not in ("proposal", "no_proposal") or explainer is None:
+            if atom[0] not in _PLANNER or explainer is None:
                 return []
             return sorted(
                 explainer.ev.answers(("wants_route", atom[1], atom[2], ANY, ANY, ANY, ANY))
@@ -694,8 +717,13 @@ class Session:
 
         def describe(atom: Atom, holds: bool) -> str | None:
             name, args = atom[0], atom[1:]
-            if name == "proposal" and holds:
-                stops = chain(routes.get((args[0], args[1]), set()))
+            explainer = made[0]() if made else None
+            if name == "proposal" and holds and explainer is not None:
+                # The corridors the planner proposed for the agent (looked up in
+                # the explainer's table of proposals, not gathered beforehand).
+                pattern = ("proposal", args[0], args[1], ANY, ANY)
+                legs = explainer.ev.table(name, len(args)).match(pattern)
+                stops = chain({(leg[3], leg[4]) for leg in legs})
                 return (
                     f"the shortest route for agent {args[1]} around the closed corridors is "
                     f"{en.route(stops)} ({network.length(stops)} waypoints)"

@@ -128,6 +128,105 @@ def test_source_of_prefers_the_rule_whose_body_holds(tmp_path: Path) -> None:
     assert high is not None and high.line == 6
 
 
+def _rows_atoms(scenario: Scenario, name: str, arity: int) -> set[tuple[object, ...]]:
+    """The atoms of ``Scenario.rows_of``, intervals spelt out."""
+    from assistant.match import Table
+
+    rows = scenario.rows_of(name, arity)
+    assert rows is not None, (name, arity)
+    return Table(rows.name, rows.rows, rows.lines, rows.plain).atoms()
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "",  # the paper
+        # Rules and fact lines of one predicate; a rule split over lines.
+        "vp(1..3).\nedge(1, 2).\nedge(2, 3).\nedge_range(1, 2, 1..5).\n"
+        "edge_range(2, 3, 1..5).\nuatm(1).\ncover(1, 1).\nagent(1..3).\n"
+        "loc(1, 1, 1, 2, 1).\nloc(A, 1, 1, 2, 2) :- agent(A), A > 1.\n"
+        "plan(A, 1, 1, 2) :- agent(A).\nplan(3, 1, 2, 3).\nplan(1,\n 1, 2, 3) :- agent(1).\n",
+        # A block comment over a fact line: the whole file is read by clingo.
+        "vp(1..2).\nedge(1, 2).\n%* a comment\nvp(3).\n*%\nvp(X + 1) :- vp(X), X < 2.\n",
+    ],
+)
+def test_rows_of_are_the_models_atoms(text: str, tmp_path: Path) -> None:
+    """``rows_of`` gives every predicate of the vocabulary exactly the model's
+    atoms, whether fact lines or rules give them (read from clingo when loading)."""
+    path = tmp_path / "rows.lp"
+    path.write_text(text)
+    scenario = load_scenario(path if text else default_scenario())
+    if "%*" in text:
+        assert scenario.fact_rows("vp", 1) is None  # no fact line was read apart
+    for name, arity in VOCABULARY:
+        expected = {
+            (s.name, *(a.number for a in s.arguments)) for s in scenario.atoms_of(name, arity)
+        }
+        assert _rows_atoms(scenario, name, arity) == expected, (name, arity)
+    assert scenario.rows_of("proposal", 4) is None
+
+
+def test_model_rows_of_atoms_apart_or_not_integers() -> None:
+    """Atoms of a predicate apart from each other in clingo's text, and arguments
+    that are not integers (read one by one)."""
+    from assistant.scenario import _model_rows
+
+    texts = ["plan(1,1,1,2)", "loc(1,1,1,2,3)", "plan(2,1,1,2)", "speed(a,1)", "plan(3,-1,2,3)"]
+    rows = _model_rows(
+        [clingo.parse_term(t) for t in texts], [("plan", 4), ("speed", 2), ("vp", 1)], {}
+    )
+    assert rows[("plan", 4)].rows == ((1, 1, 1, 2), (2, 1, 1, 2), (3, -1, 2, 3))
+    assert rows[("speed", 2)].rows == ((("a",), 1),)
+    assert rows[("vp", 1)].rows == ()
+    assert all(r.lines is None and r.plain == len(r.rows) for r in rows.values())
+    texts = ["loc(1,1,1,2,3)", 'speed(1,"x")']  # a string: every atom read one by one
+    rows = _model_rows([clingo.parse_term(t) for t in texts], [("loc", 5), ("speed", 2)], {})
+    assert rows[("loc", 5)].rows == ((1, 1, 1, 2, 3),)
+    assert rows[("speed", 2)].rows == ((1, "x"),)
+
+
+def test_model_rows_as_ranges() -> None:
+    """Atoms that differ by consecutive integers at the argument the rules vary
+    (four or more) as one row with a range there, after the others."""
+    from assistant.scenario import _model_rows
+
+    agents = [1, 2, 3, 4, 5, 7, 9, 10, 11, 12]
+    texts = [f"plan({a},1,1,2)" for a in agents] + ["plan(1,1,2,3)", "plan(2,1,2,3)"]
+    symbols = [clingo.parse_term(t) for t in texts]
+    rows = _model_rows(symbols, [("plan", 4)], {("plan", 4): 0})[("plan", 4)]
+    assert rows.rows == (
+        (7, 1, 1, 2),
+        (1, 1, 2, 3),
+        (2, 1, 2, 3),
+        (range(1, 6), 1, 1, 2),
+        (range(9, 13), 1, 1, 2),
+    )
+    assert rows.plain == 3
+    texts = ["vp(3)", "vp(1)", "vp(2)", "vp(4)", "vp(6)"]
+    symbols = [clingo.parse_term(t) for t in texts]
+    rows = _model_rows(symbols, [("vp", 1)], {("vp", 1): 0})[("vp", 1)]
+    assert rows.rows == ((6,), (range(1, 5),)) and rows.plain == 1
+    texts = ["speed(1,1)", "speed(a,2)", "speed(2,1)", "speed(3,1)", "speed(4,1)"]
+    symbols = [clingo.parse_term(t) for t in texts]
+    rows = _model_rows(symbols, [("speed", 2)], {("speed", 2): 1})[("speed", 2)]
+    assert len(rows.rows) == rows.plain == 5  # integers and names: left as they are
+
+
+def test_rule_heads_tell_the_ranged_argument(tmp_path: Path) -> None:
+    path = tmp_path / "ranged.lp"
+    path.write_text(
+        "vp(1..3).\nedge(1, 2).\nedge(2, 3).\nedge_range(1, 2, 1..9).\nuatm(1).\n"
+        "cover(1, 1).\nagent(1..9).\nplan(A, 1, 1, 2) :- agent(A).\n"
+        "covered_wp(1, 2, 1, P) :- edge_range(1, 2, P), P < 5.\n"
+        "covered_wp(1, 2, M, 9) :- uatm(M).\n"
+    )
+    scenario = load_scenario(path)
+    plan = scenario.rows_of("plan", 4)
+    assert plan is not None and plan.rows == ((range(1, 10), 1, 1, 2),) and plan.plain == 0
+    covered = scenario.rows_of("covered_wp", 4)  # two arguments vary: no range
+    assert covered is not None and covered.plain == len(covered.rows) == 5
+
+
 def test_vocabulary_table() -> None:
     paper = {"vp", "edge", "uatm", "agent", "cover", "edge_range", "covered_wp", "loc"}
     assert {name for name, _ in VOCABULARY} >= paper | {"plan", "step"}
