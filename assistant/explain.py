@@ -166,9 +166,11 @@ class Explainer:
         computed: Premises | None = None,
         max_depth: int = 14,
         oracle: Callable[[Atom], bool] | None = None,
+        derived: Callable[[str, int], Iterable[Atom]] | None = None,
+        read_after: int = 1,
     ) -> None:
         self.program = program
-        self.ev = Evaluator(program, facts, oracle)
+        self.ev = Evaluator(program, facts, oracle, derived, read_after)
         self.source = source
         self.describe_hook = describe
         self.computed = computed

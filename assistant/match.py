@@ -407,16 +407,27 @@ class Evaluator:
         program: Program,
         facts: Callable[[str, int], Iterable[Atom] | Table],
         oracle: Callable[[Atom], bool] | None = None,
+        derived: Callable[[str, int], Iterable[Atom]] | None = None,
+        read_after: int = 1,
     ) -> None:
         """``facts(name, arity)`` gives the given atoms of an input predicate (or a
         ``Table`` of them); it is asked once per predicate, when an explanation
         first needs it. ``oracle``, when given, says whether a ground atom holds
         (the solver's answer set): a call without unbound arguments is then
-        answered by it."""
+        answered by it. ``derived(name, arity)``, when given, gives every atom of
+        a derived predicate in that answer set: once a predicate has been called
+        with unbound arguments ``read_after`` times, it is read (a ``Table``) and
+        answers every later call, instead of its rules (``answers``)."""
         self.program = program
         self._oracle = oracle
         self._source = facts
         self._tables: dict[tuple[str, int], Table] = {}
+        self._derived = derived
+        self._read_after = read_after
+        #: The derived predicates read from the answer set, and how often each
+        #: of the others has been called with unbound arguments.
+        self._answered: dict[tuple[str, int], Table] = {}
+        self._asked: dict[tuple[str, int], int] = {}
         self._given: dict[Atom, set[Atom]] = {}
         self._known: dict[Atom, bool] = {}
         #: The rules for a predicate and shape of call (``plan``).
@@ -479,7 +490,9 @@ class Evaluator:
             return bool(self.answers(atom))
         known = self._known.get(atom)
         if known is None:
-            known = self._known[atom] = self._oracle(atom)
+            read = self._answered.get((atom[0], len(atom) - 1)) if self._answered else None
+            known = self._oracle(atom) if read is None else bool(read.match(atom))
+            self._known[atom] = known
         return known
 
     def answers(self, pattern: Atom) -> set[Atom]:
@@ -496,6 +509,11 @@ class Evaluator:
         done = self._done.get(pattern)
         if done is not None:
             return done
+        if self._derived is not None:
+            read = self._read(name, arity)
+            if read is not None:
+                found = self._done[pattern] = read.match(pattern)
+                return found
         depth = self._depth.get(pattern)
         if depth is not None:
             self._incomplete.update(self._stack[depth + 1 :])
@@ -525,6 +543,17 @@ class Evaluator:
         else:
             self._done[pattern] = found
         return found
+
+    def _read(self, name: str, arity: int) -> Table | None:
+        """The atoms of a derived predicate in the answer set, once it has been
+        called ``read_after`` times with unbound arguments (``None`` before)."""
+        sig = (name, arity)
+        read = self._answered.get(sig)
+        if read is None and self._derived is not None:
+            asked = self._asked[sig] = self._asked.get(sig, 0) + 1
+            if asked >= self._read_after:
+                read = self._answered[sig] = Table.of_atoms(name, self._derived(name, arity))
+        return read
 
     def _lookup(self, pattern: Atom) -> set[Atom]:
         """The given atoms that match ``pattern`` (each pattern looked up once)."""

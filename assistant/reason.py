@@ -77,6 +77,11 @@ class Model:
         return False
 
     @property
+    def size(self) -> int:
+        """The number of atoms of the controls (a few calls into clingo)."""
+        return sum(len(ctl.symbolic_atoms) for ctl in self._ctls)
+
+    @property
     def atoms(self) -> frozenset[Symbol]:
         """Every atom that holds (reads the whole symbol table: for tests and small models)."""
         return frozenset(a.symbol for ctl in self._ctls for a in ctl.symbolic_atoms if a.is_fact)

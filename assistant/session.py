@@ -160,6 +160,11 @@ ORDER_CLAUSES = (
     Hold,
     Resume,
 )
+#: An explainer reads a derived predicate from the answer set when it has been
+#: asked about it with unbound arguments this many times (``match.Evaluator``),
+#: at once when the answer set has at most ``SMALL_MODEL`` atoms.
+READ_AFTER = 64
+SMALL_MODEL = 20_000
 #: Orders that give agents new routes.
 ROUTE_CLAUSES = (ReportCongested, DetourVia, DetourRoute, ChangeRoute)
 #: Orders addressed to one agent.
@@ -749,8 +754,22 @@ class Session:
         def holds(atom: Atom) -> bool:
             return to_symbol(atom) in model
 
+        def derived(name: str, arity: int) -> list[Atom]:
+            return atoms_of(model.of(name, arity))
+
+        # A derived predicate asked about again and again (every reroute of a
+        # large order explained) is read from the answer set once; on a small
+        # one, reading it at once costs less than deriving any of it.
+        small = model.size <= SMALL_MODEL
         explainer = Explainer(
-            load_program(ENCODINGS), facts, source, describe, computed, oracle=holds
+            load_program(ENCODINGS),
+            facts,
+            source,
+            describe,
+            computed,
+            oracle=holds,
+            derived=derived,
+            read_after=1 if small else READ_AFTER,
         )
         made.append(weakref.ref(explainer))
         if not pending:

@@ -263,6 +263,46 @@ def test_explanations_are_true_to_the_reasoning(seed: int, tmp_path: Path) -> No
                 assert numbered(expl)
 
 
+@pytest.mark.parametrize("seed", range(10))
+def test_reading_derived_predicates_changes_no_explanation(
+    seed: int, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """An explainer that reads derived predicates from the answer set (at once, as
+    on a small model) explains every atom as one that derives them top-down from
+    the facts (never reading them): same steps, same text, same roots."""
+    import assistant.session as session_module
+
+    session = generated_session(seed, tmp_path)
+    model = session.state_model()
+    agents = sorted(session.scenario.agents)[:10]
+    asked: list[tuple[bool, Symbol]] = [(True, a) for a in model.of("rerouted", 2)[:8]]
+    asked += [(True, a) for a in model.of("covers", 3)[:4]]
+    for a in agents:
+        for atom in (fn_atom("rerouted", 1, a), fn_atom("covers", 1, a, session.now)):
+            if atom not in model:
+                asked.append((False, atom))
+
+    def explained(small: int, after: int) -> tuple[list[Any], list[Any]]:
+        monkeypatch.setattr(session_module, "SMALL_MODEL", small)
+        monkeypatch.setattr(session_module, "READ_AFTER", after)
+        session._explainer = None
+        ex = session.explainer()
+        out = []
+        for holds, atom in asked:
+            expl = ex.why(atom) if holds else ex.why_not(atom)
+            out.append((expl.to_json(), expl.roots, expl.others, numbered(expl)))
+        return out, sorted(ex.ev._answered)
+
+    top_down, none_read = explained(-1, 1 << 30)
+    read_at_once, read = explained(1 << 30, 1)
+    assert none_read == [] and read  # the two explainers did work differently
+    assert top_down == read_at_once
+
+
+def fn_atom(name: str, *args: int) -> Symbol:
+    return Function(name, [Number(a) for a in args])
+
+
 @pytest.mark.parametrize("seed", range(8))
 def test_removing_a_leaf_breaks_or_changes_the_derivation(seed: int, tmp_path: Path) -> None:
     """Every scenario fact an explanation rests on is needed: without it the
