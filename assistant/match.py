@@ -1076,20 +1076,6 @@ class Instance:
         self.positive = positive
         self.negative = negative
 
-    def __eq__(self, other: object) -> bool:
-        return (
-            isinstance(other, Instance)
-            and self.rule is other.rule
-            and self.positive == other.positive
-            and self.negative == other.negative
-        )
-
-    def __hash__(self) -> int:
-        return hash((id(self.rule), self.positive, self.negative))
-
-    def __repr__(self) -> str:
-        return f"Instance({self.rule.where}, {self.positive!r}, {self.negative!r})"
-
 
 def instances(rule: Rule, atom: Atom, ev: Evaluator, limit: int = 50) -> list[Instance]:
     """Ground instances of ``rule`` with head ``atom`` whose bodies hold, in a
