@@ -39,7 +39,7 @@ INFINITY = 10**9
 KEPT = 20_000
 #: How many rules (for a shape of call) one explanation may compile to Python
 #: (``match._Plan``): compiling is paid once per process, spread over the first
-#: explanations, so that none of them pays for all (about 0.2 ms a rule).
+#: explanations, so that none of them pays for all (about 0.3 ms a rule).
 COMPILES = 6
 
 

@@ -15,7 +15,10 @@ where a row may hold a ``range`` for every value of an interval (a scenario's
 ``plan(1..5, 1, 3, 4).`` is one row), indexed on first use by the argument a
 look-up binds that tells rows apart best.  A call without unbound arguments of
 a derived predicate is answered by the oracle (the solver's answer set) when
-there is one, so that nothing is derived again over the history of a session.
+there is one, so that nothing is derived again over the history of a session;
+and a derived predicate called again and again with unbound arguments (every
+reroute of a large order explained) is read from the answer set once, as a
+``Table``, when the evaluator is given a way to read it (``derived``).
 
 A rule is evaluated for a shape of call (which head arguments are unbound) by
 a ``_Plan``: through ``solve`` at first, compiled to Python once it is used
