@@ -109,8 +109,9 @@ def xclingo_program(n: int, show: str) -> str:
 
 # --- The bare baseline: the session's own ground calls, recorded ---------------
 
-#: Recorded ground calls: for each, its parts (name, arguments) and its facts.
-Calls = list[tuple[list[tuple[str, list[str]]], list[str]]]
+#: Recorded ground calls: for each, its parts (name, arguments) and its facts, as
+#: clingo symbols (``save_calls`` writes them as text).
+Calls = list[tuple[list[tuple[str, list[Any]]], list[Any]]]
 
 
 def recorder() -> Calls:
@@ -127,8 +128,9 @@ def recorder() -> Calls:
     def recording(self: Any, parts: Any, facts: Iterable[Any], ctl: Any = None) -> Any:
         given = list(facts)
         if not windows:  # (a new window's opening repeats what one control has)
-            named = [(str(n), [str(a) for a in args]) for n, args in parts]
-            log.append((named, [str(f.symbol) for f in given]))
+            # The symbols themselves: they are written as text by ``save_calls``,
+            # after the clock stops (writing tens of thousands costs a tenth of a second).
+            log.append(([(n, list(args)) for n, args in parts], [f.symbol for f in given]))
         return original(self, parts, given, ctl)
 
     def window(self: Any) -> None:
@@ -148,7 +150,11 @@ def save_calls(
 ) -> None:
     """The recorded calls for the bare baseline, which times them from ``timed_from``
     on (the calls before it were made before the measured sentence)."""
-    spec = {"scenario": scenario, "calls": calls, "read": list(read), "timed_from": timed_from}
+    written = [
+        ([(str(n), [str(a) for a in args]) for n, args in parts], [str(f) for f in facts])
+        for parts, facts in calls
+    ]
+    spec = {"scenario": scenario, "calls": written, "read": list(read), "timed_from": timed_from}
     Path(path).write_text(json.dumps(spec), encoding="utf-8")
 
 
