@@ -13,6 +13,10 @@ few runs:
 - the assistant end to end: ``Session.handle("UATM 1, the corridor from vp2 to
   vp3 is congested.")`` from the manager of vp3 (a fresh session each run; the
   scenario is loaded and the grammar built before the clock starts);
+- the two again, taken in turns in one process (``child_paired``): the
+  support's ratio is the median of each handle's time over the bare run's just
+  before it, so that the machine's speed drifting between processes does not
+  move it;
 - one explanation of a relayed agent's reroute after solving
   (``session.explainer(...).why(rerouted(1, A))``): the first call in the process
   (fresh explainer; the encodings' rules are read before the clock starts, once
@@ -200,6 +204,28 @@ def child_assistant(scenario: str, runs: int, calls_out: str) -> dict[str, Any]:
     }
 
 
+def child_paired(scenario: str, calls: str, runs: int) -> dict[str, Any]:
+    """Bare clingo and ``Session.handle`` taken in turns in one process, ``runs``
+    of each: the ratio of a pair is not moved by the machine's speed drifting
+    between the two measuring processes (on a shared VM it drifts by tens of
+    per cent within minutes)."""
+    _, new_session = _session(scenario)
+    bare = BareCalls(calls)
+    bare_times: list[float] = []
+    handle_times: list[float] = []
+    for _ in range(runs):
+        gc.collect()
+        bare_times.append(bare.once())
+        session = new_session()
+        gc.collect()
+        t0 = time.perf_counter()
+        reply = session.handle(SENTENCE)
+        handle_times.append(time.perf_counter() - t0)
+        assert reply.ok, reply.text
+        session = None
+    return {"bare": bare_times, "handle": handle_times}
+
+
 def child_explain(scenario: str, runs: int) -> dict[str, Any]:
     """Explanations after solving: first, second, every reroute."""
     from clingo import Function, Number
@@ -352,6 +378,8 @@ def run_as_child(argv: list[str]) -> int:
         out = child_assistant(rest[0], int(rest[1]), rest[2])
     elif kind == "explain":
         out = child_explain(rest[0], int(rest[1]))
+    elif kind == "paired":
+        out = child_paired(rest[0], rest[1], int(rest[2]))
     elif kind == "plain":
         out = child_plain(rest[0], int(rest[1]))
     elif kind == "xclingo":
@@ -411,6 +439,7 @@ def bench_tier(name: str, n: int, runs: int, work: Path, xclingo: bool) -> list[
 
     a = _data(run_child(["assistant", str(scenario), str(runs), str(calls)]), "assistant")
     b = _data(run_child(["bare", str(calls), str(runs)]), "bare")
+    pair = _data(run_child(["paired", str(scenario), str(calls), str(runs)]), "paired")
     e = _data(run_child(["explain", str(scenario), str(runs)]), "explain")
     agent = e["agent"]
     assert positions(n)[agent - 1] in RELAYED_WAYPOINTS
@@ -462,15 +491,28 @@ def bench_tier(name: str, n: int, runs: int, work: Path, xclingo: bool) -> list[
         )
 
     row("bare clingo: ground+solve, decision atoms", b["times"], bare_rss, "(baseline)", "")
-    support = verdict(with_t / bare_t, SUPPORT_RATIO)
+    # The support's verdict is that of the runs taken in turns with bare clingo
+    # (each handle against the bare run just before it): see ``child_paired``.
+    paired = median([h / b_ for h, b_ in zip(pair["handle"], pair["bare"])])
+    support = verdict(paired, SUPPORT_RATIO)
     memory = verdict(a["rss"] / bare_rss, MEMORY_RATIO)
     row(
         "assistant end to end: handle(report)",
         a["times"],
         a["rss"],
-        f"<= {SUPPORT_RATIO}x bare; RSS < {MEMORY_RATIO:g}x",
-        f"{support}; RSS {memory}",
+        f"RSS < {MEMORY_RATIO:g}x",
+        f"RSS {memory}",
     )
+    row("  bare clingo, in turns with handle", pair["bare"], None, "", "")
+    rows[-1][2] = "(pairs)"
+    row(
+        "  handle, in turns with bare clingo",
+        pair["handle"],
+        None,
+        f"<= {SUPPORT_RATIO}x bare",
+        support,
+    )
+    rows[-1][2] = f"{paired:.2f}x"  # the median of the pairs' ratios
     if support != "met":
         missed.append("handle")
     first, second = median(e["first"]), median(e["second"])
