@@ -183,12 +183,15 @@ class _Index:
     """The rows of a ``Table`` by their value of one argument.
 
     ``single`` and ``several``: a value -> the row with it, or the rows with it;
-    ``starts``/``spans``: the rows with a short range there, by where the range
-    starts (``reach``: the longest), so that those containing a value are found
-    by bisection; ``long``: the rows with a long range there.
+    ``first``/``last``: a value -> the first and last of its rows, when the rows
+    of each value come one after another (an order's proposals, agent by agent),
+    in place of ``several``; ``starts``/``spans``: the rows with a short range
+    there, by where the range starts (``reach``: the longest), so that those
+    containing a value are found by bisection; ``long``: the rows with a long
+    range there.
     """
 
-    __slots__ = ("single", "several", "starts", "spans", "reach", "long")
+    __slots__ = ("single", "several", "first", "last", "starts", "spans", "reach", "long")
 
     def __init__(self, rows: Sequence[Row], plain: int, pos: int) -> None:
         # Column by column with built-ins (``map``, ``zip``, ``sorted``): a
@@ -197,6 +200,8 @@ class _Index:
         column = list(map(get, rows))
         self.single: dict[Any, int] = {}
         self.several: dict[Any, list[int]] = {}
+        self.first: dict[Any, int] = {}
+        self.last: dict[Any, int] = {}
         self.starts: list[int] = []
         self.spans: list[int] = []
         self.reach = 0
@@ -205,7 +210,7 @@ class _Index:
         if range not in kinds:  # a value in every row
             self._values(column, range(len(column)))
             return
-        self._values(column[:plain], range(plain))
+        self._values(column[:plain], range(plain), runs=False)
         if kinds == {range}:
             wide = column[plain:]
             lengths = list(map(len, wide))
@@ -230,12 +235,21 @@ class _Index:
         self.starts = [start for start, _ in spans]
         self.spans = [i for _, i in spans]
 
-    def _values(self, column: Sequence[Any], indices: range) -> None:
-        """Index rows ``indices``, whose values at the argument are ``column``."""
+    def _values(self, column: Sequence[Any], indices: range, runs: bool = True) -> None:
+        """Index rows ``indices``, whose values at the argument are ``column``
+        (``runs``: as runs where they are; not when rows are added after)."""
         single = dict(zip(column, indices))
         if len(single) == len(column):  # each value on one row
             self.single = single
             return
+        # Each value's rows in one run: its first and last row, found with
+        # built-ins (a value's rows fill the rows from its first to its last,
+        # for every value, exactly when those spans add up to the rows).
+        if runs:
+            first = dict(zip(reversed(column), reversed(indices)))
+            if sum(single.values()) - sum(first.values()) + len(single) == len(column):
+                self.first, self.last = first, single
+                return
         several = self.several
         for i, x in zip(indices, column):
             found = several.get(x)
@@ -257,7 +271,13 @@ class _Index:
     def rows(self, value: Any, rows: Sequence[Row], pos: int) -> list[int]:
         """The indices of the rows that may have ``value`` at the argument."""
         one = self.single.get(value)
-        found = [one] if one is not None else list(self.several.get(value, ()))
+        if one is not None:
+            found = [one]
+        elif self.first:
+            start = self.first.get(value)
+            found = [] if start is None else list(range(start, self.last[value] + 1))
+        else:
+            found = list(self.several.get(value, ()))
         if type(value) is int:
             if self.starts:
                 low = bisect_left(self.starts, value - self.reach + 1)

@@ -89,6 +89,27 @@ def test_a_table_matches_what_a_scan_finds(seed: int) -> None:
     assert table.line_of(("p", 999, 999, 999)) is None
 
 
+@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("grouped", [True, False])
+def test_a_table_of_rows_in_runs_matches_what_a_scan_finds(seed: int, grouped: bool) -> None:
+    """Rows without ranges whose values come in runs (an order's proposals, agent
+    by agent: indexed by each value's first and last row) or not quite."""
+    rng = random.Random(seed)
+    rows = [
+        (a, rng.randint(1, 4), rng.choice([1, 2, ("c",)]))
+        for a in range(1, rng.choice([3, 30, 300]))
+        for _ in range(rng.randint(1, 4))
+    ]
+    if not grouped:  # one row out of its run
+        rows.append(rows[0])
+    table = Table("p", rows)
+    every = expand("p", rows)
+    values: list[Any] = [ANY, *range(0, 302), ("c",), ("nothing",)]
+    for _ in range(300):
+        pattern = ("p", *(rng.choice(values) for _ in range(3)))
+        assert table.match(pattern) == {a for a in every if fits(pattern, a)}, pattern
+
+
 def test_a_table_of_atoms() -> None:
     atoms = [("q", 1, 2), ("q", 1, 3), ("q", 2, 2), ("q", 1, 2)]
     table = Table.of_atoms("q", atoms)
