@@ -12,6 +12,7 @@ import re
 import weakref
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from itertools import groupby
 from operator import itemgetter
 from pathlib import Path
@@ -126,8 +127,34 @@ def _told(facts: Sequence[InputFact], atoms: Sequence[Atom]) -> tuple[Told, dict
     return told, origins
 
 
+def _merged(
+    parts: Sequence[tuple[Told, dict[Atom, Origin], dict[tuple[str, int], Table] | None]],
+) -> tuple[Told, dict[Atom, Origin], dict[tuple[str, int], Table]]:
+    """The session's facts by predicate and their origins, from those of its
+    parts (its own facts, each order kept, the questions and the sentence not yet
+    committed), and the tables of the predicates only one part gives atoms of,
+    where that part has them made (``CommittedOrder.tables``)."""
+    told: Told = {}
+    origins: dict[Atom, Origin] = {}
+    tables: dict[tuple[str, int], Table] = {}
+    for part_told, part_origins, part_tables in parts:
+        for sig, atoms in part_told.items():
+            if sig in told:
+                told[sig] = told[sig] + atoms
+                tables.pop(sig, None)
+            else:
+                told[sig] = atoms
+                if part_tables is not None:
+                    tables[sig] = part_tables[sig]
+        origins.update(part_origins)
+    return told, origins, tables
+
+
 def _given_facts(
-    scenario: Scenario, model: Model, told: Told
+    scenario: Scenario,
+    model: Model,
+    told: Told,
+    tables: dict[tuple[str, int], Table] | None = None,
 ) -> Callable[[str, int], Iterable[Atom] | Table]:
     """The given atoms of each input predicate of the encodings, for a session's
     explainer, equal to those of its controls (``tests/test_explain.py`` checks
@@ -143,7 +170,8 @@ def _given_facts(
         if rows is not None:
             return _table(rows)
         if name != PART:
-            return told.get((name, arity), [])
+            table = tables.get((name, arity)) if tables else None
+            return table if table is not None else told.get((name, arity), [])
         return atoms_of(model.of(name, arity))
 
     return facts
@@ -209,6 +237,19 @@ class CommittedOrder:
     def at(self) -> int:
         """The step the order was given at."""
         return self.decision.step - 1
+
+    @cached_property
+    def told(self) -> tuple[Told, dict[Atom, Origin]]:
+        """The order's atoms by predicate and their origins (``_told``), for explainers."""
+        return _told(self.facts, _atoms(self.facts))
+
+    @cached_property
+    def tables(self) -> dict[tuple[str, int], Table]:
+        """``told`` as tables: what an explainer looks up when no other order gave
+        atoms of the predicate. Made when the order is (``Session._order``), so
+        that the explanations' first question does not pay for them (a large
+        order's proposals are tens of thousands)."""
+        return {sig: Table.of_atoms(sig[0], atoms) for sig, atoms in self.told[0].items()}
 
 
 @dataclass
@@ -691,10 +732,16 @@ class Session:
             return self._explainer[1]
         # Questions asked before the control was last made again are not in it.
         asked = [f for f in self._query_facts if f.symbol in model]
-        inputs = [*self._facts(), *asked, *pending]
-        told, origins = _told(inputs, _atoms(inputs))
+        start, rest = session_facts(self.start), [*asked, *pending]
+        told, origins, tables = _merged(
+            [
+                (*_told(start, _atoms(start)), None),
+                *[(o.told[0], o.told[1], o.tables) for o in self.orders],
+                (*_told(rest, _atoms(rest)), None),
+            ]
+        )
         speakers: dict[Value, Value] = {a[1]: a[2] for a in told.get(("order_by", 2), ())}
-        facts = _given_facts(self.scenario, model, told)
+        facts = _given_facts(self.scenario, model, told, tables)
         scenario, network = self.scenario, self.network
         made: list[weakref.ref[Explainer]] = []  # the explainer, once made
 
@@ -964,6 +1011,7 @@ class Session:
         if decision.refused or not changes:
             return reply
         order = CommittedOrder(number, turn, utterance.text, [*facts, *proposals], decision)
+        _ = order.tables  # made now, with the order (``CommittedOrder.tables``)
         if self._confirming:
             self.pending = (order, reply)
             self._dirty = False  # kept until dropped
