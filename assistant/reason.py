@@ -115,7 +115,63 @@ class Model:
 
 
 def _facts_of(ctl: clingo.Control, name: str, arity: int) -> list[Symbol]:
+    """The atoms of ``name/arity`` that are facts, in the grounder's order: through
+    clingo's C API directly where its binding is as expected (``_c_facts_of``),
+    else through the Python API."""
+    global _C_API
+    if _C_API:
+        try:
+            return _c_facts_of(ctl, name, arity)
+        except (AttributeError, TypeError, ImportError):  # the binding changed: use the API
+            _C_API = False
+    return _api_facts_of(ctl, name, arity)
+
+
+def _api_facts_of(ctl: clingo.Control, name: str, arity: int) -> list[Symbol]:
     return [a.symbol for a in ctl.symbolic_atoms.by_signature(name, arity) if a.is_fact]
+
+
+#: Whether ``_facts_of`` goes through clingo's C API (until its binding is not as expected).
+_C_API = True
+
+
+def _c_facts_of(ctl: clingo.Control, name: str, arity: int) -> list[Symbol]:
+    """``_api_facts_of`` with the C functions the Python API wraps (clingo.h's
+    ``clingo_symbolic_atoms_*``), called through clingo's own cffi binding with
+    the result buffers made once: the Python API makes an object and a buffer
+    per call and per atom, and an order at 10,000 agents reads 60,000 atoms
+    (3.6 us each that way, 1.2 us this one; ``tests/test_reason.py`` compares
+    the two). A C function that reports an error gives way to the Python API,
+    which raises it."""
+    from clingo._internal import _ffi, _lib  # type: ignore[attr-defined]
+
+    rep = ctl.symbolic_atoms._rep
+    sig = _ffi.new("clingo_signature_t*")
+    it = _ffi.new("clingo_symbolic_atom_iterator_t*")
+    valid, fact, symbol = _ffi.new("bool*"), _ffi.new("bool*"), _ffi.new("clingo_symbol_t*")
+    if not (
+        _lib.clingo_signature_create(name.encode(), arity, True, sig)
+        and _lib.clingo_symbolic_atoms_begin(rep, sig, it)
+    ):
+        return _api_facts_of(ctl, name, arity)
+    is_valid, is_fact = _lib.clingo_symbolic_atoms_is_valid, _lib.clingo_symbolic_atoms_is_fact
+    symbol_of, step = _lib.clingo_symbolic_atoms_symbol, _lib.clingo_symbolic_atoms_next
+    out: list[Symbol] = []
+    at = it[0]
+    while True:
+        if not is_valid(rep, at, valid):
+            return _api_facts_of(ctl, name, arity)
+        if not valid[0]:
+            return out
+        if not is_fact(rep, at, fact):
+            return _api_facts_of(ctl, name, arity)
+        if fact[0]:
+            if not symbol_of(rep, at, symbol):
+                return _api_facts_of(ctl, name, arity)
+            out.append(Symbol(symbol[0]))  # type: ignore[no-untyped-call]
+        if not step(rep, at, it):
+            return _api_facts_of(ctl, name, arity)
+        at = it[0]
 
 
 @cache

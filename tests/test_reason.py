@@ -1,0 +1,55 @@
+"""The reasoner's reading of atoms: through clingo's C API directly
+(``reason._c_facts_of``) it finds exactly what clingo's Python API finds, for
+every predicate of every control of a session, and where the binding is not as
+expected it gives way to the Python API."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import clingo
+import pytest
+
+from assistant import reason
+from assistant.resources import default_scenario
+from assistant.scenario import load_scenario
+from assistant.session import Session
+
+
+def grounded_controls() -> list[clingo.Control]:
+    """The controls of a session after a report and a step (atoms of every kind:
+    the scenario's, the orders', the messages', the steps')."""
+    session = Session(load_scenario(default_scenario()), speaker=3)
+    for sentence in ("UATM 1, the corridor from vp2 to vp3 is congested.", "Next step."):
+        assert session.handle(sentence).ok, sentence
+    return list(session.reasoner.controls)
+
+
+def test_the_c_api_reads_what_the_python_api_reads() -> None:
+    read = 0
+    for ctl in grounded_controls():
+        for name, arity, positive in ctl.symbolic_atoms.signatures:
+            if not positive:
+                continue
+            found = reason._c_facts_of(ctl, name, arity)
+            assert found == reason._api_facts_of(ctl, name, arity), (name, arity)
+            read += len(found)
+        assert reason._c_facts_of(ctl, "no_such_predicate", 3) == []
+    assert read > 500  # the session's atoms (813 here), not an empty table
+
+
+def test_a_binding_not_as_expected_gives_way_to_the_python_api(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    ctl = grounded_controls()[-1]
+    expected = reason._api_facts_of(ctl, "rerouted", 2)
+    assert expected
+
+    def changed(*_: Any) -> list[clingo.Symbol]:
+        raise AttributeError("_rep")
+
+    monkeypatch.setattr(reason, "_c_facts_of", changed)
+    monkeypatch.setattr(reason, "_C_API", True)
+    assert reason._facts_of(ctl, "rerouted", 2) == expected
+    assert reason._C_API is False  # and the Python API from then on
+    assert reason._facts_of(ctl, "rerouted", 2) == expected
