@@ -24,6 +24,7 @@ import time
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from functools import cache
+from itertools import chain
 
 import clingo
 from clingo import Number, Symbol, SymbolType
@@ -103,15 +104,10 @@ class Model:
         """The integer arguments of the ``name/arity`` atoms (0 for a non-number),
         read from clingo in bulk."""
         values = natives(self.of(name, arity))
-        if all(type(v) is int for value in values if type(value) is tuple for v in value[1:]):
-            # Numbers only (the common case): the arguments as they are.
-            for value in values:
-                if type(value) is tuple:
-                    yield value[1:]
-            return
-        for value in values:
-            if isinstance(value, tuple):
-                yield tuple(v if isinstance(v, int) else 0 for v in value[1:])
+        rows = [value[1:] for value in values if type(value) is tuple]
+        if set(map(type, chain.from_iterable(rows))) <= {int}:
+            return iter(rows)  # numbers only (the common case): the arguments as they are
+        return iter([tuple(v if isinstance(v, int) else 0 for v in row) for row in rows])
 
 
 def _facts_of(ctl: clingo.Control, name: str, arity: int) -> list[Symbol]:

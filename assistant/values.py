@@ -10,6 +10,8 @@ from __future__ import annotations
 import json
 import re
 from collections.abc import Sequence
+from itertools import chain
+from operator import itemgetter
 from typing import Any
 
 from clingo import Function, Number, String, Symbol, SymbolType, parse_term
@@ -176,10 +178,24 @@ def to_symbols(values: Sequence[Value]) -> list[Symbol]:
     """
     if len(values) < 2:
         return [to_symbol(v) for v in values]
-    written = ",".join(map(text, values))
+    written = ",".join(_flat_texts(values) or map(text, values))
     if '"' in written:
         return [to_symbol(v) for v in values]
     return list(parse_term(f"({written})").arguments)
+
+
+def _flat_texts(values: Sequence[Value]) -> list[str] | None:
+    """The texts of atoms of names and numbers only (an order's proposals), each
+    written without ``text``'s checks per argument; ``None`` for any other values
+    (told apart with built-ins: the values' types, their names, their lengths)."""
+    if set(map(type, values)) != {tuple}:
+        return None
+    atoms: Sequence[tuple[Any, ...]] = values  # type: ignore[assignment]
+    if min(map(len, atoms)) < 2 or "" in set(map(itemgetter(0), atoms)):
+        return None
+    if set(map(type, chain.from_iterable(map(itemgetter(slice(1, None)), atoms)))) != {int}:
+        return None
+    return [f"{atom[0]}({','.join(map(str, atom[1:]))})" for atom in atoms]
 
 
 def text(value: Value) -> str:

@@ -1,0 +1,74 @@
+"""Plain values for clingo terms (``assistant.values``): what is made or read in
+bulk (``to_symbols``, ``natives``, their fast paths for atoms of names and
+numbers) equals what is made or read one by one, and ``text`` writes a value
+as clingo writes its symbol."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from clingo import Function, Number, String
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from assistant.values import Value, native, natives, text, to_symbol, to_symbols
+
+NAMES = st.sampled_from(["a", "proposal", "new_route", "uatm", "f_1", "b'"])
+NUMBERS = st.integers(min_value=-50, max_value=10**6)
+WORDS = st.text(alphabet='abc "\\', max_size=4)
+
+
+def terms(depth: int) -> st.SearchStrategy[Any]:
+    leaf = st.one_of(NUMBERS, WORDS, NAMES.map(lambda n: (n,)))
+    if depth == 0:
+        return leaf
+    inner = terms(depth - 1)
+    return st.one_of(
+        leaf,
+        st.tuples(NAMES, st.lists(inner, min_size=1, max_size=3)).map(lambda t: (t[0], *t[1])),
+        st.lists(inner, min_size=2, max_size=3).map(lambda a: ("", *a)),
+        inner.map(lambda a: ("", a)),  # a tuple of one
+    )
+
+
+#: Atoms of one name and numbers only: the fast paths' case.
+FLAT = st.tuples(NAMES, st.lists(NUMBERS, min_size=1, max_size=5)).map(lambda t: (t[0], *t[1]))
+NESTED = st.tuples(NAMES, st.lists(terms(2), min_size=1, max_size=3)).map(lambda t: (t[0], *t[1]))
+ATOMS = st.one_of(FLAT, NESTED)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.one_of(FLAT, ATOMS), max_size=12))
+def test_symbols_made_at_once_are_those_made_one_by_one(values: list[Value]) -> None:
+    made = to_symbols(values)
+    assert made == [to_symbol(v) for v in values]
+    assert [str(s) for s in made] == [text(v) for v in values]
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(FLAT, min_size=2, max_size=12))
+def test_flat_atoms_of_one_name_make_and_read_back(values: list[Value]) -> None:
+    symbols = to_symbols(values)
+    assert natives(symbols) == [native(s) for s in symbols] == values
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.one_of(FLAT, ATOMS), max_size=12))
+def test_symbols_read_at_once_are_those_read_one_by_one(values: list[Value]) -> None:
+    symbols = [to_symbol(v) for v in values]
+    assert natives(symbols) == [native(s) for s in symbols] == values
+
+
+def test_text_writes_what_clingo_writes() -> None:
+    cases: list[tuple[Value, Any]] = [
+        (3, Number(3)),
+        ('a "b"', String('a "b"')),
+        (("c",), Function("c")),
+        (("", 1, 2), Function("", [Number(1), Number(2)])),
+        (("", 1), Function("", [Number(1)])),
+        (("f", -1, ("g", "x")), Function("f", [Number(-1), Function("g", [String("x")])])),
+    ]
+    for value, symbol in cases:
+        assert text(value) == str(symbol)
+        assert to_symbol(value) == symbol
+        assert native(symbol) == value
