@@ -19,10 +19,11 @@ few runs:
   move it;
 - one explanation of a relayed agent's reroute after solving
   (``session.explainer(...).why(rerouted(1, A))``): the first call in the process
-  (fresh explainer; the encodings' rules are read before the clock starts, once
-  per process, as the grammar is built), the second (a fresh explainer, another
+  (the session makes its explainer then; the encodings' rules are read before
+  the clock starts, once per process, as the grammar is built), the second (the
+  session's explainer, which it keeps while nothing is grounded, and another
   relayed agent: what the session's next ``Why`` question costs), and the second
-  on the same explainer;
+  agent's again on the same explainer;
 - every reroute explained, one ``why`` per rerouted agent on one explainer;
 - xclingo 2 explaining ``detour_request(A, 2)`` of the same relayed agent, and
   every ``detour_request``, on the paper's Code 7 scaled the same way, with trace
@@ -518,7 +519,7 @@ def bench_tier(name: str, n: int, runs: int, work: Path, xclingo: bool) -> list[
     first, second = median(e["first"]), median(e["second"])
     v_first, v_second = verdict(first, ONE_EXPLANATION), verdict(second, ONE_EXPLANATION)
     row(f"why rerouted(1,{agent}): first call", e["first"], None, "< 20 ms", v_first)
-    row("why, second call (fresh explainer)", e["second"], None, "< 20 ms", v_second)
+    row("why, second call (another agent)", e["second"], None, "< 20 ms", v_second)
     row("why, again on the same explainer", e["same"], None, "", "")
     if v_second != "met":
         missed.append("second")
@@ -605,7 +606,7 @@ def bench_tier(name: str, n: int, runs: int, work: Path, xclingo: bool) -> list[
         what = {
             "handle": "handle(report)",
             "first": "the first explanation",
-            "second": "the second explanation (fresh explainer)",
+            "second": "the second explanation (another agent)",
             "all": f"every reroute explained (the first {PROFILED})",
         }[kind]
         out.append(f"   profile of {what} (cProfile, {prof.data['total']:.2f} s own time in all):")

@@ -18,7 +18,8 @@ ROWS = (
     "bare clingo: ground+solve, decision atoms",
     "assistant end to end: handle(report)",
     "first call",
-    "why, second call (fresh explainer)",
+    "handle, in turns with bare clingo",
+    "why, second call (another agent)",
     "every reroute explained (",
     "explanations' process (peak RSS)",
 )
