@@ -41,6 +41,10 @@ KEPT = 20_000
 #: (``match._Plan``): compiling is paid once per process, spread over the first
 #: explanations, so that none of them pays for all (about 0.3 ms a rule).
 COMPILES = 6
+#: ... and an explainer's first explanation none: it is the one the manager waits
+#: for after an order (interpreting its rules costs less than compiling them
+#: once); the next explanations compile them.
+FIRST_COMPILES = 0
 
 
 class Step(NamedTuple):
@@ -185,6 +189,7 @@ class Explainer:
         self._leaf: dict[tuple[str, int], bool] = {}
         self._hide: dict[tuple[str, int], bool] = {}
         self._stack: set[Atom] = set()
+        self._compiles = FIRST_COMPILES
 
     def holds(self, atom: Atom) -> bool:
         """Whether an atom holds (derived top-down from the facts)."""
@@ -254,11 +259,12 @@ class Explainer:
         return where
 
     def _begin(self) -> None:
-        """Before an explanation: allow it ``COMPILES`` compiled rules, and
-        forget what was found for earlier explanations when it has grown past
-        ``KEPT`` entries: an explanation's own atoms are mostly its own (an
-        agent's position, route, coverage), so keeping every one would grow the
-        memory with each explanation; what several share is found again."""
+        """Before an explanation: allow it ``COMPILES`` compiled rules (the
+        first one ``FIRST_COMPILES``), and forget what was found for earlier
+        explanations when it has grown past ``KEPT`` entries: an explanation's
+        own atoms are mostly its own (an agent's position, route, coverage), so
+        keeping every one would grow the memory with each explanation; what
+        several share is found again."""
         kept: tuple[dict[Any, Any], ...] = (
             self._best,
             self._said,
@@ -270,7 +276,8 @@ class Explainer:
             for d in kept:
                 d.clear()
         self.ev.trim(KEPT)
-        self.ev.allow_compiles(COMPILES)
+        self.ev.allow_compiles(self._compiles)
+        self._compiles = COMPILES
 
     # ------------------------------------------------------------ why
 
