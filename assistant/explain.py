@@ -21,9 +21,10 @@ from __future__ import annotations
 
 import re
 from collections.abc import Callable, Iterable, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cache
 from itertools import repeat
+from operator import attrgetter
 from typing import Any, NamedTuple
 
 from clingo import Symbol
@@ -137,20 +138,26 @@ class Explanation:
         return [s.to_json() for s in self.steps]
 
 
-@dataclass
 class _Node:
-    """A step under construction, keyed by (atom, holds)."""
+    """A step under construction, keyed by (atom, holds) (a plain class with
+    slots: an explanation makes dozens, ``_finish`` reads each once)."""
 
-    atom: Atom
-    holds: bool
-    text: str
-    source: str
-    rule: str | None
-    leaf: bool = False
-    premises: list[tuple[Atom, bool]] = field(default_factory=list)
+    __slots__ = ("key", "atom", "holds", "text", "source", "rule", "leaf", "premises")
+
+    def __init__(
+        self, key: Key, text: str, source: str, rule: str | None, leaf: bool = False
+    ) -> None:
+        self.key = key
+        self.atom, self.holds = key
+        self.text = text
+        self.source = source
+        self.rule = rule
+        self.leaf = leaf
+        self.premises: list[Key] = []
 
 
 Key = tuple[Atom, bool]
+_KEY = attrgetter("key")
 #: ``map(ids.get, premises, _NEVER)``: a premise not placed gets an id after every step.
 _NEVER = repeat(INFINITY)
 Describe = Callable[[Atom, bool], str | None]
@@ -325,41 +332,48 @@ class Explainer:
         """The shortest justification of atoms that hold (one graph)."""
         self._begin()
         nodes: dict[Key, _Node] = {}
+        order: list[_Node] = []
         others = False
         goals = [_atom(a) for a in atoms]
         for atom in goals:
             if not self.ev.holds(atom):
                 raise ValueError(f"{text(atom)} does not hold")
-            others |= self._true(atom, nodes)
-        return self._finish(nodes, [(a, True) for a in goals], others)
+            others |= self._true(atom, nodes, order)
+        return self._finish(order, [(a, True) for a in goals], others)
 
-    def _true(self, atom: Atom, nodes: dict[Key, _Node]) -> bool:
-        """Add the derivation of ``atom``; ``True`` when it has others."""
+    def _true(self, atom: Atom, nodes: dict[Key, _Node], order: list[_Node]) -> bool:
+        """Add the derivation of ``atom`` (to ``nodes``, and to ``order`` after its
+        premises); ``True`` when it has others."""
         key = (atom, True)
         if key in nodes:
             return False
         if self.is_leaf(atom):
-            node = _Node(atom, True, self._said_of(atom, True), self._source_of(atom), None, True)
-            nodes[key] = node
+            node = nodes[key] = _Node(
+                key, self._said_of(atom, True), self._source_of(atom), None, True
+            )
             others = False
             for p in self.computed(atom) if self.computed else []:
                 if self.ev.holds(p):
-                    others |= self._true(p, nodes)
+                    others |= self._true(p, nodes, order)
                     node.premises.append((p, True))
+            order.append(node)
             return others
         _, inst, count = self.best(atom)
         if inst is None:
-            nodes[key] = _Node(atom, True, self._said_of(atom, True), "no derivation found", None)
+            node = nodes[key] = _Node(key, self._said_of(atom, True), "no derivation found", None)
+            order.append(node)
             return False
-        node = _Node(atom, True, self._said_of(atom, True), inst.rule.where, inst.rule.where)
-        nodes[key] = node
+        where = inst.rule.where
+        node = nodes[key] = _Node(key, self._said_of(atom, True), where, where)
         others = count > 1 and not self.hidden(atom)
+        premises = node.premises
         for p in inst.positive:
-            others |= self._true(p, nodes)
-            node.premises.append((p, True))
+            others |= self._true(p, nodes, order)
+            premises.append((p, True))
         for n in inst.negative:
-            self._false(n, nodes, 0, 0 if self.hidden(n) else 2)
-            node.premises.append((n, False))
+            self._false(n, nodes, order, 0, 0 if self.hidden(n) else 2)
+            premises.append((n, False))
+        order.append(node)
         return others
 
     # ------------------------------------------------------------ why not
@@ -369,33 +383,38 @@ class Explainer:
         the condition that failed."""
         self._begin()
         nodes: dict[Key, _Node] = {}
+        order: list[_Node] = []
         goals = [_atom(a) for a in atoms]
         for atom in goals:
             if self.ev.holds(atom):
                 raise ValueError(f"{text(atom)} holds")
-            self._false(atom, nodes, 0, self.max_depth)
-        return self._finish(nodes, [(a, False) for a in goals], False)
+            self._false(atom, nodes, order, 0, self.max_depth)
+        return self._finish(order, [(a, False) for a in goals], False)
 
-    def _false(self, atom: Atom, nodes: dict[Key, _Node], depth: int, limit: int) -> None:
+    def _false(
+        self, atom: Atom, nodes: dict[Key, _Node], order: list[_Node], depth: int, limit: int
+    ) -> None:
         key = (atom, False)
         if key in nodes:
             return
         if self.is_leaf(atom):
-            nodes[key] = _Node(atom, False, self._said_of(atom, False), "not given", None, True)
+            node = nodes[key] = _Node(key, self._said_of(atom, False), "not given", None, True)
+            order.append(node)
             return
         rules = self.program.rules_for(atom[0], len(atom) - 1)
         where = ", ".join(r.where for r in rules) or None
-        node = _Node(atom, False, self._said_of(atom, False), where or "no rule derives it", where)
-        nodes[key] = node
-        if depth >= limit:
-            return
-        for premise in self._failed_premises(atom, rules):
-            if premise[1]:
-                self._true(premise[0], nodes)
-            else:
-                self._false(premise[0], nodes, depth + 1, limit)
-            if premise not in node.premises:
-                node.premises.append(premise)
+        node = nodes[key] = _Node(
+            key, self._said_of(atom, False), where or "no rule derives it", where
+        )
+        if depth < limit:
+            for premise in self._failed_premises(atom, rules):
+                if premise[1]:
+                    self._true(premise[0], nodes, order)
+                else:
+                    self._false(premise[0], nodes, order, depth + 1, limit)
+                if premise not in node.premises:
+                    node.premises.append(premise)
+        order.append(node)
 
     def _failed_premises(self, atom: Atom, rules: Iterable[Rule]) -> list[Key]:
         """For each way ``rules`` could have derived ``atom``, the step that stands
@@ -431,49 +450,35 @@ class Explainer:
 
     # ------------------------------------------------------------ output
 
-    def _finish(self, nodes: dict[Key, _Node], roots: list[Key], others: bool) -> Explanation:
-        """Number the steps so that every premise comes before its conclusion."""
-        order: list[Key] = []
-        placed: set[Key] = set()
-        path: set[Key] = set()  # the steps being placed, each below the one before
-        for root in roots:  # depth first, each step after its premises
-            if root in placed:
-                continue
-            path.add(root)
-            todo = [(root, iter(nodes[root].premises))]
-            while todo:
-                key, below = todo[-1]
-                for p in below:
-                    if p in nodes and p not in placed and p not in path:
-                        path.add(p)
-                        todo.append((p, iter(nodes[p].premises)))
-                        break
-                else:
-                    todo.pop()
-                    path.discard(key)
-                    placed.add(key)
-                    order.append(key)
-        ids = {key: i for i, key in enumerate(order, start=1)}
+    def _finish(self, order: list[_Node], roots: list[Key], others: bool) -> Explanation:
+        """Number the steps in ``order``: each was placed after its premises (a
+        premise it rests on through itself comes later and is not cited)."""
+        ids = dict(zip(map(_KEY, order), range(1, len(order) + 1)))
         root_keys = set(roots)
         steps = []
-        written, hidden = self._written, self.hidden
-        for i, key in enumerate(order, start=1):
-            n = nodes[key]
-            cited = tuple([j for j in map(ids.get, n.premises, _NEVER) if j < i])
+        written, hidden, get = self._written, self.hidden, ids.get
+        make = tuple.__new__  # ``Step(...)``, without its Python-level ``__new__``
+        for i, n in enumerate(order, start=1):
+            cited = tuple(map(get, n.premises, _NEVER))
+            if cited and max(cited) >= i:  # a premise placed after (or not): not cited
+                cited = tuple([j for j in cited if j < i])
             atom = written.get(n.atom)
             if atom is None:
                 atom = written[n.atom] = text(n.atom)
             steps.append(
-                Step(
-                    i,
-                    atom,
-                    n.holds,
-                    n.text,
-                    n.source,
-                    n.rule,
-                    cited,
-                    hidden(n.atom) and key not in root_keys,
-                    n.leaf,
+                make(
+                    Step,
+                    (
+                        i,
+                        atom,
+                        n.holds,
+                        n.text,
+                        n.source,
+                        n.rule,
+                        cited,
+                        hidden(n.atom) and n.key not in root_keys,
+                        n.leaf,
+                    ),
                 )
             )
         return Explanation(tuple(steps), tuple(ids[r] for r in roots), others)
