@@ -73,6 +73,13 @@ def natives(symbols: Sequence[Symbol]) -> list[Value]:
     if body is not None:
         rows = _json_rows(body, len(symbols))
         if rows is not None:
+            if set(map(type, rows)) == {list}:
+                # Every "[" a row's or one of the lists in a row (a message's
+                # parties and content): no list deeper, so each list in a row
+                # is a tuple of plain values (counted with built-ins).
+                inner = list(map(type, chain.from_iterable(rows))).count(list)
+                if body.count("[") == len(rows) + inner:
+                    return [tuple([tuple(v) if type(v) is list else v for v in r]) for r in rows]
             return [_tuples(row) if type(row) is list else row for row in rows]
     return [native(s) for s in symbols]
 

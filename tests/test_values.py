@@ -31,6 +31,19 @@ def terms(depth: int) -> st.SearchStrategy[Any]:
     )
 
 
+def functions(depth: int) -> st.SearchStrategy[Any]:
+    """Terms of names, numbers and constants only, nested up to ``depth``: what
+    ``natives`` reads as JSON (a message's parties and content)."""
+    leaf = st.one_of(NUMBERS, NAMES.map(lambda n: (n,)))
+    if depth == 0:
+        return leaf
+    inner = functions(depth - 1)
+    return st.one_of(
+        leaf,
+        st.tuples(NAMES, st.lists(inner, min_size=1, max_size=3)).map(lambda t: (t[0], *t[1])),
+    )
+
+
 #: Atoms of one name and numbers only: the fast paths' case.
 FLAT = st.tuples(NAMES, st.lists(NUMBERS, min_size=1, max_size=5)).map(lambda t: (t[0], *t[1]))
 NESTED = st.tuples(NAMES, st.lists(terms(2), min_size=1, max_size=3)).map(lambda t: (t[0], *t[1]))
@@ -55,6 +68,16 @@ def test_flat_atoms_of_one_name_make_and_read_back(values: list[Value]) -> None:
 @settings(max_examples=300, deadline=None)
 @given(st.lists(st.one_of(FLAT, ATOMS), max_size=12))
 def test_symbols_read_at_once_are_those_read_one_by_one(values: list[Value]) -> None:
+    symbols = [to_symbol(v) for v in values]
+    assert natives(symbols) == [native(s) for s in symbols] == values
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.tuples(NAMES, st.lists(functions(2), min_size=1, max_size=4)), min_size=2))
+def test_atoms_of_functions_read_at_once_are_those_read_one_by_one(
+    parts: list[tuple[str, list[Any]]],
+) -> None:
+    values: list[Value] = [(name, *args) for name, args in parts]
     symbols = [to_symbol(v) for v in values]
     assert natives(symbols) == [native(s) for s in symbols] == values
 
