@@ -1412,6 +1412,8 @@ class _SourceIndex:
         self._text = text
         self._parsed = parsed
         self._lines: list[str] = []
+        #: ``location``'s answers: an explanation of each agent cites the same lines.
+        self._located: dict[tuple[int, int | None], Location] = {}
         self._facts: dict[Signature, dict[str, int]] = {}
         self._rules: dict[Signature, list[tuple[int, _AtomPat, _Stmt | None]]] = {}
         # Fact lines with intervals: by which arguments are intervals, then by the
@@ -1523,6 +1525,9 @@ class _SourceIndex:
 
     def location(self, line: int, end_line: int | None = None) -> Location:
         """Line ``line`` (to ``end_line``) as one line of text; a fact without comment."""
+        found = self._located.get((line, end_line))
+        if found is not None:
+            return found
         if not self._lines:
             self._lines = self._text.split("\n")
         last = end_line if end_line is not None else line
@@ -1530,7 +1535,8 @@ class _SourceIndex:
         text = " ".join(part for part in parts if part)
         if end_line is None and "%" in text:
             text = text.split("%", 1)[0].strip()
-        return Location(self._file, line, text)
+        found = self._located[(line, end_line)] = Location(self._file, line, text)
+        return found
 
     def _at(self, line: int, stmt: _Stmt | None) -> Location:
         return self.location(line, stmt.end_line if stmt is not None else None)

@@ -12,7 +12,7 @@ import re
 import weakref
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, replace
-from functools import cached_property
+from functools import cache, cached_property
 from itertools import groupby
 from operator import itemgetter
 from pathlib import Path
@@ -125,6 +125,12 @@ def _told(facts: Sequence[InputFact], atoms: Sequence[Atom]) -> tuple[Told, dict
                 (a, f.origin) for a, f in zip(group, facts[start:end]) if f.origin is not None
             )
     return told, origins
+
+
+@cache
+def _file_name(file: str) -> str:
+    """The name of a scenario's file, as sources cite it."""
+    return Path(file).name
 
 
 def _merged(
@@ -757,7 +763,7 @@ class Session:
                 line = _table(rows).line_of(atom)
                 return f"{scenario.path.name}:{line}" if line is not None else None
             where = scenario.source_of(to_symbol(atom))
-            return f"{Path(where.file).name}:{where.line}" if where else None
+            return f"{_file_name(where.file)}:{where.line}" if where else None
 
         def computed(atom: Atom) -> list[Atom]:
             explainer = made[0]() if made else None
