@@ -370,6 +370,15 @@ class Table:
             index = self._index[pos] = _Index(rows, self.plain, pos)
         return index.rows(args[pos], rows, pos)
 
+    def prepare(self) -> None:
+        """Build now the index that every look-up binding the argument which tells
+        rows apart best will use (``_candidates``), instead of at the first one."""
+        rows = self.rows
+        if len(rows) > 8:
+            pos = min(range(len(rows[0])), key=self._share_of)
+            if pos not in self._index:
+                self._index[pos] = _Index(rows, self.plain, pos)
+
     def _share_of(self, pos: int) -> float:
         """About which share of the rows a look-up on argument ``pos`` meets, from a
         sample of rows: those with the value looked up (one in as many as there

@@ -255,7 +255,10 @@ class CommittedOrder:
         atoms of the predicate. Made when the order is (``Session._order``), so
         that the explanations' first question does not pay for them (a large
         order's proposals are tens of thousands)."""
-        return {sig: Table.of_atoms(sig[0], atoms) for sig, atoms in self.told[0].items()}
+        tables = {sig: Table.of_atoms(sig[0], atoms) for sig, atoms in self.told[0].items()}
+        for table in tables.values():
+            table.prepare()  # (their index too: an agent's proposals, by agent)
+        return tables
 
 
 @dataclass
