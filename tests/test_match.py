@@ -7,7 +7,7 @@ from __future__ import annotations
 import random
 from itertools import product
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import pytest
 
@@ -66,6 +66,8 @@ def test_a_table_matches_what_a_scan_finds(seed: int) -> None:
     lines = list(range(1, len(rows) + 1))
     rng.shuffle(lines)
     table = Table("p", rows, lines, plain)
+    if seed % 2:
+        table.prepare()  # an index made before any look-up: the same answers
     every = expand("p", rows)
     assert table.atoms() == every
     values: list[Any] = [ANY, *range(-3, 45), ("c",), ("f", 1), 400, ("nothing",)]
@@ -103,6 +105,9 @@ def test_a_table_of_rows_in_runs_matches_what_a_scan_finds(seed: int, grouped: b
     if not grouped:  # one row out of its run
         rows.append(rows[0])
     table = Table("p", rows)
+    if seed % 2:
+        table.prepare()
+        assert table._index or len(rows) <= 8  # built now (a small table has none)
     every = expand("p", rows)
     values: list[Any] = [ANY, *range(0, 302), ("c",), ("nothing",)]
     for _ in range(300):
@@ -250,7 +255,8 @@ def test_compiled_premises_are_those_of_solve() -> None:
         atoms = atoms_of(model.of(name, arity))[:3]
         atoms += [(name, *(a + 1 if isinstance(a, int) else a for a in atom[1:])) for atom in atoms]
         shape = tuple(False for _ in range(arity))
-        run, source = _Compiler(PROGRAM, rule, shape, premises=True).compile()
+        compiled, source = _Compiler(PROGRAM, rule, shape, premises=True).compile()
+        run = cast(match.Each, compiled)  # with ``premises``, the code is an ``Each``
         for atom in atoms:
             got: list[match.Premises] = []
             run(atom, ev, got, 50)
@@ -277,7 +283,12 @@ def test_a_compiled_rule_stops_when_told() -> None:
     rule = next(r for r in PROGRAM.rules if r.head.name == "covers")
     run, _ = _Compiler(PROGRAM, rule, (True, True, False)).compile()
     got: list[dict[str, Any]] = []
-    assert run(("covers", ANY, ANY, session.now), ev, None, lambda b: got.append(b) is None)
+
+    def stop(b: dict[str, Any]) -> bool:  # keep the binding, then stop
+        got.append(b)
+        return True
+
+    assert run(("covers", ANY, ANY, session.now), ev, None, stop)
     assert len(got) == 1
 
 
