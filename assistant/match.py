@@ -370,6 +370,15 @@ class Table:
             index = self._index[pos] = _Index(rows, self.plain, pos)
         return index.rows(args[pos], rows, pos)
 
+    def has(self, atom: Atom) -> bool:
+        """Whether the table gives ``atom`` (no ``ANY``): a set look-up when no row
+        has a range (the set of the rows, made once), else ``match``."""
+        if self.plain < len(self.rows):
+            return bool(self.match(atom))
+        if self._all is None:
+            self._all = self._expand(range(len(self.rows)), None)
+        return atom in self._all
+
     def prepare(self) -> None:
         """Build now the index that every look-up binding the argument which tells
         rows apart best will use (``_candidates``), instead of at the first one."""
@@ -448,8 +457,10 @@ class Evaluator:
         (the solver's answer set): a call without unbound arguments is then
         answered by it. ``derived(name, arity)``, when given, gives every atom of
         a derived predicate in that answer set: once a predicate has been called
-        with unbound arguments ``read_after`` times, it is read (a ``Table``) and
-        answers every later call, instead of its rules (``answers``)."""
+        with unbound arguments ``read_after`` times, or asked about a ground atom
+        ``GROUND_READS`` times as often (``ground_holds``), it is read (a
+        ``Table``) and answers every later call, instead of its rules
+        (``answers``) and of the oracle."""
         self.program = program
         self._oracle = oracle
         self._source = facts
@@ -460,6 +471,7 @@ class Evaluator:
         #: of the others has been called with unbound arguments.
         self._answered: dict[tuple[str, int], Table] = {}
         self._asked: dict[tuple[str, int], int] = {}
+        self._ground_asked: dict[tuple[str, int], int] = {}
         self._given: dict[Atom, set[Atom]] = {}
         self._known: dict[Atom, bool] = {}
         #: The rules for a predicate and shape of call (``plan``).
@@ -522,8 +534,13 @@ class Evaluator:
             return bool(self.answers(atom))
         known = self._known.get(atom)
         if known is None:
-            read = self._answered.get((atom[0], len(atom) - 1)) if self._answered else None
-            known = self._oracle(atom) if read is None else bool(read.match(atom))
+            sig = (atom[0], len(atom) - 1)
+            read = self._answered.get(sig)
+            if read is None and self._derived is not None:
+                asked = self._ground_asked[sig] = self._ground_asked.get(sig, 0) + 1
+                if asked >= self._read_after * GROUND_READS:
+                    read = self._answered[sig] = Table.of_atoms(sig[0], self._derived(*sig))
+            known = self._oracle(atom) if read is None else read.has(atom)
             self._known[atom] = known
         return known
 
@@ -591,7 +608,12 @@ class Evaluator:
         """The given atoms that match ``pattern`` (each pattern looked up once)."""
         found = self._given.get(pattern)
         if found is None:
-            found = self._given[pattern] = self.table(pattern[0], len(pattern) - 1).match(pattern)
+            table = self.table(pattern[0], len(pattern) - 1)
+            if ANY in pattern:
+                found = table.match(pattern)
+            else:
+                found = {pattern} if table.has(pattern) else set()
+            self._given[pattern] = found
         return found
 
 
@@ -774,6 +796,12 @@ class _Plan:
                 return True
         return False
 
+
+#: A derived predicate is read from the answer set once it has been asked about
+#: this many times as often with ground atoms as with unbound arguments
+#: (``Evaluator.ground_holds``): a ground look-up of the oracle costs a few calls
+#: into clingo, reading an atom about as much, a look-up in the table read far less.
+GROUND_READS = 4
 
 #: Runs of a plan after which it is compiled.
 _HOT = 2
