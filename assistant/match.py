@@ -299,7 +299,7 @@ class Table:
     that, in a sample of rows, tells rows apart best.
     """
 
-    __slots__ = ("name", "rows", "plain", "lines", "_index", "_share", "_all")
+    __slots__ = ("name", "rows", "plain", "lines", "_index", "_share", "_all", "_rows")
 
     def __init__(
         self,
@@ -315,6 +315,7 @@ class Table:
         self._index: dict[int, _Index] = {}
         self._share: dict[int, float] = {}
         self._all: set[Atom] | None = None
+        self._rows: set[Row] | None = None  # ``has``: the rows (when none has a range)
 
     @classmethod
     def of_atoms(cls, name: str, atoms: Iterable[Atom]) -> Table:
@@ -371,13 +372,13 @@ class Table:
         return index.rows(args[pos], rows, pos)
 
     def has(self, atom: Atom) -> bool:
-        """Whether the table gives ``atom`` (no ``ANY``): a set look-up when no row
-        has a range (the set of the rows, made once), else ``match``."""
+        """Whether the table gives ``atom`` (no ``ANY``): a look-up in the set of
+        the rows (made once) when no row has a range, else ``match``."""
         if self.plain < len(self.rows):
             return bool(self.match(atom))
-        if self._all is None:
-            self._all = self._expand(range(len(self.rows)), None)
-        return atom in self._all
+        if self._rows is None:
+            self._rows = set(self.rows)
+        return atom[1:] in self._rows
 
     def prepare(self) -> None:
         """Build now the index that every look-up binding the argument which tells
