@@ -18,29 +18,22 @@ NUMBERS = st.integers(min_value=-50, max_value=10**6)
 WORDS = st.text(alphabet='abc "\\', max_size=4)
 
 
-def terms(depth: int) -> st.SearchStrategy[Any]:
-    leaf = st.one_of(NUMBERS, WORDS, NAMES.map(lambda n: (n,)))
+def terms(depth: int, plain: bool = False) -> st.SearchStrategy[Any]:
+    """Terms nested up to ``depth``: numbers, strings, constants, functions and
+    tuples; ``plain``: names, numbers and constants only, what ``natives`` reads
+    as JSON (a message's parties and content)."""
+    leaf = st.one_of(NUMBERS, NAMES.map(lambda n: (n,)), *([] if plain else [WORDS]))
     if depth == 0:
         return leaf
-    inner = terms(depth - 1)
+    inner = terms(depth - 1, plain)
+    functions = st.tuples(NAMES, st.lists(inner, min_size=1, max_size=3))
+    if plain:
+        return st.one_of(leaf, functions.map(lambda t: (t[0], *t[1])))
     return st.one_of(
         leaf,
-        st.tuples(NAMES, st.lists(inner, min_size=1, max_size=3)).map(lambda t: (t[0], *t[1])),
+        functions.map(lambda t: (t[0], *t[1])),
         st.lists(inner, min_size=2, max_size=3).map(lambda a: ("", *a)),
         inner.map(lambda a: ("", a)),  # a tuple of one
-    )
-
-
-def functions(depth: int) -> st.SearchStrategy[Any]:
-    """Terms of names, numbers and constants only, nested up to ``depth``: what
-    ``natives`` reads as JSON (a message's parties and content)."""
-    leaf = st.one_of(NUMBERS, NAMES.map(lambda n: (n,)))
-    if depth == 0:
-        return leaf
-    inner = functions(depth - 1)
-    return st.one_of(
-        leaf,
-        st.tuples(NAMES, st.lists(inner, min_size=1, max_size=3)).map(lambda t: (t[0], *t[1])),
     )
 
 
@@ -73,7 +66,9 @@ def test_symbols_read_at_once_are_those_read_one_by_one(values: list[Value]) -> 
 
 
 @settings(max_examples=300, deadline=None)
-@given(st.lists(st.tuples(NAMES, st.lists(functions(2), min_size=1, max_size=4)), min_size=2))
+@given(
+    st.lists(st.tuples(NAMES, st.lists(terms(2, plain=True), min_size=1, max_size=4)), min_size=2)
+)
 def test_atoms_of_functions_read_at_once_are_those_read_one_by_one(
     parts: list[tuple[str, list[Any]]],
 ) -> None:
