@@ -745,7 +745,7 @@ class Session:
         told, origins, tables = _merged(
             [
                 (*_told(start, _atoms(start)), None),
-                *[(o.told[0], o.told[1], o.tables) for o in self.orders],
+                *[(*o.told, o.tables) for o in self.orders],
                 (*_told(rest, _atoms(rest)), None),
             ]
         )

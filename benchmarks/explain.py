@@ -477,13 +477,14 @@ def bench_tier(name: str, n: int, runs: int, work: Path, xclingo: bool) -> list[
         met: str,
         cell: str | None = None,
         value: float | None = None,
+        versus: str | None = None,
     ) -> None:
         t = value if value is not None else (median(times) if times else None)
         rows.append(
             [
                 what,
                 cell if cell is not None else spread(times or []),
-                ratio(t, bare_t),
+                versus if versus is not None else ratio(t, bare_t),
                 f"{rss:.0f} MB" if isinstance(rss, float) else (rss or "-"),
                 ratio(rss, bare_rss) if isinstance(rss, float) else "-",
                 target,
@@ -504,16 +505,15 @@ def bench_tier(name: str, n: int, runs: int, work: Path, xclingo: bool) -> list[
         f"RSS < {MEMORY_RATIO:g}x",
         f"RSS {memory}",
     )
-    row("  bare clingo, in turns with handle", pair["bare"], None, "", "")
-    rows[-1][2] = "(pairs)"
+    row("  bare clingo, in turns with handle", pair["bare"], None, "", "", versus="(pairs)")
     row(
         "  handle, in turns with bare clingo",
         pair["handle"],
         None,
         f"<= {SUPPORT_RATIO}x bare",
         support,
+        versus=f"{paired:.2f}x",  # the median of the pairs' ratios
     )
-    rows[-1][2] = f"{paired:.2f}x"  # the median of the pairs' ratios
     if support != "met":
         missed.append("handle")
     first, second = median(e["first"]), median(e["second"])
