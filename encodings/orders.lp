@@ -114,9 +114,9 @@ route_leg(r, K, X, Y) :- route(r, K, I, X), route(r, K, I+1, Y).
 % route_goes_on(R, K, I): the route of clause K of order R has a stop after stop I.
 %   hide
 route_goes_on(r, K, I) :- route(r, K, I+1, _).
-% route_end(R, K, X): the route of clause K of order R ends at X.
+% given_end(R, K, X): the route of clause K of order R ends at X.
 %   text: the given route ends at vp{X}
-route_end(r, K, X) :- route(r, K, I, X), not route_goes_on(r, K, I).
+given_end(r, K, X) :- route(r, K, I, X), not route_goes_on(r, K, I).
 
 % wants_route(R, A, U, V, W, G): the route planner is asked, for agent A on corridor
 % U->V, for the shortest route from V via W to G that avoids the closed corridors.
@@ -295,8 +295,8 @@ blocked(r, A) :- unable(r, A, _).
 refused(r, no_corridor(X, Y)) :- route_leg(r, _, X, Y), not edge(X, Y).
 refused(r, closed(X, Y)) :- route_leg(r, _, X, Y), closed(r, X, Y).
 refused(r, repeats(X)) :- route(r, K, I, X), route(r, K, J, X), I < J.
-refused(r, wrong_end(X, G)) :- detour_route(r, K, G), route_end(r, K, X), X != G.
-refused(r, wrong_end(X, G)) :- reroute_agent(r, K, A), heading(r, A, G), route_end(r, K, X), X != G.
+refused(r, wrong_end(X, G)) :- detour_route(r, K, G), given_end(r, K, X), X != G.
+refused(r, wrong_end(X, G)) :- reroute_agent(r, K, A), heading(r, A, G), given_end(r, K, X), X != G.
 refused(r, not_asked(A)) :- takeoff(r, A), order_at(r, T), not requests_takeoff(A, T, _).
 refused(r, not_waiting_to_land(A, V)) :- land(r, A, V), order_at(r, T), not arrived(A, T, V).
 refused(r, not_in_air(A)) :- hold(r, A), not positioned(r, A).
