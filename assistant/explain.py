@@ -20,7 +20,7 @@ renderings pass through them.
 from __future__ import annotations
 
 import re
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from functools import cache
 from itertools import repeat
@@ -32,6 +32,7 @@ from clingo import Symbol
 from .english import ranges
 from .match import Evaluator, Failure, Instance, Table, call_pattern, failures, instances
 from .rules import Cmp, Doc, Program, Rule
+from .symmetry import BLANK, AgentSlots, Signatures, agent_slots
 from .values import ANY, Atom, Value, native, text
 
 INFINITY = 10**9
@@ -46,6 +47,8 @@ COMPILES = 6
 #: for after an order (interpreting its rules costs less than compiling them
 #: once); the next explanations compile them.
 FIRST_COMPILES = 0
+#: How many explanations ``why_each`` keeps to give again, renamed.
+SHAPES = 256
 
 
 class Step(NamedTuple):
@@ -158,6 +161,109 @@ class _Node:
 
 Key = tuple[Atom, bool]
 _KEY = attrgetter("key")
+
+
+class _Template:
+    """An explanation of an atom about one agent, to be given again for agents
+    interchangeable with it (``Explainer.why_each``): for each step whose atom
+    names the agent, how to write it for another (``_Renaming``); ``named``: the
+    other agents its steps name."""
+
+    __slots__ = ("expl", "agent", "renamed", "named")
+
+    def __init__(self, expl: Explanation, order: list[_Node], agent: Value, ex: Explainer) -> None:
+        self.expl = expl
+        self.agent = agent
+        self.renamed: list[_Renaming] = []
+        self.named: set[Value] = set()
+        slots = ex._symmetry()
+        for i, node in enumerate(order):
+            agents = slots.agents(node.atom)
+            if agent in agents:
+                self.renamed.append(_Renaming(i, node.atom, node.holds, agent, slots, ex))
+            self.named |= agents - {agent}
+
+
+#: Stands for the agent's word while a step's text is cut at it (``_Renaming``).
+_CUT = "\x00"
+
+
+class _Renaming:
+    """One step of a ``_Template`` that names its agent: its atom, where the
+    agent is in it (``at``: arguments, when it is not inside a function term),
+    and its text as clingo writes it and its English, each cut where the agent
+    is named (``None``: the English is not the doc's template filled in)."""
+
+    __slots__ = ("index", "atom", "holds", "slots", "at", "written", "said")
+
+    def __init__(
+        self, index: int, atom: Atom, holds: bool, agent: Value, slots: AgentSlots, ex: Explainer
+    ) -> None:
+        self.index = index
+        self.atom = atom
+        self.holds = holds
+        self.slots = slots
+        paths = slots.of(atom[0], len(atom) - 1)
+        self.at: tuple[int, ...] | None = None
+        self.written: tuple[str, ...] = ()
+        self.said: tuple[str, ...] | None = None
+        if not all(len(p) == 1 for p in paths):
+            return
+        at = tuple(p[0] + 1 for p in paths if atom[p[0] + 1] == agent)
+        args = [_CUT if i + 1 in at else text(v) for i, v in enumerate(atom[1:])]
+        written = f"{atom[0]}({','.join(args)})"
+        if written.count(_CUT) != len(at):
+            return
+        self.at = at
+        self.written = tuple(written.split(_CUT))
+        plan = ex._wording_plan(atom, holds)
+        if plan is not None:
+            parts, fields, words = plan
+            words = [_CUT if i + 1 in at else w for i, w in enumerate(words)]
+            said = _filled(parts, fields, words)
+            if said.count(_CUT) == sum(1 for f in fields if f + 1 in at):
+                self.said = tuple(said.split(_CUT))
+
+    def step(
+        self, step: Step, agent: Value, was: Value, words: tuple[str, str], ex: Explainer
+    ) -> Step:
+        """The step for ``agent`` (the template's agent is ``was``; ``words``:
+        ``agent`` as clingo writes it and in English)."""
+        at = self.at
+        if at is None:
+            atom = self.slots.rename(self.atom, was, agent)
+            shown = text(atom)
+            said = ex._said_of(atom, self.holds)
+        else:
+            atom = self.atom
+            if len(at) == 1:
+                i = at[0]
+                atom = (*atom[:i], agent, *atom[i + 1 :])
+            else:
+                parts = list(atom)
+                for i in at:
+                    parts[i] = agent
+                atom = tuple(parts)
+            shown = words[0].join(self.written)
+            cut = self.said
+            said = ex._said_of(atom, self.holds) if cut is None else words[1].join(cut)
+        source = ex._source_of(atom) if step.leaf and step.holds else step.source
+        return tuple.__new__(
+            Step,
+            (
+                step.id,
+                shown,
+                step.holds,
+                said,
+                source,
+                step.rule,
+                step.premises,
+                step.hidden,
+                step.leaf,
+            ),
+        )
+
+
 #: ``map(ids.get, premises, _NEVER)``: a premise not placed gets an id after every step.
 _NEVER = repeat(INFINITY)
 Describe = Callable[[Atom, bool], str | None]
@@ -197,6 +303,12 @@ class Explainer:
         self._hide: dict[tuple[str, int], bool] = {}
         self._stack: set[Atom] = set()
         self._compiles = FIRST_COMPILES
+        #: ``why_each``: each agent's given facts, and explanations to give again.
+        self._signatures: Signatures | None = None
+        self._shapes: dict[tuple[Atom, frozenset[Atom]], _Template] = {}
+        #: How many explanations ``why_each`` has searched for, and given renamed.
+        self.searched = 0
+        self.renamed = 0
 
     def holds(self, atom: Atom) -> bool:
         """Whether an atom holds (derived top-down from the facts)."""
@@ -210,25 +322,49 @@ class Explainer:
             hooked = self.describe_hook(atom, holds)
             if hooked is not None:
                 return hooked
+        said = self._wording(atom, holds)
+        if isinstance(said, str):
+            return said
+        template, doc, extra = said
+        return fill(template, doc, atom[1:]) + extra
+
+    def _wording(self, atom: Atom, holds: bool) -> str | tuple[str, Doc, str]:
+        """``describe`` without the hook: the text, or (template, doc, what
+        follows it) when it is the doc's template filled with the arguments."""
         doc = self.program.doc(atom[0], len(atom) - 1)
         if doc is None:
             return text(atom) if holds else f"not {text(atom)}"
-        args = atom[1:]
         if holds:
-            return fill(doc.text or doc.meaning, doc, args)
+            return doc.text or doc.meaning, doc, ""
+        args = atom[1:]
         unknown = {p for p, a in zip(doc.params, args) if a == ANY}
         template = doc.negative or (f"it is not so that {doc.text}" if doc.text else doc.meaning)
         if unknown and set(_FIELD.findall(template)) & unknown:
             fitting = [t for t in doc.none if not set(_FIELD.findall(t)) & unknown]
             fitting.sort(key=lambda t: -len(set(_FIELD.findall(t))))
             template = fitting[0] if fitting else f"no case where {doc.text or doc.meaning}"
-        said = fill(template, doc, args)
+        extra = ""
         if doc.range and self.is_leaf(atom) and not unknown:
             values = self.siblings(atom)
             if values:
                 compressed = {doc.params[-1]: ranges(values)}
-                said += " (" + fill(doc.range, doc, args, compressed) + ")"
-        return said
+                extra = " (" + fill(doc.range, doc, args, compressed) + ")"
+        return template, doc, extra
+
+    def _wording_plan(
+        self, atom: Atom, holds: bool
+    ) -> tuple[tuple[str, ...], tuple[int, ...], list[str]] | None:
+        """How ``describe`` words an atom when its text is the doc's template
+        filled with its arguments and nothing else: (the text around the fields,
+        the argument of each field, the words of the arguments); else ``None``."""
+        if self.describe_hook is not None and self.describe_hook(atom, holds) is not None:
+            return None
+        said = self._wording(atom, holds)
+        if isinstance(said, str) or said[2]:
+            return None
+        template, doc, _ = said
+        parts, slots = _pieces(template, doc.params)
+        return parts, slots, [_word(v) for v in atom[1:]]
 
     def siblings(self, atom: Atom) -> list[int]:
         """Values of the last argument for which the atom, otherwise equal, holds."""
@@ -330,16 +466,79 @@ class Explainer:
 
     def why(self, *atoms: Atom | Symbol) -> Explanation:
         """The shortest justification of atoms that hold (one graph)."""
+        return self._why([_atom(a) for a in atoms])[0]
+
+    def _why(self, goals: list[Atom]) -> tuple[Explanation, list[_Node]]:
+        """``why``, and its steps' nodes in the order of the steps."""
         self._begin()
         nodes: dict[Key, _Node] = {}
         order: list[_Node] = []
         others = False
-        goals = [_atom(a) for a in atoms]
         for atom in goals:
             if not self.ev.holds(atom):
                 raise ValueError(f"{text(atom)} does not hold")
             others |= self._true(atom, nodes, order)
-        return self._finish(order, [(a, True) for a in goals], others)
+        return self._finish(order, [(a, True) for a in goals], others), order
+
+    def why_each(self, atoms: Iterable[Atom | Symbol]) -> Iterator[Explanation]:
+        """``why(atom)`` for each atom, in turn.  An atom about one agent that is
+        interchangeable with the agent of an atom explained before
+        (``assistant.symmetry``) gets that explanation with the agents swapped,
+        instead of a search: its English, sources and atoms are its own, the
+        steps and their order the other's.  Among derivations of the same size
+        this may take another one than ``why`` would."""
+        for atom in map(_atom, atoms):
+            shape = self._shape(atom)
+            if shape is None:
+                self.searched += 1
+                yield self.why(atom)
+                continue
+            key, agent = shape
+            found = self._shapes.get(key)
+            if found is not None and agent not in found.named:
+                self.renamed += 1
+                yield self._renamed(found, atom, agent)
+                continue
+            self.searched += 1
+            expl, order = self._why([atom])
+            if found is None and len(self._shapes) < SHAPES:
+                self._shapes[key] = _Template(expl, order, agent, self)
+            yield expl
+
+    def _symmetry(self) -> AgentSlots:
+        slots = agent_slots(self.program.rules)
+        assert slots is not None
+        return slots
+
+    def _shape(self, atom: Atom) -> tuple[tuple[Atom, frozenset[Atom]], Value] | None:
+        """What an atom's explanation depends on but its agent's name: the atom
+        with its agent blanked out and the agent's signature (``None`` when
+        explanations of it cannot be shared)."""
+        if self._signatures is None:
+            slots = agent_slots(self.program.rules)
+            if slots is None:
+                return None
+            self._signatures = Signatures(slots, self.program.inputs, self.ev.facts)
+        slots = self._signatures.slots
+        agents = slots.agents(atom)
+        if len(agents) != 1:
+            return None
+        (agent,) = agents
+        signature = self._signatures.of(agent)
+        if signature is None:
+            return None
+        return (slots.rename(atom, agent, BLANK), signature), agent
+
+    def _renamed(self, template: _Template, atom: Atom, agent: Value) -> Explanation:
+        """The template's explanation with its agent and ``agent`` swapped."""
+        self._begin()
+        if not self.ev.holds(atom):
+            raise ValueError(f"{text(atom)} does not hold")
+        was, words = template.agent, (text(agent), _word(agent))
+        steps = list(template.expl.steps)
+        for r in template.renamed:
+            steps[r.index] = r.step(steps[r.index], agent, was, words, self)
+        return Explanation(tuple(steps), template.expl.roots, template.expl.others)
 
     def _true(self, atom: Atom, nodes: dict[Key, _Node], order: list[_Node]) -> bool:
         """Add the derivation of ``atom`` (to ``nodes``, and to ``order`` after its
@@ -506,11 +705,17 @@ def fill(
         named.update(override)
         words = [named[p] for p in doc.params]
     parts, slots = _pieces(template, doc.params)
+    return _filled(parts, slots, words)
+
+
+def _filled(parts: tuple[str, ...], slots: tuple[int, ...], words: list[str]) -> str:
+    """The text around a template's fields, with each field's word."""
     if not slots:
-        return template
+        return parts[0]
     out = [parts[0]]
+    n = len(words)
     for slot, part in zip(slots, parts[1:]):
-        out.append(words[slot] if 0 <= slot < len(words) else "some")
+        out.append(words[slot] if 0 <= slot < n else "some")
         out.append(part)
     return "".join(out)
 

@@ -57,7 +57,8 @@ from clingo import Symbol, SymbolType
 
 from assistant.errors import ScenarioError
 from assistant.resources import encoding_path
-from assistant.values import atom_of, native
+from assistant.values import Atom, Value, atom_of, native, to_symbol
+from assistant.values import text as written
 
 Signature = tuple[str, int]
 #: The arguments of an atom, as plain values (``FactRows``).
@@ -239,6 +240,10 @@ class Scenario:
     def source_of(self, atom: Symbol) -> Location | None:
         """The statement (fact or rule) that gives ``atom``, or None."""
         return self._sources.lookup(atom, self._members)
+
+    def source_of_value(self, atom: Atom) -> Location | None:
+        """``source_of`` an atom given as a plain value (``assistant.values``)."""
+        return self._sources.lookup_value(atom, self._members)
 
     def _group_all(self) -> None:
         # Names are unique in the vocabulary, so the name alone tells the signature.
@@ -1414,6 +1419,10 @@ class _SourceIndex:
         self._lines: list[str] = []
         #: ``location``'s answers: an explanation of each agent cites the same lines.
         self._located: dict[tuple[int, int | None], Location] = {}
+        #: ``lookup_value``: the rule heads as plain patterns (None: not all can be).
+        self._plain_heads: dict[
+            Signature, list[tuple[int, _Stmt | None, tuple[_Plain, ...]]] | None
+        ] = {}
         self._facts: dict[Signature, dict[str, int]] = {}
         self._rules: dict[Signature, list[tuple[int, _AtomPat, _Stmt | None]]] = {}
         # Fact lines with intervals: by which arguments are intervals, then by the
@@ -1490,20 +1499,58 @@ class _SourceIndex:
         if line is not None:
             return self.location(line)
         first = self._first_range(sig, args)  # the first interval fact line giving it
-        fallback: tuple[int, _Stmt | None] | None = None
+        # The rules whose head gives it, before that line: the first whose body
+        # holds, else the first of them.  When there is one rule and no such
+        # line, it is that rule whatever its body (not checked: slow).
+        matching: list[tuple[int, _Stmt | None, _Binding]] = []
         for line_no, head, stmt in self._rules[sig]:
             if first is not None and line_no > first:
                 break
             binding: _Binding = {}
-            if not all(_match(t, a, binding) for t, a in zip(head.args, args, strict=True)):
-                continue
+            if all(_match(t, a, binding) for t, a in zip(head.args, args, strict=True)):
+                matching.append((line_no, stmt, binding))
+        if len(matching) == 1 and first is None:
+            return self._at(*matching[0][:2])
+        for line_no, stmt, binding in matching:
             if stmt is None or _body_holds(stmt, binding, holds):
                 return self._at(line_no, stmt)
-            if fallback is None:
-                fallback = (line_no, stmt)
         if first is not None:
             return self.location(first)
-        return self._at(*fallback) if fallback is not None else None
+        return self._at(*matching[0][:2]) if matching else None
+
+    def lookup_value(self, atom: Atom, holds: Callable[[Symbol], bool]) -> Location | None:
+        """``lookup`` of an atom given as a plain value, without making its
+        symbol when one rule alone can give it (most atoms a rule gives)."""
+        if not self._ready:
+            self._build_statements()
+        sig = (atom[0], len(atom) - 1)
+        if sig not in self._built:
+            self._build_facts(sig)
+        line = self._facts[sig].get(written(atom))
+        if line is not None:
+            return self.location(line)
+        if sig not in self._plain_heads:
+            heads: list[tuple[int, _Stmt | None, tuple[_Plain, ...]]] | None = []
+            for line_no, head, stmt in self._rules[sig]:
+                patterns = [_plain_pattern(t) for t in head.args]
+                plain = [p for p in patterns if p is not None]
+                if heads is not None and len(plain) == len(patterns):
+                    heads.append((line_no, stmt, tuple(plain)))
+                else:
+                    heads = None
+            self._plain_heads[sig] = heads
+        heads = self._plain_heads[sig]
+        if heads is None or self._ranges.get(sig):
+            return self.lookup(to_symbol(atom), holds)
+        args = atom[1:]
+        found: tuple[int, _Stmt | None] | None = None
+        for line_no, stmt, plain_args in heads:
+            binding: dict[str, Value] = {}
+            if all(_plain_match(p, a, binding) for p, a in zip(plain_args, args, strict=True)):
+                if found is not None:  # two rules may give it: their bodies tell
+                    return self.lookup(to_symbol(atom), holds)
+                found = (line_no, stmt)
+        return self._at(*found) if found is not None else None
 
     def _first_range(self, sig: Signature, args: Sequence[Symbol]) -> int | None:
         """The first line of a fact line with an interval that gives the atom."""
@@ -1547,6 +1594,50 @@ def _fact_arg(text: str) -> _Term:
     if found:
         return _Interval(int(found.group(1)), int(found.group(2)))
     return _Const(clingo.Number(int(text.strip())))
+
+
+#: A head argument for ``lookup_value``: ("c", value), ("v", name), ("i", low,
+#: high), ("f", name, patterns), ("_",); ``None`` for one it cannot check.
+_Plain = tuple[Any, ...]
+
+
+def _plain_pattern(term: _Term) -> _Plain | None:
+    if isinstance(term, _Any):
+        return ("_",)
+    if isinstance(term, _Const):
+        return ("c", native(term.value))
+    if isinstance(term, _Var):
+        return ("v", term.name)
+    if isinstance(term, _Interval):
+        return ("i", term.low, term.high)
+    if isinstance(term, _Fun):
+        args = tuple(map(_plain_pattern, term.args))
+        return None if any(a is None for a in args) else ("f", term.name, args)
+    return None  # pools and arithmetic: the symbol's way
+
+
+def _plain_match(pattern: _Plain, value: Value, binding: dict[str, Value]) -> bool:
+    """``_match`` of a plain value (the pattern from ``_plain_pattern``)."""
+    kind = pattern[0]
+    if kind == "c":
+        return bool(pattern[1] == value)
+    if kind == "v":
+        bound = binding.get(pattern[1])
+        if bound is None:
+            binding[pattern[1]] = value
+            return True
+        return bool(bound == value)
+    if kind == "i":
+        return type(value) is int and pattern[1] <= value <= pattern[2]
+    if kind == "f":
+        args = pattern[2]
+        return (
+            isinstance(value, tuple)
+            and value[0] == pattern[1]
+            and len(value) == len(args) + 1
+            and all(_plain_match(p, v, binding) for p, v in zip(args, value[1:]))
+        )
+    return True
 
 
 def _body_holds(stmt: _Stmt, binding: _Binding, holds: Callable[[Symbol], bool]) -> bool:

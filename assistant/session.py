@@ -765,7 +765,7 @@ class Session:
                 # The first fact line that gives it, as ``Scenario.source_of`` finds it.
                 line = _table(rows).line_of(atom)
                 return f"{scenario.path.name}:{line}" if line is not None else None
-            where = scenario.source_of(to_symbol(atom))
+            where = scenario.source_of_value(atom)
             return f"{_file_name(where.file)}:{where.line}" if where else None
 
         def computed(atom: Atom) -> list[Atom]:

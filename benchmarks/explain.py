@@ -24,7 +24,10 @@ few runs:
   session's explainer, which it keeps while nothing is grounded, and another
   relayed agent: what the session's next ``Why`` question costs), and the second
   agent's again on the same explainer;
-- every reroute explained, one ``why`` per rerouted agent on one explainer;
+- every reroute explained: ``why_each`` over the rerouted agents on one
+  explainer (an agent interchangeable with one explained before gets that
+  explanation renamed, ``assistant/symmetry.py``; the row says how many were
+  searched for);
 - xclingo 2 explaining ``detour_request(A, 2)`` of the same relayed agent, and
   every ``detour_request``, on the paper's Code 7 scaled the same way, with trace
   annotations (a subprocess, stopped after 120 s).
@@ -263,14 +266,16 @@ def child_explain(scenario: str, runs: int) -> dict[str, Any]:
 
     done = [len(rerouted)]
 
+    searched = [0]
+
     def every() -> None:
         t0 = time.perf_counter()
         one = factory()
-        for i, a in enumerate(rerouted):
-            one.why(atom(a))
+        for i, _ in enumerate(one.why_each(atom(a) for a in rerouted)):
             if time.perf_counter() - t0 > EVERY_CAP:
                 done[0] = i + 1
-                return
+                break
+        searched[0] = one.searched
 
     gc.collect()
     every_times = repeat(every, runs, budget=60.0)
@@ -293,6 +298,7 @@ def child_explain(scenario: str, runs: int) -> dict[str, Any]:
         "same": same,
         "every": every_times,
         "every_done": done[0],
+        "searched": searched[0],
         "steps": steps,
         "agent": relayed[0],
         "rerouted": len(rerouted),
@@ -344,10 +350,15 @@ def child_profile(kind: str, scenario: str) -> dict[str, Any]:
         targets = {"first": relayed[:1], "second": relayed[-1:], "all": rerouted[:PROFILED]}
         if kind == "second":  # the process's first explanation is not profiled
             factory().why(Function("rerouted", [Number(1), Number(relayed[0])]))
+        atoms = [Function("rerouted", [Number(1), Number(a)]) for a in targets[kind]]
         profiler.enable()
         ex = factory()
-        for a in targets[kind]:
-            ex.why(Function("rerouted", [Number(1), Number(a)]))
+        if kind == "all":
+            for _ in ex.why_each(atoms):
+                pass
+        else:
+            for a in atoms:
+                ex.why(a)
         profiler.disable()
     stats = pstats.Stats(profiler, stream=io.StringIO())
     total = sum(row[2] for row in stats.stats.values())  # type: ignore[attr-defined]
@@ -532,7 +543,7 @@ def bench_tier(name: str, n: int, runs: int, work: Path, xclingo: bool) -> list[
         if v_all != "met":
             missed.append("all")
     projected = e["every_done"] < e["rerouted"]
-    label = f"every reroute explained ({e['rerouted']})"
+    label = f"every reroute explained ({e['rerouted']}; {e.get('searched', '?')} searched)"
     if projected:
         label += f", projected from {e['every_done']}"
     row(label, e["every"], None, target_all, v_all)

@@ -128,6 +128,33 @@ def test_source_of_prefers_the_rule_whose_body_holds(tmp_path: Path) -> None:
     assert high is not None and high.line == 6
 
 
+@pytest.mark.parametrize("name", ["paper.lp", "trip.lp", "two_rules", "pool"])
+def test_source_of_a_plain_value_is_source_of_its_symbol(name: str, tmp_path: Path) -> None:
+    """``source_of_value`` (no symbol made when one rule alone gives the atom)
+    names the statement ``source_of`` does, for every atom of the model and for
+    atoms no statement gives."""
+    from assistant.values import native
+
+    if name.endswith(".lp"):
+        path = encoding_path(f"scenarios/{name}")
+    else:
+        path = tmp_path / f"{name}.lp"
+        rules = {
+            "two_rules": "covered_wp(1, 2, 1, P) :- edge_range(1, 2, P), P <= 2.\n"
+            "covered_wp(1, 2, 1, P) :- edge_range(1, 2, P), P >= 2.\n",
+            "pool": "covered_wp(1, 2, (1; 2), P) :- edge_range(1, 2, P), P <= 3.\n"
+            "covered_wp(1, 2, 1, P+1) :- edge_range(1, 2, P), P >= 4, P < 6.\n",
+        }[name]
+        path.write_text("vp(1..2).\nedge(1, 2).\nuatm(1..2).\nedge_range(1, 2, 1..6).\n" + rules)
+    scenario = load_scenario(path)
+    symbols = sorted(scenario.atoms)
+    symbols += [atom("covered_wp", 1, 2, 1, 9), atom("plan", 99, 1, 1, 2), atom("loc", 1)]
+    for symbol in symbols:
+        value = native(symbol)
+        assert isinstance(value, tuple)
+        assert scenario.source_of_value(value) == scenario.source_of(symbol), symbol
+
+
 def _rows_atoms(scenario: Scenario, name: str, arity: int) -> set[tuple[object, ...]]:
     """The atoms of ``Scenario.rows_of``, intervals spelt out."""
     from assistant.match import Table

@@ -1,7 +1,10 @@
-"""Interchangeable agents (assistant/symmetry.py).
+"""Interchangeable agents (assistant/symmetry.py) and ``Explainer.why_each``.
 
 The arguments that hold agents are read from the rules; they must be exactly
-the parameters the doc comments call ``A``.
+the parameters the doc comments call ``A``.  ``why_each`` gives an agent the
+explanation of an interchangeable one, renamed: it must be the explanation
+``why`` finds for that agent, on generated scenarios and on a scaled paper
+scenario where most agents share one.
 """
 
 from __future__ import annotations
@@ -9,7 +12,13 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+import pytest
+from clingo import Symbol
+from generator import generate
+
+from assistant.explain import Explainer, Explanation
 from assistant.reason import ENCODINGS
+from assistant.resources import default_scenario
 from assistant.rules import load_program, read_program
 from assistant.scenario import load_scenario
 from assistant.session import Session
@@ -90,3 +99,67 @@ def test_a_clause_and_an_agent_with_the_same_number_are_not_confused(tmp_path: P
     assert reply.ok, reply.text
     routes = {r.agent: r.route for r in reply.reroutes}
     assert routes[2][-1] == 5 and routes[1][-1] == routes[3][-1] == 3, reply.text
+
+
+def rerouted(session: Session) -> list[Symbol]:
+    return list(session.state_model().of("rerouted", 2))
+
+
+def fresh(session: Session) -> Explainer:
+    session._explainer = None
+    return session.explainer()
+
+
+def assert_each_is_why(session: Session, goals: list[Symbol]) -> Explainer:
+    ex = fresh(session)
+    each: list[Explanation] = list(ex.why_each(goals))
+    alone = fresh(session)
+    for goal, expl in zip(goals, each, strict=True):
+        assert expl == alone.why(goal), goal
+    return ex
+
+
+@pytest.mark.parametrize("seed", range(16))
+def test_why_each_is_why_on_generated_scenarios(seed: int, tmp_path: Path) -> None:
+    scenario = generate(seed)
+    path = tmp_path / f"seed{seed}.lp"
+    path.write_text(scenario.to_asp())
+    speakers = scenario.speaker_candidates()
+    speaker = speakers[seed % len(speakers)]
+    session = Session(load_scenario(path), speaker=speaker)
+    uatm = session.uatm_of(speaker)
+    used: dict[tuple[int, int], int] = {}
+    for _, stops in scenario.plans:
+        for corridor in zip(stops, stops[1:]):
+            used[corridor] = used.get(corridor, 0) + 1
+    for (u, v), _ in sorted(used.items(), key=lambda kv: -kv[1])[:2]:
+        session.handle(f"UATM {uatm}, the corridor from vp{u} to vp{v} is congested.")
+    model = session.state_model()
+    goals = [*rerouted(session), *model.of("covers", 3)[:20], *model.of("delivered", 2)]
+    assert_each_is_why(session, goals)
+
+
+def scaled_paper(tmp_path: Path, agents: int) -> Path:
+    """The paper scenario with ``agents`` agents on corridor vp1 -> vp2, at the
+    waypoints of the paper's six in turn."""
+    text = default_scenario().read_text(encoding="utf-8")
+    waypoints = [3, 7, 17, 12, 15, 19]
+    locs = "".join(f"loc({a}, 1, 1, 2, {waypoints[(a - 1) % 6]}).\n" for a in range(1, agents + 1))
+    text = re.sub(r"^loc\(.*\)\.\n", "", text, flags=re.MULTILINE)
+    text = text.replace("agent(1..20).", f"agent(1..{agents}).")
+    text = text.replace("A <= 6", f"A <= {agents}").replace("cover(1, 1).", locs + "cover(1, 1).")
+    path = tmp_path / "scaled.lp"
+    path.write_text(text)
+    return path
+
+
+def test_why_each_searches_once_per_kind_of_agent(tmp_path: Path) -> None:
+    session = Session(load_scenario(scaled_paper(tmp_path, 48)), speaker=3)
+    session.handle("UATM 1, the corridor from vp2 to vp3 is congested.")
+    session.handle("Agent 7, change your route to vp1, vp2, vp7, vp3.")
+    goals = rerouted(session)
+    assert len(goals) >= 40
+    ex = assert_each_is_why(session, goals)
+    # one search for each of the six waypoints, and two for agent 7: the second
+    # order names it, so no other agent is interchangeable with it
+    assert len(ex._shapes) == 8, len(ex._shapes)
