@@ -19,8 +19,10 @@ renderings pass through them.
 
 from __future__ import annotations
 
+import gc
 import re
 from collections.abc import Callable, Iterable, Iterator, Mapping
+from contextlib import contextmanager, nullcontext
 from dataclasses import dataclass
 from functools import cache
 from itertools import repeat
@@ -49,6 +51,9 @@ COMPILES = 6
 FIRST_COMPILES = 0
 #: How many explanations ``why_each`` keeps to give again, renamed.
 SHAPES = 256
+#: ``why`` of at least this many atoms shares derivations between interchangeable
+#: agents (reading every agent's given facts costs about a search for a thousand).
+SHARE_FROM = 16
 
 
 class Step(NamedTuple):
@@ -145,7 +150,18 @@ class _Node:
     """A step under construction, keyed by (atom, holds) (a plain class with
     slots: an explanation makes dozens, ``_finish`` reads each once)."""
 
-    __slots__ = ("key", "atom", "holds", "text", "source", "rule", "leaf", "premises")
+    __slots__ = (
+        "key",
+        "atom",
+        "holds",
+        "text",
+        "source",
+        "rule",
+        "leaf",
+        "premises",
+        "many",
+        "budget",
+    )
 
     def __init__(
         self, key: Key, text: str, source: str, rule: str | None, leaf: bool = False
@@ -157,6 +173,10 @@ class _Node:
         self.rule = rule
         self.leaf = leaf
         self.premises: list[Key] = []
+        #: For a replay (``Explainer._replay``): whether the atom has other
+        #: derivations, and how many levels deeper a why-not went from it.
+        self.many = False
+        self.budget = 0
 
 
 Key = tuple[Atom, bool]
@@ -164,17 +184,43 @@ _KEY = attrgetter("key")
 
 
 class _Template:
-    """An explanation of an atom about one agent, to be given again for agents
-    interchangeable with it (``Explainer.why_each``): for each step whose atom
-    names the agent, how to write it for another (``_Renaming``); ``named``: the
-    other agents its steps name."""
+    """The derivation of an atom about one agent, to be given again for agents
+    interchangeable with it (``Explainer.why_each``, and ``why`` of many atoms):
+    its nodes in the order of their steps; for each whose atom names the agent,
+    how to write it for another (``_Renaming``); ``named``: the other agents its
+    atoms name.  It is ``usable`` unless an atom that does not name the agent
+    rests on one that does: the search finds that atom's derivation again as it
+    is, not renamed."""
 
-    __slots__ = ("expl", "agent", "renamed", "named")
+    __slots__ = (
+        "order",
+        "root",
+        "others",
+        "agent",
+        "renamed",
+        "by_key",
+        "nodes",
+        "named",
+        "usable",
+        "_expl",
+    )
 
-    def __init__(self, expl: Explanation, order: list[_Node], agent: Value, ex: Explainer) -> None:
-        self.expl = expl
+    def __init__(
+        self,
+        order: list[_Node],
+        root: Atom,
+        others: bool,
+        agent: Value,
+        ex: Explainer,
+        expl: Explanation | None = None,
+    ) -> None:
+        self.order = order
+        self.root = root
+        self.others = others
         self.agent = agent
+        self._expl = expl
         self.renamed: list[_Renaming] = []
+        self.nodes = {n.key: n for n in order}
         self.named: set[Value] = set()
         slots = ex._symmetry()
         for i, node in enumerate(order):
@@ -182,6 +228,22 @@ class _Template:
             if agent in agents:
                 self.renamed.append(_Renaming(i, node.atom, node.holds, agent, slots, ex))
             self.named |= agents - {agent}
+        self.by_key = {(r.atom, r.holds): r for r in self.renamed}
+        resting = set(self.by_key)  # the nodes that rest on one naming the agent
+        grew = True
+        while grew:
+            grew = False
+            for node in order:
+                if node.key not in resting and any(p in resting for p in node.premises):
+                    resting.add(node.key)
+                    grew = True
+        self.usable = resting <= set(self.by_key)
+
+    def expl(self, ex: Explainer) -> Explanation:
+        """The explanation of the template's own atom."""
+        if self._expl is None:
+            self._expl = ex._finish(self.order, [(self.root, True)], self.others)
+        return self._expl
 
 
 #: Stands for the agent's word while a step's text is cut at it (``_Renaming``).
@@ -194,13 +256,14 @@ class _Renaming:
     and its text as clingo writes it and its English, each cut where the agent
     is named (``None``: the English is not the doc's template filled in)."""
 
-    __slots__ = ("index", "atom", "holds", "slots", "at", "written", "said")
+    __slots__ = ("index", "atom", "holds", "agent", "slots", "at", "written", "said")
 
     def __init__(
         self, index: int, atom: Atom, holds: bool, agent: Value, slots: AgentSlots, ex: Explainer
     ) -> None:
         self.index = index
         self.atom = atom
+        self.agent = agent
         self.holds = holds
         self.slots = slots
         paths = slots.of(atom[0], len(atom) - 1)
@@ -224,29 +287,33 @@ class _Renaming:
             if said.count(_CUT) == sum(1 for f in fields if f + 1 in at):
                 self.said = tuple(said.split(_CUT))
 
-    def step(
-        self, step: Step, agent: Value, was: Value, words: tuple[str, str], ex: Explainer
-    ) -> Step:
-        """The step for ``agent`` (the template's agent is ``was``; ``words``:
-        ``agent`` as clingo writes it and in English)."""
+    def atom_for(self, agent: Value) -> Atom:
+        """The atom for ``agent`` (swapped with the template's)."""
         at = self.at
         if at is None:
-            atom = self.slots.rename(self.atom, was, agent)
-            shown = text(atom)
-            said = ex._said_of(atom, self.holds)
-        else:
-            atom = self.atom
-            if len(at) == 1:
-                i = at[0]
-                atom = (*atom[:i], agent, *atom[i + 1 :])
-            else:
-                parts = list(atom)
-                for i in at:
-                    parts[i] = agent
-                atom = tuple(parts)
-            shown = words[0].join(self.written)
-            cut = self.said
-            said = ex._said_of(atom, self.holds) if cut is None else words[1].join(cut)
+            return self.slots.rename(self.atom, self.agent, agent)
+        atom = self.atom
+        if len(at) == 1:
+            i = at[0]
+            return (*atom[:i], agent, *atom[i + 1 :])
+        parts = list(atom)
+        for i in at:
+            parts[i] = agent
+        return tuple(parts)
+
+    def words_for(self, atom: Atom, words: tuple[str, str], ex: Explainer) -> tuple[str, str]:
+        """The atom for an agent (``atom_for``) as clingo writes it and in English
+        (``words``: the agent so written and in English)."""
+        if self.at is None:
+            return text(atom), ex._said_of(atom, self.holds)
+        cut = self.said
+        said = ex._said_of(atom, self.holds) if cut is None else words[1].join(cut)
+        return words[0].join(self.written), said
+
+    def step(self, step: Step, agent: Value, words: tuple[str, str], ex: Explainer) -> Step:
+        """The step for ``agent`` (see ``words_for``)."""
+        atom = self.atom_for(agent)
+        shown, said = self.words_for(atom, words, ex)
         source = ex._source_of(atom) if step.leaf and step.holds else step.source
         return tuple.__new__(
             Step,
@@ -469,16 +536,109 @@ class Explainer:
         return self._why([_atom(a) for a in atoms])[0]
 
     def _why(self, goals: list[Atom]) -> tuple[Explanation, list[_Node]]:
-        """``why``, and its steps' nodes in the order of the steps."""
+        """``why``, and its steps' nodes in the order of the steps.  Of many
+        atoms (``SHARE_FROM``), one about an agent interchangeable with the agent
+        of one explained before (``assistant.symmetry``) gets the derivation of
+        that one, renamed (``_replay``), not searched for."""
         self._begin()
         nodes: dict[Key, _Node] = {}
         order: list[_Node] = []
         others = False
-        for atom in goals:
-            if not self.ev.holds(atom):
-                raise ValueError(f"{text(atom)} does not hold")
-            others |= self._true(atom, nodes, order)
-        return self._finish(order, [(a, True) for a in goals], others), order
+        share = len(goals) >= SHARE_FROM
+        with _uncollected() if share else nullcontext():
+            for atom in goals:
+                if not self.ev.holds(atom):
+                    raise ValueError(f"{text(atom)} does not hold")
+                template = self._template_for(atom) if share else None
+                if template is None:
+                    others |= self._true(atom, nodes, order)
+                    continue
+                t, agent = template
+                words = (text(agent), _word(agent))
+                others |= self._replay(t, (t.root, True), None, agent, words, {}, nodes, order)
+            return self._finish(order, [(a, True) for a in goals], others), order
+
+    def _template_for(self, atom: Atom) -> tuple[_Template, Value] | None:
+        """The template an atom's derivation can be made from, and the atom's
+        agent (``None``: its own search); a new one is found on its own (in
+        another graph) the first time its shape comes."""
+        shape = self._shape(atom)
+        if shape is None:
+            return None
+        key, agent = shape
+        found = self._shapes.get(key)
+        if found is None:
+            if len(self._shapes) >= SHAPES:
+                return None
+            nodes: dict[Key, _Node] = {}
+            order: list[_Node] = []
+            others = self._true(atom, nodes, order)
+            found = self._shapes[key] = _Template(order, atom, others, agent, self)
+        if not found.usable or agent in found.named:
+            return None
+        return found, agent
+
+    def _replay(
+        self,
+        t: _Template,
+        key: Key,
+        budget: int | None,
+        agent: Value,
+        words: tuple[str, str],
+        mapped: dict[Key, Key],
+        nodes: dict[Key, _Node],
+        order: list[_Node],
+    ) -> bool:
+        """``_true`` (``budget`` None) or ``_false`` (``budget``: its limit less
+        its depth) of the template's node ``key`` renamed for ``agent``, to
+        ``nodes`` and ``order`` as they would place it: a node already placed is
+        not placed again, and a why-not reached with another budget than the
+        template's is searched for (``mapped``: the keys renamed so far)."""
+        renaming = t.by_key.get(key)
+        if renaming is None:
+            new_key = key
+        else:
+            new_key = mapped.get(key)  # type: ignore[assignment]
+            if new_key is None:
+                new_key = mapped[key] = (renaming.atom_for(agent), key[1])
+        if new_key in nodes:
+            return False
+        node = t.nodes[key]
+        if (
+            budget is not None
+            and not node.leaf
+            and budget != node.budget
+            and (budget > 0 or node.budget > 0)
+        ):
+            self._false(new_key[0], nodes, order, 0, budget)
+            return False
+        if renaming is None:
+            new = nodes[key] = node  # names no agent, nor does anything below it
+        else:
+            atom = new_key[0]
+            shown, said = renaming.words_for(atom, words, self)
+            source = self._source_of(atom) if node.leaf and node.holds else node.source
+            new = nodes[new_key] = _Node(new_key, said, source, node.rule, node.leaf)
+            new.many, new.budget = node.many, node.budget
+            self._written[atom] = shown
+        others = node.many
+        by_key = t.by_key
+        for p in node.premises:
+            if p in by_key:
+                q = mapped.get(p)
+                if q is not None and q in nodes:
+                    continue
+            elif p in nodes:
+                continue
+            if p[1]:
+                others |= self._replay(t, p, None, agent, words, mapped, nodes, order)
+            else:
+                below = (0 if self.hidden(p[0]) else 2) if node.holds else node.budget - 1
+                self._replay(t, p, below, agent, words, mapped, nodes, order)
+        if renaming is not None:
+            new.premises = [mapped.get(p, p) for p in node.premises]
+        order.append(new)
+        return others
 
     def why_each(self, atoms: Iterable[Atom | Symbol]) -> Iterator[Explanation]:
         """``why(atom)`` for each atom, in turn.  An atom about one agent that is
@@ -495,14 +655,14 @@ class Explainer:
                 continue
             key, agent = shape
             found = self._shapes.get(key)
-            if found is not None and agent not in found.named:
+            if found is not None and found.usable and agent not in found.named:
                 self.renamed += 1
                 yield self._renamed(found, atom, agent)
                 continue
             self.searched += 1
             expl, order = self._why([atom])
             if found is None and len(self._shapes) < SHAPES:
-                self._shapes[key] = _Template(expl, order, agent, self)
+                self._shapes[key] = _Template(order, atom, expl.others, agent, self, expl)
             yield expl
 
     def _symmetry(self) -> AgentSlots:
@@ -534,11 +694,12 @@ class Explainer:
         self._begin()
         if not self.ev.holds(atom):
             raise ValueError(f"{text(atom)} does not hold")
-        was, words = template.agent, (text(agent), _word(agent))
-        steps = list(template.expl.steps)
+        words = (text(agent), _word(agent))
+        expl = template.expl(self)
+        steps = list(expl.steps)
         for r in template.renamed:
-            steps[r.index] = r.step(steps[r.index], agent, was, words, self)
-        return Explanation(tuple(steps), template.expl.roots, template.expl.others)
+            steps[r.index] = r.step(steps[r.index], agent, words, self)
+        return Explanation(tuple(steps), expl.roots, expl.others)
 
     def _true(self, atom: Atom, nodes: dict[Key, _Node], order: list[_Node]) -> bool:
         """Add the derivation of ``atom`` (to ``nodes``, and to ``order`` after its
@@ -564,7 +725,7 @@ class Explainer:
             return False
         where = inst.rule.where
         node = nodes[key] = _Node(key, self._said_of(atom, True), where, where)
-        others = count > 1 and not self.hidden(atom)
+        others = node.many = count > 1 and not self.hidden(atom)
         premises = node.premises
         for p in inst.positive:
             others |= self._true(p, nodes, order)
@@ -605,6 +766,7 @@ class Explainer:
         node = nodes[key] = _Node(
             key, self._said_of(atom, False), where or "no rule derives it", where
         )
+        node.budget = limit - depth
         if depth < limit:
             for premise in self._failed_premises(atom, rules):
                 if premise[1]:
@@ -681,6 +843,20 @@ class Explainer:
                 )
             )
         return Explanation(tuple(steps), tuple(ids[r] for r in roots), others)
+
+
+@contextmanager
+def _uncollected() -> Iterator[None]:
+    """No collection of cycles while a graph of many atoms is built: it makes
+    hundreds of thousands of objects and no cycles, and each full collection
+    would walk all of them again (a third of the time at 10,000 agents)."""
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
 
 
 def _atom(atom: Atom | Symbol) -> Atom:

@@ -16,6 +16,7 @@ import pytest
 from clingo import Symbol
 from generator import generate
 
+from assistant import explain
 from assistant.explain import Explainer, Explanation
 from assistant.reason import ENCODINGS
 from assistant.resources import default_scenario
@@ -110,17 +111,30 @@ def fresh(session: Session) -> Explainer:
     return session.explainer()
 
 
-def assert_each_is_why(session: Session, goals: list[Symbol]) -> Explainer:
+def assert_each_is_why(
+    session: Session, goals: list[Symbol], monkeypatch: pytest.MonkeyPatch
+) -> Explainer:
+    """``why_each`` gives each goal ``why``'s explanation, and ``why`` of all the
+    goals at once gives the same graph sharing derivations as not."""
     ex = fresh(session)
     each: list[Explanation] = list(ex.why_each(goals))
     alone = fresh(session)
     for goal, expl in zip(goals, each, strict=True):
         assert expl == alone.why(goal), goal
+    if goals:
+        monkeypatch.setattr(explain, "SHARE_FROM", 2)
+        sharing = fresh(session)
+        shared = sharing.why(*goals)
+        assert sharing._shapes  # it did share
+        monkeypatch.setattr(explain, "SHARE_FROM", 1 << 30)
+        assert shared == fresh(session).why(*goals)
     return ex
 
 
 @pytest.mark.parametrize("seed", range(16))
-def test_why_each_is_why_on_generated_scenarios(seed: int, tmp_path: Path) -> None:
+def test_why_each_is_why_on_generated_scenarios(
+    seed: int, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     scenario = generate(seed)
     path = tmp_path / f"seed{seed}.lp"
     path.write_text(scenario.to_asp())
@@ -136,7 +150,7 @@ def test_why_each_is_why_on_generated_scenarios(seed: int, tmp_path: Path) -> No
         session.handle(f"UATM {uatm}, the corridor from vp{u} to vp{v} is congested.")
     model = session.state_model()
     goals = [*rerouted(session), *model.of("covers", 3)[:20], *model.of("delivered", 2)]
-    assert_each_is_why(session, goals)
+    assert_each_is_why(session, goals, monkeypatch)
 
 
 def scaled_paper(tmp_path: Path, agents: int) -> Path:
@@ -153,13 +167,15 @@ def scaled_paper(tmp_path: Path, agents: int) -> Path:
     return path
 
 
-def test_why_each_searches_once_per_kind_of_agent(tmp_path: Path) -> None:
+def test_why_each_searches_once_per_kind_of_agent(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     session = Session(load_scenario(scaled_paper(tmp_path, 48)), speaker=3)
     session.handle("UATM 1, the corridor from vp2 to vp3 is congested.")
     session.handle("Agent 7, change your route to vp1, vp2, vp7, vp3.")
     goals = rerouted(session)
     assert len(goals) >= 40
-    ex = assert_each_is_why(session, goals)
+    ex = assert_each_is_why(session, goals, monkeypatch)
     # one search for each of the six waypoints, and two for agent 7: the second
     # order names it, so no other agent is interchangeable with it
     assert len(ex._shapes) == 8, len(ex._shapes)
