@@ -51,6 +51,9 @@ COMPILES = 6
 FIRST_COMPILES = 0
 #: How many explanations ``why_each`` keeps to give again, renamed.
 SHAPES = 256
+#: ``why_each`` reads derived predicates this many times later than ``why`` (it
+#: searches once per kind of agent: a few times, not once per agent).
+DEFER_READS = 16
 #: ``why`` of at least this many atoms shares derivations between interchangeable
 #: agents (reading every agent's given facts costs about a search for a thousand).
 SHARE_FROM = 16
@@ -202,6 +205,8 @@ class _Template:
         "nodes",
         "named",
         "usable",
+        "quick",
+        "slow",
         "_expl",
     )
 
@@ -229,6 +234,18 @@ class _Template:
                 self.renamed.append(_Renaming(i, node.atom, node.holds, agent, slots, ex))
             self.named |= agents - {agent}
         self.by_key = {(r.atom, r.holds): r for r in self.renamed}
+        #: ``Explainer._renamed``: the steps whose clingo text and English are
+        #: the template's with the agent's name put in (their index, and the
+        #: two cut at the agent), and the others (a given fact's source is its
+        #: own, English from a hook is asked again).
+        self.quick: list[tuple[int, tuple[str, ...], tuple[str, ...]]] = []
+        self.slow: list[_Renaming] = []
+        for r in self.renamed:
+            node = order[r.index]
+            if r.at is not None and r.said is not None and not (node.leaf and node.holds):
+                self.quick.append((r.index, r.written, r.said))
+            else:
+                self.slow.append(r)
         resting = set(self.by_key)  # the nodes that rest on one naming the agent
         grew = True
         while grew:
@@ -352,9 +369,10 @@ class Explainer:
         oracle: Callable[[Atom], bool] | None = None,
         derived: Callable[[str, int], Iterable[Atom]] | None = None,
         read_after: int = 1,
+        few: Callable[[str, int], Iterable[Atom] | None] | None = None,
     ) -> None:
         self.program = program
-        self.ev = Evaluator(program, facts, oracle, derived, read_after)
+        self.ev = Evaluator(program, facts, oracle, derived, read_after, few)
         self.source = source
         self.describe_hook = describe
         self.computed = computed
@@ -572,7 +590,8 @@ class Explainer:
                 return None
             nodes: dict[Key, _Node] = {}
             order: list[_Node] = []
-            others = self._true(atom, nodes, order)
+            with self.ev.reads_deferred(DEFER_READS):
+                others = self._true(atom, nodes, order)
             found = self._shapes[key] = _Template(order, atom, others, agent, self)
         if not found.usable or agent in found.named:
             return None
@@ -660,7 +679,8 @@ class Explainer:
                 yield self._renamed(found, atom, agent)
                 continue
             self.searched += 1
-            expl, order = self._why([atom])
+            with self.ev.reads_deferred(DEFER_READS):
+                expl, order = self._why([atom])
             if found is None and len(self._shapes) < SHAPES:
                 self._shapes[key] = _Template(order, atom, expl.others, agent, self, expl)
             yield expl
@@ -694,10 +714,17 @@ class Explainer:
         self._begin()
         if not self.ev.holds(atom):
             raise ValueError(f"{text(atom)} does not hold")
-        words = (text(agent), _word(agent))
+        words = written, spoken = (text(agent), _word(agent))
         expl = template.expl(self)
         steps = list(expl.steps)
-        for r in template.renamed:
+        make = tuple.__new__
+        for i, shown, said in template.quick:
+            s = steps[i]
+            steps[i] = make(
+                Step,
+                (s[0], written.join(shown), s[2], spoken.join(said), s[4], s[5], s[6], s[7], s[8]),
+            )
+        for r in template.slow:
             steps[r.index] = r.step(steps[r.index], agent, words, self)
         return Explanation(tuple(steps), expl.roots, expl.others)
 

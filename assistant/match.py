@@ -34,6 +34,7 @@ from __future__ import annotations
 
 from bisect import bisect_left, bisect_right
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import cache
 from itertools import product
@@ -299,7 +300,7 @@ class Table:
     that, in a sample of rows, tells rows apart best.
     """
 
-    __slots__ = ("name", "rows", "plain", "lines", "_index", "_share", "_all", "_rows")
+    __slots__ = ("name", "rows", "plain", "lines", "_index", "_share", "_all", "_rows", "_has")
 
     def __init__(
         self,
@@ -316,6 +317,7 @@ class Table:
         self._share: dict[int, float] = {}
         self._all: set[Atom] | None = None
         self._rows: set[Row] | None = None  # ``has``: the rows (when none has a range)
+        self._has = 0  # ``has``: look-ups before ``_rows`` was made
 
     @classmethod
     def of_atoms(cls, name: str, atoms: Iterable[Atom]) -> Table:
@@ -373,12 +375,18 @@ class Table:
 
     def has(self, atom: Atom) -> bool:
         """Whether the table gives ``atom`` (no ``ANY``): a look-up in the set of
-        the rows (made once) when no row has a range, else ``match``."""
+        the rows (made once) when no row has a range, else ``match``; the first
+        ``HAS_BY_INDEX`` look-ups of a table with an index go through it (making
+        the set of many rows costs a millisecond)."""
         if self.plain < len(self.rows):
             return bool(self.match(atom))
-        if self._rows is None:
-            self._rows = set(self.rows)
-        return atom[1:] in self._rows
+        rows = self._rows
+        if rows is None:
+            self._has += 1
+            if self._has <= HAS_BY_INDEX and self._index:
+                return bool(self.match(atom))
+            rows = self._rows = set(self.rows)
+        return atom[1:] in rows
 
     def prepare(self) -> None:
         """Build now the index that every look-up binding the argument which tells
@@ -451,6 +459,7 @@ class Evaluator:
         oracle: Callable[[Atom], bool] | None = None,
         derived: Callable[[str, int], Iterable[Atom]] | None = None,
         read_after: int = 1,
+        few: Callable[[str, int], Iterable[Atom] | None] | None = None,
     ) -> None:
         """``facts(name, arity)`` gives the given atoms of an input predicate (or a
         ``Table`` of them); it is asked once per predicate, when an explanation
@@ -461,18 +470,23 @@ class Evaluator:
         with unbound arguments ``read_after`` times, or asked about a ground atom
         ``GROUND_READS`` times as often (``ground_holds``), it is read (a
         ``Table``) and answers every later call, instead of its rules
-        (``answers``) and of the oracle."""
+        (``answers``) and of the oracle.  ``few(name, arity)``, when given, gives
+        them when there are only a few (else ``None``): a predicate is then read
+        when first asked about (deriving even none of its atoms top-down can take
+        many calls: a recursive rule tried again and again)."""
         self.program = program
         self._oracle = oracle
         self._source = facts
         self._tables: dict[tuple[str, int], Table] = {}
         self._derived = derived
         self._read_after = read_after
+        self._few = few
         #: The derived predicates read from the answer set, and how often each
         #: of the others has been called with unbound arguments.
         self._answered: dict[tuple[str, int], Table] = {}
         self._asked: dict[tuple[str, int], int] = {}
         self._ground_asked: dict[tuple[str, int], int] = {}
+        self._few_asked: set[tuple[str, int]] = set()
         self._given: dict[Atom, set[Atom]] = {}
         self._known: dict[Atom, bool] = {}
         #: The rules for a predicate and shape of call (``plan``).
@@ -487,6 +501,18 @@ class Evaluator:
 
     def is_input(self, name: str, arity: int) -> bool:
         return self.program.is_input(name, arity)
+
+    @contextmanager
+    def reads_deferred(self, factor: int) -> Iterator[None]:
+        """Read derived predicates ``factor`` times later than told, for a while
+        (a few searches: reading a predicate of 10,000 agents costs as much as
+        dozens of searches)."""
+        was = self._read_after
+        self._read_after = was * factor
+        try:
+            yield
+        finally:
+            self._read_after = was
 
     def allow_compiles(self, count: int) -> None:
         """Let the next calls compile ``count`` more plans (``_Plan``): the rest
@@ -537,6 +563,8 @@ class Evaluator:
         if known is None:
             sig = (atom[0], len(atom) - 1)
             read = self._answered.get(sig)
+            if read is None and sig not in self._ground_asked:
+                read = self._read_few(sig)
             if read is None and self._derived is not None:
                 asked = self._ground_asked[sig] = self._ground_asked.get(sig, 0) + 1
                 if asked >= self._read_after * GROUND_READS:
@@ -599,10 +627,24 @@ class Evaluator:
         called ``read_after`` times with unbound arguments (``None`` before)."""
         sig = (name, arity)
         read = self._answered.get(sig)
+        if read is None and sig not in self._asked:
+            read = self._read_few(sig)
         if read is None and self._derived is not None:
             asked = self._asked[sig] = self._asked.get(sig, 0) + 1
             if asked >= self._read_after:
                 read = self._answered[sig] = Table.of_atoms(name, self._derived(name, arity))
+        return read
+
+    def _read_few(self, sig: tuple[str, int]) -> Table | None:
+        """The atoms of a derived predicate that has only a few (``few``), read
+        when first asked about (once: ``None`` after)."""
+        if self._few is None or sig in self._few_asked:
+            return None
+        self._few_asked.add(sig)
+        found = self._few(*sig)
+        if found is None:
+            return None
+        read = self._answered[sig] = Table.of_atoms(sig[0], found)
         return read
 
     def _lookup(self, pattern: Atom) -> set[Atom]:
@@ -803,6 +845,10 @@ class _Plan:
 #: (``Evaluator.ground_holds``): a ground look-up of the oracle costs a few calls
 #: into clingo, reading an atom about as much, a look-up in the table read far less.
 GROUND_READS = 4
+
+#: ``Table.has`` looks up this many atoms in an index the table has before it
+#: makes the set of its rows.
+HAS_BY_INDEX = 32
 
 #: Runs of a plan after which it is compiled.
 _HOT = 2

@@ -24,7 +24,7 @@ import time
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from functools import cache
-from itertools import chain
+from itertools import chain, islice
 
 import clingo
 from clingo import Number, Symbol, SymbolType
@@ -100,6 +100,17 @@ class Model:
                     out.append(symbol)
         return out
 
+    def few(self, name: str, arity: int, most: int) -> list[Symbol] | None:
+        """``of(name, arity)`` when it has at most ``most`` atoms, else ``None``
+        (reading no more than ``most + 1`` of them from each control)."""
+        seen: dict[Symbol, None] = {}
+        for ctl in self._ctls:
+            found = _facts_of(ctl, name, arity, most + 1)
+            seen.update(dict.fromkeys(found))
+            if len(found) > most or len(seen) > most:
+                return None
+        return list(seen)
+
     def rows(self, name: str, arity: int) -> Iterator[tuple[int, ...]]:
         """The integer arguments of the ``name/arity`` atoms (0 for a non-number),
         read from clingo in bulk."""
@@ -110,28 +121,33 @@ class Model:
         return iter([tuple(v if isinstance(v, int) else 0 for v in row) for row in rows])
 
 
-def _facts_of(ctl: clingo.Control, name: str, arity: int) -> list[Symbol]:
-    """The atoms of ``name/arity`` that are facts, in the grounder's order: through
-    clingo's C API directly where its binding is as expected (``_c_facts_of``),
-    else through the Python API."""
+def _facts_of(ctl: clingo.Control, name: str, arity: int, most: int | None = None) -> list[Symbol]:
+    """The atoms of ``name/arity`` that are facts, in the grounder's order (the
+    first ``most`` of them, when given): through clingo's C API directly where
+    its binding is as expected (``_c_facts_of``), else through the Python API."""
     global _C_API
     if _C_API:
         try:
-            return _c_facts_of(ctl, name, arity)
+            return _c_facts_of(ctl, name, arity, most)
         except (AttributeError, TypeError, ImportError):  # the binding changed: use the API
             _C_API = False
-    return _api_facts_of(ctl, name, arity)
+    return _api_facts_of(ctl, name, arity, most)
 
 
-def _api_facts_of(ctl: clingo.Control, name: str, arity: int) -> list[Symbol]:
-    return [a.symbol for a in ctl.symbolic_atoms.by_signature(name, arity) if a.is_fact]
+def _api_facts_of(
+    ctl: clingo.Control, name: str, arity: int, most: int | None = None
+) -> list[Symbol]:
+    facts = (a.symbol for a in ctl.symbolic_atoms.by_signature(name, arity) if a.is_fact)
+    return list(facts if most is None else islice(facts, most))
 
 
 #: Whether ``_facts_of`` goes through clingo's C API (until its binding is not as expected).
 _C_API = True
 
 
-def _c_facts_of(ctl: clingo.Control, name: str, arity: int) -> list[Symbol]:
+def _c_facts_of(
+    ctl: clingo.Control, name: str, arity: int, most: int | None = None
+) -> list[Symbol]:
     """``_api_facts_of`` with the C functions the Python API wraps (clingo.h's
     ``clingo_symbolic_atoms_*``), called through clingo's own cffi binding with
     the result buffers made once: the Python API makes an object and a buffer
@@ -149,25 +165,26 @@ def _c_facts_of(ctl: clingo.Control, name: str, arity: int) -> list[Symbol]:
         _lib.clingo_signature_create(name.encode(), arity, True, sig)
         and _lib.clingo_symbolic_atoms_begin(rep, sig, it)
     ):
-        return _api_facts_of(ctl, name, arity)
+        return _api_facts_of(ctl, name, arity, most)
     is_valid, is_fact = _lib.clingo_symbolic_atoms_is_valid, _lib.clingo_symbolic_atoms_is_fact
     symbol_of, step = _lib.clingo_symbolic_atoms_symbol, _lib.clingo_symbolic_atoms_next
     out: list[Symbol] = []
     at = it[0]
-    while True:
+    while most is None or len(out) < most:
         if not is_valid(rep, at, valid):
-            return _api_facts_of(ctl, name, arity)
+            return _api_facts_of(ctl, name, arity, most)
         if not valid[0]:
             return out
         if not is_fact(rep, at, fact):
-            return _api_facts_of(ctl, name, arity)
+            return _api_facts_of(ctl, name, arity, most)
         if fact[0]:
             if not symbol_of(rep, at, symbol):
-                return _api_facts_of(ctl, name, arity)
+                return _api_facts_of(ctl, name, arity, most)
             out.append(Symbol(symbol[0]))  # type: ignore[no-untyped-call]
         if not step(rep, at, it):
-            return _api_facts_of(ctl, name, arity)
+            return _api_facts_of(ctl, name, arity, most)
         at = it[0]
+    return out
 
 
 @cache

@@ -1545,8 +1545,7 @@ class _SourceIndex:
         args = atom[1:]
         found: tuple[int, _Stmt | None] | None = None
         for line_no, stmt, plain_args in heads:
-            binding: dict[str, Value] = {}
-            if all(_plain_match(p, a, binding) for p, a in zip(plain_args, args, strict=True)):
+            if _plain_matches(plain_args, args):
                 if found is not None:  # two rules may give it: their bodies tell
                     return self.lookup(to_symbol(atom), holds)
                 found = (line_no, stmt)
@@ -1614,6 +1613,15 @@ def _plain_pattern(term: _Term) -> _Plain | None:
         args = tuple(map(_plain_pattern, term.args))
         return None if any(a is None for a in args) else ("f", term.name, args)
     return None  # pools and arithmetic: the symbol's way
+
+
+def _plain_matches(patterns: tuple[_Plain, ...], values: Sequence[Value]) -> bool:
+    """Whether plain values match a head's arguments (``_plain_match`` each)."""
+    binding: dict[str, Value] = {}
+    for pattern, value in zip(patterns, values, strict=True):
+        if not _plain_match(pattern, value, binding):
+            return False
+    return True
 
 
 def _plain_match(pattern: _Plain, value: Value, binding: dict[str, Value]) -> bool:

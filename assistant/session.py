@@ -199,6 +199,11 @@ ORDER_CLAUSES = (
 #: at once when the answer set has at most ``SMALL_MODEL`` atoms.
 READ_AFTER = 64
 SMALL_MODEL = 20_000
+#: ... and one with at most ``FEW`` atoms when first asked about: 0, one with
+#: none (no agent moving yet, no detour clause), which a derivation top-down can
+#: take many rule calls to find out; reading a few atoms of every predicate
+#: asked about costs about as much as it saves.
+FEW = 0
 #: Orders that give agents new routes.
 ROUTE_CLAUSES = (ReportCongested, DetourVia, DetourRoute, ChangeRoute)
 #: Orders addressed to one agent.
@@ -752,6 +757,7 @@ class Session:
         speakers: dict[Value, Value] = {a[1]: a[2] for a in told.get(("order_by", 2), ())}
         facts = _given_facts(self.scenario, model, told, tables)
         scenario, network = self.scenario, self.network
+        file_name = scenario.path.name
         made: list[weakref.ref[Explainer]] = []  # the explainer, once made
 
         def source(atom: Atom) -> str | None:
@@ -764,7 +770,7 @@ class Session:
             if rows is not None:
                 # The first fact line that gives it, as ``Scenario.source_of`` finds it.
                 line = _table(rows).line_of(atom)
-                return f"{scenario.path.name}:{line}" if line is not None else None
+                return f"{file_name}:{line}" if line is not None else None
             where = scenario.source_of_value(atom)
             return f"{_file_name(where.file)}:{where.line}" if where else None
 
@@ -813,6 +819,10 @@ class Session:
         def derived(name: str, arity: int) -> list[Atom]:
             return atoms_of(model.of(name, arity))
 
+        def few(name: str, arity: int) -> list[Atom] | None:
+            found = model.few(name, arity, FEW)
+            return None if found is None else atoms_of(found)
+
         # A derived predicate asked about again and again (every reroute of a
         # large order explained) is read from the answer set once; on a small
         # one, reading it at once costs less than deriving any of it.
@@ -826,6 +836,7 @@ class Session:
             oracle=holds,
             derived=derived,
             read_after=1 if small else READ_AFTER,
+            few=None if small else few,
         )
         made.append(weakref.ref(explainer))
         if not pending:

@@ -227,6 +227,11 @@ class Signatures:
             at = slots.of(name, arity)
             if not at:
                 continue
+            if len(at) == 1 and len(at[0]) == 1:  # one argument, not in a term: at once
+                i = at[0][0] + 1
+                for fact in facts(name, arity):
+                    found.setdefault(fact[i], []).append((*fact[:i], BLANK, *fact[i + 1 :]))
+                continue
             for fact in facts(name, arity):
                 agents = slots.agents(fact)
                 if len(agents) > 1:

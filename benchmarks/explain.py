@@ -19,6 +19,7 @@ few runs:
   move it;
 - one explanation of a relayed agent's reroute after solving
   (``session.explainer(...).why(rerouted(1, A))``): the first call in the process
+  (in as many processes as there are runs)
   (the session makes its explainer then; the encodings' rules are read before
   the clock starts, once per process, as the grammar is built), the second (the
   session's explainer, which it keeps while nothing is grounded, and another
@@ -230,6 +231,23 @@ def child_paired(scenario: str, calls: str, runs: int) -> dict[str, Any]:
     return {"bare": bare_times, "handle": handle_times}
 
 
+def child_first(scenario: str) -> dict[str, Any]:
+    """The first explanation of the process (a relayed agent's reroute), after
+    the report: ``child_explain`` measures it once, this once more per process."""
+    from clingo import Function, Number
+
+    _, new_session = _session(scenario)
+    session = new_session()
+    reply = session.handle(SENTENCE)
+    assert reply.ok
+    relayed = [r.agent for r in reply.reroutes if len(r.via) == 2]
+    factory = _explainer_factory(session)
+    gc.collect()
+    t0 = time.perf_counter()
+    factory().why(Function("rerouted", [Number(1), Number(relayed[0])]))
+    return {"first": time.perf_counter() - t0}
+
+
 def child_explain(scenario: str, runs: int) -> dict[str, Any]:
     """Explanations after solving: first, second, every reroute."""
     from clingo import Function, Number
@@ -390,6 +408,8 @@ def run_as_child(argv: list[str]) -> int:
         out = child_assistant(rest[0], int(rest[1]), rest[2])
     elif kind == "explain":
         out = child_explain(rest[0], int(rest[1]))
+    elif kind == "first":
+        out = child_first(rest[0])
     elif kind == "paired":
         out = child_paired(rest[0], rest[1], int(rest[2]))
     elif kind == "plain":
@@ -453,6 +473,8 @@ def bench_tier(name: str, n: int, runs: int, work: Path, xclingo: bool) -> list[
     b = _data(run_child(["bare", str(calls), str(runs)]), "bare")
     pair = _data(run_child(["paired", str(scenario), str(calls), str(runs)]), "paired")
     e = _data(run_child(["explain", str(scenario), str(runs)]), "explain")
+    for _ in range(runs - 1):  # the first explanation is once a process: more processes
+        e["first"].append(_data(run_child(["first", str(scenario)]), "first")["first"])
     agent = e["agent"]
     assert positions(n)[agent - 1] in RELAYED_WAYPOINTS
 
@@ -529,7 +551,15 @@ def bench_tier(name: str, n: int, runs: int, work: Path, xclingo: bool) -> list[
         missed.append("handle")
     first, second = median(e["first"]), median(e["second"])
     v_first, v_second = verdict(first, ONE_EXPLANATION), verdict(second, ONE_EXPLANATION)
-    row(f"why rerouted(1,{agent}): first call", e["first"], None, "< 20 ms", v_first)
+    in_processes = spread(e["first"]).replace(" runs)", " processes)").replace("1 run", "1 process")
+    row(
+        f"why rerouted(1,{agent}): first call",
+        e["first"],
+        None,
+        "< 20 ms",
+        v_first,
+        cell=in_processes,
+    )
     row("why, second call (another agent)", e["second"], None, "< 20 ms", v_second)
     row("why, again on the same explainer", e["same"], None, "", "")
     if v_second != "met":

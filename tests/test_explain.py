@@ -268,8 +268,9 @@ def test_reading_derived_predicates_changes_no_explanation(
     seed: int, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     """An explainer that reads derived predicates from the answer set (at once, as
-    on a small model) explains every atom as one that derives them top-down from
-    the facts (never reading them): same steps, same text, same roots."""
+    on a small model, or only those with no atom, when first asked about) explains
+    every atom as one that derives them top-down from the facts (never reading
+    them): same steps, same text, same roots."""
     import assistant.session as session_module
 
     session = generated_session(seed, tmp_path)
@@ -282,9 +283,10 @@ def test_reading_derived_predicates_changes_no_explanation(
             if atom not in model:
                 asked.append((False, atom))
 
-    def explained(small: int, after: int) -> tuple[list[Any], list[Any]]:
+    def explained(small: int, after: int, few: int = -1) -> tuple[list[Any], list[Any]]:
         monkeypatch.setattr(session_module, "SMALL_MODEL", small)
         monkeypatch.setattr(session_module, "READ_AFTER", after)
+        monkeypatch.setattr(session_module, "FEW", few)
         session._explainer = None
         ex = session.explainer()
         out = []
@@ -295,8 +297,9 @@ def test_reading_derived_predicates_changes_no_explanation(
 
     top_down, none_read = explained(-1, 1 << 30)
     read_at_once, read = explained(1 << 30, 1)
-    assert none_read == [] and read  # the two explainers did work differently
-    assert top_down == read_at_once
+    empty_read, empty = explained(-1, 1 << 30, 0)  # those with no atom, when first asked
+    assert none_read == [] and read and empty  # the explainers did work differently
+    assert top_down == read_at_once == empty_read
 
 
 def fn_atom(name: str, *args: int) -> Symbol:

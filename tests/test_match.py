@@ -113,6 +113,11 @@ def test_a_table_of_rows_in_runs_matches_what_a_scan_finds(seed: int, grouped: b
     for _ in range(300):
         pattern = ("p", *(rng.choice(values) for _ in range(3)))
         assert table.match(pattern) == {a for a in every if fits(pattern, a)}, pattern
+    # ground look-ups: through the index first (``HAS_BY_INDEX``), then the set of rows
+    for _ in range(3 * match.HAS_BY_INDEX):
+        atom = ("p", *(rng.choice(values[1:]) for _ in range(3)))
+        assert table.has(atom) == (atom in every), atom
+    assert table._rows is not None
 
 
 def test_a_table_of_atoms() -> None:

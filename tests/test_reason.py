@@ -34,8 +34,22 @@ def test_the_c_api_reads_what_the_python_api_reads() -> None:
             found = reason._c_facts_of(ctl, name, arity)
             assert found == reason._api_facts_of(ctl, name, arity), (name, arity)
             read += len(found)
+            for most in (0, 1, 3):  # the first few of them
+                assert reason._c_facts_of(ctl, name, arity, most) == found[:most]
+                assert reason._api_facts_of(ctl, name, arity, most) == found[:most]
         assert reason._c_facts_of(ctl, "no_such_predicate", 3) == []
     assert read > 500  # the session's atoms (813 here), not an empty table
+
+
+def test_few_atoms_are_read_and_many_are_not() -> None:
+    session = Session(load_scenario(default_scenario()), speaker=3)
+    assert session.handle("UATM 1, the corridor from vp2 to vp3 is congested.").ok
+    model = session.state_model()
+    for name, arity in (("rerouted", 2), ("agent", 1), ("moving", 6), ("no_such", 2)):
+        atoms = model.of(name, arity)
+        for most in (0, 2, len(atoms), len(atoms) + 1, 100):
+            expected = atoms if len(atoms) <= most else None
+            assert model.few(name, arity, most) == expected, (name, most)
 
 
 def test_a_binding_not_as_expected_gives_way_to_the_python_api(
