@@ -614,12 +614,10 @@ class Explainer:
         not placed again, and a why-not reached with another budget than the
         template's is searched for (``mapped``: the keys renamed so far)."""
         renaming = t.by_key.get(key)
-        if renaming is None:
-            new_key = key
-        else:
-            new_key = mapped.get(key)  # type: ignore[assignment]
-            if new_key is None:
-                new_key = mapped[key] = (renaming.atom_for(agent), key[1])
+        new_key = key if renaming is None else mapped.get(key)
+        if new_key is None:
+            assert renaming is not None
+            new_key = mapped[key] = (renaming.atom_for(agent), key[1])
         if new_key in nodes:
             return False
         node = t.nodes[key]
@@ -686,9 +684,9 @@ class Explainer:
             yield expl
 
     def _symmetry(self) -> AgentSlots:
-        slots = agent_slots(self.program.rules)
-        assert slots is not None
-        return slots
+        """Where agents are (known once ``_shape`` has found the atom's agent)."""
+        assert self._signatures is not None
+        return self._signatures.slots
 
     def _shape(self, atom: Atom) -> tuple[tuple[Atom, frozenset[Atom]], Value] | None:
         """What an atom's explanation depends on but its agent's name: the atom

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 from clingo import Symbol
-from generator import generate
+from test_explain import generated_session
 
 from assistant import explain
 from assistant.explain import Explainer, Explanation
@@ -135,19 +135,7 @@ def assert_each_is_why(
 def test_why_each_is_why_on_generated_scenarios(
     seed: int, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    scenario = generate(seed)
-    path = tmp_path / f"seed{seed}.lp"
-    path.write_text(scenario.to_asp())
-    speakers = scenario.speaker_candidates()
-    speaker = speakers[seed % len(speakers)]
-    session = Session(load_scenario(path), speaker=speaker)
-    uatm = session.uatm_of(speaker)
-    used: dict[tuple[int, int], int] = {}
-    for _, stops in scenario.plans:
-        for corridor in zip(stops, stops[1:]):
-            used[corridor] = used.get(corridor, 0) + 1
-    for (u, v), _ in sorted(used.items(), key=lambda kv: -kv[1])[:2]:
-        session.handle(f"UATM {uatm}, the corridor from vp{u} to vp{v} is congested.")
+    session = generated_session(seed, tmp_path)
     model = session.state_model()
     goals = [*rerouted(session), *model.of("covers", 3)[:20], *model.of("delivered", 2)]
     assert_each_is_why(session, goals, monkeypatch)
