@@ -128,6 +128,15 @@ def _told(facts: Sequence[InputFact], atoms: Sequence[Atom]) -> tuple[Told, dict
 
 
 @cache
+def _order_atoms(number: int, model: Model, reroutes: Iterable[Reroute]) -> list[Symbol]:
+    """What ``Why?`` after an order explains: its reroutes, the agents it could
+    not reroute and why it was refused."""
+    atoms = [fn("rerouted", number, r.agent) for r in reroutes]
+    atoms += [a for a in model.of("unable", 3) if a.arguments[0].number == number]
+    atoms += [a for a in model.of("refused", 2) if a.arguments[0].number == number]
+    return atoms
+
+
 def _file_name(file: str) -> str:
     """The name of a scenario's file, as sources cite it."""
     return Path(file).name
@@ -286,6 +295,9 @@ class Session:
     _last_question: Utterance | None = None
     _explainer: tuple[int, Explainer] | None = None
     _last_order: tuple[int, Model, list[InputFact]] | None = None
+    #: The explanation of the last order when it was not kept (refused, or it
+    #: changed nothing), made before its state was given up.
+    _not_kept: Explanation | None = None
     pending: tuple[CommittedOrder, Reply] | None = None
     #: Called after every sentence, before its reply is shown: (session, reply,
     #: the utterance, or None when it was not understood). The journal is one.
@@ -960,14 +972,20 @@ class Session:
             raise InputError(
                 "There is no answer to explain yet.", suggestion="Why was agent 3 rerouted?"
             )
-        if last.kind == ORDER and self._last_order is not None:
+        if last.kind == ORDER:
+            if self._last_order is None:  # cancelled at the readback, or undone
+                undone = last.extra.get("undone")
+                what = f"Order {undone} was undone" if undone else "That order was cancelled"
+                raise InputError(f"{what}, so it decided nothing there is to explain.")
             number, model, pending = self._last_order
-            atoms = [fn("rerouted", number, r.agent) for r in (last.reroutes or ())]
-            atoms += [a for a in model.of("unable", 3) if a.arguments[0].number == number]
-            atoms += [a for a in model.of("refused", 2) if a.arguments[0].number == number]
-            if not atoms:
-                raise InputError("That order concerned no agent, so there is nothing to explain.")
-            expl = self.explainer(pending).why(*atoms)
+            expl = self._not_kept
+            if expl is None:
+                atoms = _order_atoms(number, model, last.reroutes or ())
+                if not atoms:
+                    raise InputError(
+                        "That order concerned no agent, so there is nothing to explain."
+                    )
+                expl = self.explainer(pending).why(*atoms)
             return self._explained(utterance, clause, expl, f"Order {number}:")
         if self._last_query is None:
             raise InputError(
@@ -1020,6 +1038,7 @@ class Session:
         said = messages(reasoner.fresh, self.now, outcome)  # the order's messages
         reply = replace(reply, extra={**reply.extra, "messages": [m.to_json() for m in said]})
         self._last_order = (number, model, [*facts, *proposals])
+        self._not_kept = None
         if decision.refused:
             reply = self._unable(reply, model, number, [*facts, *proposals])
         reply = replace(reply, extra={**reply.extra, "readback": readback(decision, clauses)})
@@ -1029,6 +1048,11 @@ class Session:
             or any(not isinstance(c, (DetourVia, DetourRoute, ChangeRoute)) for c in clauses)
         )
         if decision.refused or not changes:
+            # Not kept: the state it was decided in is given up at the next sentence,
+            # so what ``Why?`` would explain of it is explained now.
+            atoms = _order_atoms(number, model, decision.reroutes)
+            if atoms:
+                self._not_kept = self.explainer([*facts, *proposals]).why(*atoms)
             return reply
         order = CommittedOrder(number, turn, utterance.text, [*facts, *proposals], decision)
         _ = order.tables  # made now, with the order (``CommittedOrder.tables``)
@@ -1061,6 +1085,7 @@ class Session:
         order, _ = self.pending
         self.pending = None
         self._dirty = True
+        self._last_order = self._not_kept = None
         return Reply(
             text,
             True,
@@ -1084,6 +1109,7 @@ class Session:
             )
         order = self.orders.pop()
         self._dirty = True
+        self._last_order = self._not_kept = None
         self._commit_turn()
         agents = en.agents(r.agent for r in order.decision.reroutes)
         closed = [en.corridor(u, v) for (u, v) in order.decision.closed]

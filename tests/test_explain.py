@@ -129,6 +129,31 @@ def test_why_last_answer() -> None:
     assert sorted(r.arguments[1].number for r in roots) == [1, 2, 4, 5]
 
 
+def test_why_after_an_order_that_was_not_kept() -> None:
+    """``Why?`` after a refused order explains the refusal (its state is given up
+    at the next sentence); after one cancelled at the readback, or undone, it
+    says in one line that there is nothing to explain."""
+    session = Session(load_scenario(default_scenario()), speaker=3)
+    session.handle("UATM 1, the corridor from vp2 to vp3 is congested.")
+    refused = session.handle("Agent 3, change your route to vp1, vp2, vp3.")
+    assert refused.text.startswith("Unable: the order is refused")
+    reply = session.handle("Why?")
+    assert reply.ok, reply.text
+    roots = [term(reply.to_json()["steps"][i - 1]["atom"]) for i in reply.to_json()["roots"]]
+    assert {r.name for r in roots} == {"refused", "unable"}
+    assert all(r.arguments[0] == Number(2) for r in roots)
+
+    session.handle("Undo")
+    reply = session.handle("Why?")
+    assert not reply.ok and "Order 1 was undone" in reply.text and "\n" not in reply.text
+
+    session = Session(load_scenario(default_scenario()), speaker=3)
+    assert session.handle("UATM 1, the corridor from vp2 to vp3 is congested.", confirm=True).ok
+    assert session.handle("negative").ok
+    reply = session.handle("Why?")
+    assert not reply.ok and "cancelled" in reply.text and "\n" not in reply.text
+
+
 def test_detail_gives_a_tree() -> None:
     session = paper_session()
     reply = session.handle("Why was agent 3 rerouted in detail?")
