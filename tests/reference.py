@@ -361,7 +361,7 @@ class Reference:
             if c[0] in ("via", "route") and c[1] != speaker_vp:
                 return f"may not detour the agents heading to vp{c[1]}"
             if c[0] == "change":
-                plan = self.plans.get(int(c[1]))  # type: ignore[arg-type]
+                plan = self.plans.get(int(c[1]))
                 if not plan or speaker_vp not in (plan[0], plan[-1]):
                     return f"may not reroute agent {c[1]}"
         return None
@@ -420,13 +420,13 @@ class Reference:
         self.plans.update(new_plans)
         if result.reroutes or result.unreachable or reports:
             self.orders += 1
-            r = self.orders
+            number = self.orders
             for a in new_plans:  # a later order's route replaces a held one
                 self.awaiting = {k: x for k, x in self.awaiting.items() if k[1] != a}
-            for x in result.reroutes:
-                self.received[x["agent"]] = (r, list(x["route"]))
-            for a in result.unreachable:
-                self.awaiting[(r, a)] = (list(new_plans[a]), s)
+            for given in result.reroutes:
+                self.received[given["agent"]] = (number, list(given["route"]))
+            for held in result.unreachable:
+                self.awaiting[(number, held)] = (list(new_plans[held]), s)
         if result.reroutes or result.unreachable:
             result.ok = True
         elif self.interpretation.ok_mode == "strict":

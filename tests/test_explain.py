@@ -219,13 +219,13 @@ def check_instance(rule: Rule, symbol: Symbol, premises: list[Any], model: Model
         assert match is not None, (rule.where, lit, pending)
         unify(lit.atom, match, b)
         pending.remove(match)
-    for lit in rule.body:
-        if isinstance(lit, Cmp):
-            left, right = evaluate(lit.left, b), evaluate(lit.right, b)
-            if left is None and lit.op == "=" and right is not None:
-                unify(lit.left, right, b)
+    for cond in rule.body:
+        if isinstance(cond, Cmp):
+            left, right = evaluate(cond.left, b), evaluate(cond.right, b)
+            if left is None and cond.op == "=" and right is not None:
+                unify(cond.left, right, b)
                 continue
-            assert isinstance(left, int) and isinstance(right, int), (rule.where, lit)
+            assert isinstance(left, int) and isinstance(right, int), (rule.where, cond)
             ok = {
                 "=": left == right,
                 "!=": left != right,
@@ -233,11 +233,11 @@ def check_instance(rule: Rule, symbol: Symbol, premises: list[Any], model: Model
                 "<=": left <= right,
                 ">": left > right,
                 ">=": left >= right,
-            }[lit.op]
-            assert ok, (rule.where, lit, b)
-    for lit in rule.body:
-        if isinstance(lit, Lit) and lit.negated:
-            value = evaluate(lit.atom, b)
+            }[cond.op]
+            assert ok, (rule.where, cond, b)
+    for cond in rule.body:
+        if isinstance(cond, Lit) and cond.negated:
+            value = evaluate(cond.atom, b)
             if value is None:
                 continue  # anonymous variables: checked by holds_in below
             assert isinstance(value, tuple)

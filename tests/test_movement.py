@@ -185,7 +185,7 @@ def test_refused_trip_orders_change_nothing(sentence: str) -> None:
 def test_a_link_to_an_unknown_uatm_is_refused(tmp_path: Path) -> None:
     path = tmp_path / "links.lp"
     path.write_text(TRIP.read_text() + "\nuatm_link(3, 9).\n")
-    from assistant.scenario import ScenarioError
+    from assistant.errors import ScenarioError
 
     with pytest.raises(ScenarioError) as error:
         load_scenario(path)

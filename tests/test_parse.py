@@ -17,6 +17,7 @@ import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any, cast
 
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -703,7 +704,7 @@ def test_the_parser_is_built_once_and_is_lalr() -> None:
     assert parser().options.parser == "lalr"
     interactive = parser().parse_interactive("Where is")
     interactive.exhaust_lexer()
-    assert "AGENT" in interactive.accepts()
+    assert "AGENT" in interactive.accepts()  # type: ignore[no-untyped-call]
 
 
 def test_lalr_grammar_has_no_conflicts(caplog: pytest.LogCaptureFixture) -> None:
@@ -719,7 +720,7 @@ def test_table_states_agree_with_lark() -> None:
         interactive = parser().parse_interactive()
         state = initial_state()
         for token in parser().lex(example):
-            assert accepted(state) == frozenset(interactive.accepts())
+            assert accepted(state) == frozenset(interactive.accepts())  # type: ignore[no-untyped-call]
             interactive.feed_token(token)
             after = advance(state, token.type)
             assert after is not None and after == tuple(interactive.parser_state.state_stack)
@@ -882,7 +883,7 @@ CORPUS_CASES = [
 
 def test_the_corpus_is_large_and_has_both_kinds() -> None:
     assert len(CORPUS_CASES) >= 200
-    kinds = [case.values[1].meaning is None for case in CORPUS_CASES]
+    kinds = [cast(Any, case.values[1]).meaning is None for case in CORPUS_CASES]
     assert sum(kinds) >= 60 and len(kinds) - sum(kinds) >= 200
 
 

@@ -98,7 +98,7 @@ def test_a_clause_and_an_agent_with_the_same_number_are_not_confused(tmp_path: P
         "detour all agents heading to vp3 via vp1, vp2, vp7, vp3."
     )
     assert reply.ok, reply.text
-    routes = {r.agent: r.route for r in reply.reroutes}
+    routes = {r.agent: r.route for r in reply.reroutes or ()}
     assert routes[2][-1] == 5 and routes[1][-1] == routes[3][-1] == 3, reply.text
 
 
