@@ -127,7 +127,6 @@ def _told(facts: Sequence[InputFact], atoms: Sequence[Atom]) -> tuple[Told, dict
     return told, origins
 
 
-@cache
 def _order_atoms(number: int, model: Model, reroutes: Iterable[Reroute]) -> list[Symbol]:
     """What ``Why?`` after an order explains: its reroutes, the agents it could
     not reroute and why it was refused."""
@@ -137,6 +136,7 @@ def _order_atoms(number: int, model: Model, reroutes: Iterable[Reroute]) -> list
     return atoms
 
 
+@cache
 def _file_name(file: str) -> str:
     """The name of a scenario's file, as sources cite it."""
     return Path(file).name

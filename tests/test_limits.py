@@ -55,3 +55,43 @@ def test_memory_limit_option(value: str, ok: bool) -> None:
     else:
         with pytest.raises(argparse.ArgumentTypeError):
             memory_limit(value)
+
+
+@pytest.mark.parametrize(
+    "sentences",
+    [
+        ["UATM 1, the corridor from vp2 to vp3 is congested.", "Why?"],
+        # refused, and changing nothing: not kept, explained when given
+        [
+            "UATM 1, the corridor from vp2 to vp3 is congested.",
+            "Agent 3, change your route to vp1, vp2, vp3.",
+            "Why?",
+        ],
+        [
+            "UATM 1, the corridor from vp2 to vp3 is congested.",
+            "UATM 1, detour all agents heading to vp3 via vp7.",
+        ],
+        ["UATM 1, the corridor from vp2 to vp3 is congested.", "Next step.", "Undo"],
+    ],
+)
+def test_a_dropped_session_frees_its_controls(sentences: list[str]) -> None:
+    """Nothing outlives a session that holds its clingo controls (a cache keyed
+    by one of its answer sets once kept every refused order's control alive: a
+    gigabyte over the differential test, and the memory limit then tripped)."""
+    import gc
+
+    import clingo
+
+    scenario = load_scenario(encoding_path("scenarios/paper.lp"))
+
+    def alive() -> int:
+        gc.collect()
+        return sum(1 for o in gc.get_objects() if isinstance(o, clingo.Control))
+
+    before = alive()
+    session = Session(scenario, speaker=3)
+    for sentence in sentences:
+        session.handle(sentence)
+    assert alive() > before
+    del session
+    assert alive() == before
