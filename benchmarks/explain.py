@@ -137,11 +137,14 @@ def child_plain(program: str, runs: int) -> dict[str, Any]:
 
     text = Path(program).read_text(encoding="utf-8")
 
+    def read(model: clingo.Model) -> None:
+        model.symbols(shown=True)
+
     def once() -> None:
         ctl = clingo.Control(["--warn=none", "--models=1"])
         ctl.add("base", [], text)
         ctl.ground([("base", [])])
-        ctl.solve(on_model=lambda m: m.symbols(shown=True))
+        ctl.solve(on_model=read)
 
     times: list[float] = []
     for _ in range(runs):
@@ -505,7 +508,7 @@ def bench_tier(name: str, n: int, runs: int, work: Path, xclingo: bool) -> list[
     def row(
         what: str,
         times: list[float] | None,
-        rss: float | None,
+        rss: float | str | None,
         target: str,
         met: str,
         cell: str | None = None,
