@@ -390,6 +390,7 @@ class Explainer:
         self._compiles = FIRST_COMPILES
         #: ``why_each``: each agent's given facts, and explanations to give again.
         self._signatures: Signatures | None = None
+        self._unshared = False  # the rules do not leave a renaming of agents as it is
         self._shapes: dict[tuple[Atom, frozenset[Atom]], _Template] = {}
         #: How many explanations ``why_each`` has searched for, and given renamed.
         self.searched = 0
@@ -693,8 +694,9 @@ class Explainer:
         with its agent blanked out and the agent's signature (``None`` when
         explanations of it cannot be shared)."""
         if self._signatures is None:
-            slots = agent_slots(self.program.rules)
+            slots = None if self._unshared else agent_slots(self.program.rules)
             if slots is None:
+                self._unshared = True  # asked once, not again for every atom
                 return None
             self._signatures = Signatures(slots, self.program.inputs, self.ev.facts)
         slots = self._signatures.slots
