@@ -18,7 +18,7 @@ demo: $(STAMP)
 	$(BIN)/uatm replay transcripts/paper.txt
 
 test: $(STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n auto
 
 lint: $(STAMP)
 	$(BIN)/ruff check assistant tests
