@@ -265,18 +265,22 @@ def audit_data(jf: JournalFile) -> dict[str, Any]:
             spoke = (rec.get("state") or {}).get("speaker") if first == "Identify" else None
         if isinstance(spoke, int) and isinstance(rec.get("turn"), int):
             speakers.setdefault(spoke, []).append(rec["turn"])
+        if pending is not None and reply.get("not_given"):  # not confirmed: not given
+            attempts.append({**pending, "status": "cancelled", "resolved": line.number})
+            pending = None
         if rec.get("confirm"):
-            pending = {
-                "line": line.number,
-                "turn": rec.get("turn"),
-                "time": rec.get("time"),
-                "speaker": rec.get("speaker"),
-                "words": rec.get("input"),
-                "readback": reply.get("readback"),
-            }
+            if first != "SayAgain":  # a readback said again is the same readback
+                pending = {
+                    "line": line.number,
+                    "turn": rec.get("turn"),
+                    "time": rec.get("time"),
+                    "speaker": rec.get("speaker"),
+                    "words": rec.get("input"),
+                    "readback": reply.get("readback"),
+                }
             entry["awaiting"] = True
             continue
-        if first == "Confirm" and pending is not None and not rec.get("decision"):
+        if first in ("Confirm", "Undo") and pending is not None and not rec.get("decision"):
             attempts.append({**pending, "status": "cancelled", "resolved": line.number})
             pending = None
             continue

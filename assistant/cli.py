@@ -13,14 +13,15 @@ import json
 import os
 import re
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any, NoReturn
 
 from . import __version__
 from .errors import InputError, ScenarioError
 from .render import console, show_echo, show_exchange, show_reply
-from .repl import readable, run_chat, safe_handle
+from .repl import interrupted, not_confirmed, readable, run_chat, safe_handle
+from .reply import Reply
 from .resources import default_scenario
 from .scenario import load_scenario
 from .session import Session
@@ -105,7 +106,9 @@ def build_parser() -> argparse.ArgumentParser:
     )
     common(rep, speaker=False)
     ask.add_argument(
-        "--confirm", action="store_true", help="read orders back and wait for 'correct'"
+        "--confirm",
+        action="store_true",
+        help="read orders back and wait for 'correct' (from the terminal, or standard input)",
     )
     for p in (chat, ask, rep):
         p.add_argument(
@@ -214,22 +217,63 @@ def _main(argv: Sequence[str] | None) -> int:
         if args.update:
             return run_update(session, transcript)
         return run_replay(session, transcript, args.check, args.json)
-    return run_ask(session, args.sentences, args.json)
+    return run_ask(session, args.sentences, args.json, args.confirm)
 
 
-def run_ask(session: Session, sentences: Sequence[str], as_json: bool) -> int:
-    """Say the sentences in order; 0 when every reply was ok, else 1."""
+def confirmations() -> Iterator[str]:
+    """The answers to readbacks, one a line: typed at the terminal (after a
+    prompt on standard error), or read from standard input when it is not one."""
+    tty = sys.stdin.isatty()
+    while True:
+        if tty:
+            print("(correct/negative)> ", end="", file=sys.stderr, flush=True)
+        line = sys.stdin.readline()
+        if not line:
+            return
+        if line.strip():
+            yield line.strip()
+
+
+def run_ask(
+    session: Session,
+    sentences: Sequence[str],
+    as_json: bool,
+    confirm: bool = False,
+    answers: Iterator[str] | None = None,
+) -> int:
+    """Say the sentences in order; 0 when every reply was ok, else 1 (130 when a
+    run was stopped by Ctrl-C).  With ``confirm`` an order is read back and
+    waits for the answer, read from ``answers`` (``confirmations()``); an order
+    still waiting when they end is not given.  Without it the command line is
+    the confirmation: an order takes effect at once."""
     out = console()
     ok = True
-    for sentence in sentences:
-        reply = safe_handle(session, sentence)
-        ok = ok and reply.ok
+
+    def show(sentence: str, reply: Reply, echo: bool) -> None:
         if as_json:
             print(json.dumps(reply.to_json()), flush=True)
         else:
-            if len(sentences) > 1:
+            if echo:
                 show_echo(out, readable(sentence))
             show_reply(out, reply)
+
+    for sentence in sentences:
+        reply = safe_handle(session, sentence, confirm)
+        ok = ok and reply.ok
+        show(sentence, reply, len(sentences) > 1 or confirm)
+        while confirm and session.pending is not None:
+            if answers is None:
+                answers = confirmations()
+            answer = next(answers, None)
+            if answer is None:
+                note = not_confirmed(session) or ""
+                print(f"uatm: {note}", file=sys.stderr)
+                return 1
+            reply = safe_handle(session, answer, True)
+            ok = ok and reply.ok
+            show(answer, reply, True)
+        if interrupted(reply):
+            return 130
     return 0 if ok else 1
 
 
@@ -239,7 +283,7 @@ def run_replay(session: Session, transcript: Transcript, check: bool, as_json: b
     out = console()
     differ: list[int] = []
     checked = 0
-    for outcome in replay(transcript, lambda text: safe_handle(session, text)):
+    for outcome in replay(transcript, lambda text: safe_handle(session, text, transcript.confirm)):
         checked += outcome.checked
         if not outcome.matches:
             differ.append(outcome.exchange.line)
@@ -268,7 +312,7 @@ def run_replay(session: Session, transcript: Transcript, check: bool, as_json: b
 
 def run_update(session: Session, transcript: Transcript) -> int:
     """Replay a transcript and write the replies given now into it."""
-    outcomes = list(replay(transcript, lambda text: safe_handle(session, text)))
+    outcomes = list(replay(transcript, lambda text: safe_handle(session, text, transcript.confirm)))
     changed = sum(not o.matches or not o.checked for o in outcomes)
     transcript.path.write_text(rewrite(transcript.path, outcomes), encoding="utf-8")
     print(f"{transcript.path}: {changed} of {len(outcomes)} replies written", file=sys.stderr)

@@ -465,8 +465,8 @@ class Recorder:
         self.warned = False
 
     def __call__(self, session: Session, reply: Reply, utterance: Utterance | None) -> None:
-        if reply.kind == ERROR:
-            return  # an error changes nothing, the journal included
+        if reply.kind == ERROR and not reply.extra.get("not_given"):
+            return  # an error changes nothing (but one that ends a readback), the journal included
         committed = (
             session.turn != self.turn
             and reply.kind == ORDER
@@ -806,6 +806,9 @@ def rebuild(
         record = line.record
         assert record is not None
         text = str(record.get("input", ""))
+        stopped = (record.get("reply") or {}).get("stopped")
+        if isinstance(stopped, dict):  # a run that stopped: it stops there again
+            session.stop_after = (int(stopped["step"]), str(stopped["by"]), str(stopped["reason"]))
         reply = session.handle(text, confirm=bool(record.get("confirm")))
         got = json.loads(json.dumps(reply.to_json(), default=_plain))
         if comparable(got) != comparable(record.get("reply")) or state_of(session) != record.get(

@@ -133,6 +133,9 @@ def error_text(sentence: str, error: InputError) -> Text:
 def show_error(out: Console, sentence: str, reply: Reply) -> None:
     """Print an error reply with a caret under ``sentence`` (other replies as ever)."""
     if reply.kind == ERROR and reply.error is not None:
+        note = reply.extra.get("not_given")
+        if note:  # the order read back before it, not given
+            out.print(Text(str(note), style="yellow"))
         out.print(error_text(sentence, reply.error))
     else:
         show_reply(out, reply)

@@ -4,17 +4,22 @@ An error never ends the session; Ctrl-C clears the line (or stops the
 reasoning under way), Ctrl-D (or ``quit``) leaves.  The history is kept per
 user at ``$XDG_STATE_HOME/uatm-assistant/history``.
 
-At the prompt, an order is first read back (``session.handle(text,
-confirm=True)``) and takes effect only on ``correct`` / ``affirm`` / ``yes``
-(``negative`` / ``cancel`` drops it); the prompt says so while it waits.  Tab
+At the prompt and from a pipe alike, an order is first read back with its
+addressee's callsign (``session.handle(text, confirm=True)``) and takes effect
+only on ``correct`` / ``affirm`` / ``yes`` / ``wilco``; ``negative`` /
+``cancel`` drops it, ``say again`` repeats the readback, and any other sentence
+drops it too, saying so (``Order not given: ...``), before it is handled; the
+prompt says so while it waits.  Tab
 completes the next word from the grammar and the scenario's own names (listed
 below the line, as readline does), and the words that must come next are shown
 in grey (Right arrow takes them).  An error is shown with a caret under the
 first word not understood.  Colours are off with ``NO_COLOR`` or when the
 output is not a terminal.
 
-From a pipe, each line is a sentence, echoed before its reply; orders are
-committed at once and errors are one line, as in transcripts.
+From a pipe, each line is a sentence, echoed before its reply, and errors are
+one line, as in transcripts; a readback still waiting when the input ends is
+not given, and the chat says so.  A run of time stopped by Ctrl-C says where it
+stopped; from a pipe, the chat then ends (status 130).
 
 ``run_chat(session, input=..., output=...)`` takes prompt_toolkit's ``Input``
 and ``Output`` (a pipe input and a ``DummyOutput`` in tests); without them it
@@ -138,8 +143,22 @@ def run_chat(
     return _run_prompt(session, input, output, out)
 
 
+def interrupted(reply: Reply) -> bool:
+    """Whether the reply is that of a run of time stopped by Ctrl-C."""
+    stopped = reply.extra.get("stopped")
+    return isinstance(stopped, dict) and stopped.get("by") == "interrupt"
+
+
+def not_confirmed(session: Session) -> str | None:
+    """What to say when the input ends while a readback waits: the order is not given."""
+    if session.pending is None:
+        return None
+    return f"Order not given: {session.pending[0].text!r} was read back and never confirmed."
+
+
 def _run_lines(session: Session, lines: Iterable[str], out: Console) -> int:
-    """The chat from a pipe: each non-empty line is a sentence, echoed before its reply."""
+    """The chat from a pipe: each non-empty line is a sentence, echoed before its
+    reply; orders are read back and wait for the next line, as at the prompt."""
     try:
         for line in lines:
             text = line.strip()
@@ -148,9 +167,15 @@ def _run_lines(session: Session, lines: Iterable[str], out: Console) -> int:
             if is_quit(text):
                 break
             show_echo(out, readable(text))
-            show_reply(out, safe_handle(session, text))
+            reply = safe_handle(session, text, confirm=True)
+            show_reply(out, reply)
+            if interrupted(reply):
+                return 130
     except KeyboardInterrupt:
         return 130
+    note = not_confirmed(session)
+    if note is not None:
+        show_note(out, note)
     return 0
 
 
@@ -198,10 +223,16 @@ def _run_prompt(session: Session, input: Input | None, output: Output | None, ou
             except KeyboardInterrupt:  # Ctrl-C: the line is dropped, ask again
                 continue
             except EOFError:  # Ctrl-D on an empty line
+                note = not_confirmed(session)
+                if note is not None:
+                    show_note(out, note)
                 return 0
             if not text:
                 continue
             if is_quit(text):
+                note = not_confirmed(session)
+                if note is not None:
+                    show_note(out, note)
                 return 0
             try:
                 reply = safe_handle(session, text, confirm=True)

@@ -16,6 +16,7 @@ from functools import cache, cached_property
 from itertools import groupby
 from operator import itemgetter
 from pathlib import Path
+from typing import Any
 from weakref import WeakKeyDictionary
 
 from clingo import Number, Symbol
@@ -225,6 +226,142 @@ STEP_LIMIT = 200
 WHY_CLAUSES = (WhyRerouted, WhyCovered, WhyRelayed, WhyReached, WhyDelivered, WhyLast)
 
 
+#: What ``Why?`` says of a reply: a function of the session that makes its
+#: explanation (the lead line and the steps; it may raise ``InputError`` to say
+#: in one line that there is nothing to explain), or that line itself. (The
+#: function is given the session rather than holding it: no cycle keeps a
+#: session and its controls alive.)
+WhyOf = Callable[["Session"], tuple[str, Explanation]] | str
+
+
+def _answers_readback(utterance: Utterance | None) -> bool:
+    """Whether a sentence said while a readback waits deals with that readback:
+    ``correct`` / ``negative`` (and ``undo``: take back what was just said),
+    ``say again`` and ``Why?`` (about it). Any other sentence, or one not
+    understood, means the readback was not confirmed."""
+    if utterance is None or len(utterance.clauses) != 1:
+        return False
+    return isinstance(utterance.clauses[0], (Confirm, SayAgain, Undo, WhyLast))
+
+
+def _confirms(sentence: str) -> bool:
+    """Whether ``sentence`` is ``correct`` (or another word that confirms a readback)."""
+    try:
+        clauses = parse(sentence).clauses if sentence else ()
+    except InputError:
+        return False
+    return len(clauses) == 1 and isinstance(clauses[0], Confirm) and clauses[0].yes
+
+
+def _after(note: str | None, reply: Reply) -> Reply:
+    """``reply`` with ``note`` (an order not given) said first, on a line of its own."""
+    if note is None:
+        return reply
+    return replace(reply, text=f"{note}\n{reply.text}", extra={**reply.extra, "not_given": note})
+
+
+def _nothing_to_explain(reply: Reply) -> str:
+    """What ``Why?`` says of a reply that no reasoning made: one line."""
+    if reply.kind == EXPLANATION:
+        return "The last reply was an explanation: each of its steps says what it follows from."
+    lead = reply.text.splitlines()[0] if reply.text else ""
+    return f'The last reply ("{lead}") comes from no reasoning: there is nothing to explain.'
+
+
+def _step_atoms(report: StepReport, fresh: Sequence[Symbol]) -> list[Symbol]:
+    """What ``Why?`` explains of a step: the atoms of the events its report
+    tells, or, when it tells none, the agents' positions."""
+    told = {(e.kind, e.agent) for e in report.events}
+    late = ("delivered_late", "lapsed")  # (order, agent, step); the others (agent, step, ...)
+    events = []
+    for atom in fresh:
+        args = atom.arguments
+        if atom.name not in {kind for kind, _ in told} or len(args) < 3:
+            continue
+        agent, step = (args[1], args[2]) if atom.name in late else (args[0], args[1])
+        if (atom.name, agent.number) in told and step == Number(report.step):
+            events.append(atom)
+    if events:
+        return sorted(events)
+    return sorted(a for a in fresh if a.name == "pos" and a.arguments[1] == Number(report.step))
+
+
+def _why_messages(t: int) -> WhyOf:
+    """``Why?`` of ``Show the messages of step T.``: why each was sent."""
+
+    def why(session: Session) -> tuple[str, Explanation]:
+        sent = [m for m in session.state_model().of("message", 4) if m.arguments[3] == Number(t)]
+        if not sent:
+            raise InputError(f"No messages were sent at step {t}, so there is nothing to explain.")
+        return f"Messages of step {t}:", session.explainer().why(*sorted(sent))
+
+    return why
+
+
+#: What a question's answer is, in its answer set (the question's number):
+#: the atoms, and whether they hold (else: what does not hold).
+Answered = Callable[[Model, int, int], tuple[list[Atom], bool]]
+
+
+def _why_asked(form: Symbol, origin: Origin, lead: str, answered: Answered) -> WhyOf:
+    """``Why?`` of an answer: the question asked again (so that its facts are in
+    the control as it stands) and its answer explained; ``lead``: the answer,
+    the line before the steps."""
+
+    def why(session: Session) -> tuple[str, Explanation]:
+        q, model = session._query(form, origin)
+        atoms, holds = answered(model, q, session.now)
+        ex = session.explainer()
+        return lead, ex.why(*atoms) if holds else ex.why_not(*atoms)
+
+    return why
+
+
+def _answers(model: Model, q: int, now: int) -> tuple[list[Atom], bool]:
+    """The agents a coverage question found (none: nothing to explain)."""
+    atoms: list[Atom] = [("answer", *r) for r in model.rows("answer", 2) if r[0] == q]
+    if not atoms:
+        raise InputError("No agent answered that question, so there is nothing to explain.")
+    return atoms, True
+
+
+def _position(model: Model, q: int, now: int) -> tuple[list[Atom], bool]:
+    """Where the agent of a ``where`` question is: in the air, on the ground,
+    or (not flying) why it has no position."""
+    rows = [r for r in model.rows("position", 5) if r[0] == q]
+    if rows:
+        return [("position", *rows[0])], True
+    agent = next(
+        (
+            f.arguments[1].arguments[0].number
+            for f in model.of("query", 2)
+            if f.arguments[0] == Number(q)
+        ),
+        0,
+    )
+    for name in ("waiting", "arrived", "landed"):
+        for row in model.rows(name, 3):
+            if row[0] == agent and row[1] == now:
+                return [(name, *row)], True
+    return [("position", q, agent, ANY, ANY, ANY)], False
+
+
+def _plan(model: Model, q: int, now: int) -> tuple[list[Atom], bool]:
+    """The legs of the route a ``route`` question found, or why it found none."""
+    rows = sorted(r for r in model.rows("current_plan", 4) if r[0] == q)
+    if rows:
+        return [("current_plan", *r) for r in rows], True
+    agent = next(
+        (
+            f.arguments[1].arguments[0].number
+            for f in model.of("query", 2)
+            if f.arguments[0] == Number(q)
+        ),
+        0,
+    )
+    return [("current_plan", q, agent, ANY, ANY)], False
+
+
 @dataclass(frozen=True)
 class Decision:
     """What one order did, read from the answer set."""
@@ -288,16 +425,11 @@ class Session:
     last_reply: Reply | None = None
     last_model: Model | None = None
     _state: tuple[int, Model] | None = None
-    _last_query: tuple[Symbol, Origin] | None = None
     _queries: int = 0
     _query_facts: list[InputFact] = field(default_factory=list)
     _dirty: bool = True
     _last_question: Utterance | None = None
     _explainer: tuple[int, Explainer] | None = None
-    _last_order: tuple[int, Model, list[InputFact]] | None = None
-    #: The explanation of the last order when it was not kept (refused, or it
-    #: changed nothing), made before its state was given up.
-    _not_kept: Explanation | None = None
     pending: tuple[CommittedOrder, Reply] | None = None
     #: Called after every sentence, before its reply is shown: (session, reply,
     #: the utterance, or None when it was not understood). The journal is one.
@@ -307,6 +439,19 @@ class Session:
     _confirming: bool = False
     _addressed: int | None = None
     _carry: tuple[int, dict[str, set[tuple[int, ...]]]] | None = None
+    #: The reply that reads back the order waiting in ``pending`` (what ``Say
+    #: again`` repeats while it waits) and what ``Why?`` says of it.
+    _readback: tuple[Reply, WhyOf] | None = None
+    #: What ``Why?`` says of the last reply (``WhyOf``), set for every reply but
+    #: ``Say again``'s; ``_why_next`` is what the sentence being handled set.
+    _last_why: WhyOf | None = None
+    _said_why: WhyOf | None = None
+    _not_given_text: str = ""
+    _why_next: WhyOf | None = None
+    #: A run of time to stop after this step, for this reason (``interrupt`` or
+    #: ``limit``, and the words): a journaled run that stopped, replayed as it
+    #: stopped (``assistant.journal.rebuild``). Used by the next run, then cleared.
+    stop_after: tuple[int, str, str] | None = None
 
     def __post_init__(self) -> None:
         self.reasoner = Reasoner(self.scenario, self.time_limit, self.memory_limit)
@@ -326,49 +471,96 @@ class Session:
     def handle(self, text: str, confirm: bool = False) -> Reply:
         """One sentence in, one reply out; on error the state is unchanged.
 
-        With ``confirm``, an order is only read back and waits for ``correct`` /
-        ``affirm`` / ``yes`` (``commit``) or ``negative`` / ``cancel`` (``drop``);
+        With ``confirm``, an order is only read back (with its addressee's
+        callsign) and waits for ``correct`` / ``affirm`` / ``yes`` / ``wilco``
+        (``commit``) or ``negative`` / ``cancel`` / ``undo`` (``drop``);
         otherwise it is committed at once and the readback is part of the reply.
+        While a readback waits, ``Say again`` repeats it and ``Why?`` explains
+        it; any other sentence means it was not confirmed: the order is not
+        given, the reply says so first, and the sentence is then handled as it
+        would be without the readback (a sentence not understood, too).
         """
+        utterance: Utterance | None = None
+        not_given: str | None = None
+        self._why_next = None
         try:
-            utterance = parse(text)
+            try:
+                utterance = parse(text)
+            finally:
+                if self.pending is not None and not _answers_readback(utterance):
+                    not_given = self._give_up()
             self._check_names(utterance)
             self._confirming = confirm
             self.reasoner.begin()
             reply = self._dispatch(utterance)
         except InputError as error:
-            reply = error_reply(text, error)
+            if not_given is not None and _confirms(error.suggestion):
+                # Not "correct" now: the order is not waiting any more; say it again.
+                error = replace(error, suggestion=self._not_given_text)
+            reply = _after(not_given, error_reply(text, error))
+            self._last_why = (
+                f"The last reply was an error, which gives its whole reason: {error.one_line()}"
+            )
             for observe in self.observers:
                 observe(self, reply, None)
             return reply
+        except KeyboardInterrupt:
+            if self.pending is None:  # what was grounded of the sentence is taken back
+                self._dirty = True
+            raise
         finally:
             self._confirming = False
             self.reasoner.deadline = None
-        if not isinstance(utterance.clauses[0], SayAgain):
+        reply = _after(not_given, reply)
+        first = utterance.clauses[0]
+        if isinstance(first, SayAgain):
+            self._last_why = self._why_next  # what the reply said again was
+        else:
             self.last_reply = reply
+            self._last_why = self._why_next or _nothing_to_explain(reply)
+            self._said_why = self._last_why
         for observe in self.observers:
             observe(self, reply, utterance)
         return reply
+
+    def _give_up(self) -> str:
+        """The order read back was not confirmed: it is dropped, and said so."""
+        assert self.pending is not None
+        order = self._not_given_text = self.pending[0].text
+        self.drop()
+        self._why_next = None  # the sentence handled next says what it explains
+        return f"Order not given: {order!r} was read back and not confirmed."
 
     def _dispatch(self, utterance: Utterance) -> Reply:
         clauses = utterance.clauses
         first = clauses[0]
         if isinstance(first, Confirm):
             return self.commit(utterance.text) if first.yes else self.drop(utterance.text)
+        if isinstance(first, SayAgain):
+            if self._readback is not None and self.pending is not None:
+                self._why_next = self._readback[1]
+                return replace(self._readback[0], input=utterance.text)
+            self._why_next = self._said_why
+            if self.last_reply is None:
+                raise InputError("I have said nothing yet")
+            return replace(self.last_reply, input=utterance.text)
+        if isinstance(first, Undo) and self.pending is not None:
+            return self.drop(utterance.text)  # the order just read back, not the one before
+        if isinstance(first, WhyLast) and self.pending is not None:
+            return self._why_last(utterance, first)
         if self.pending is not None:
             raise InputError(
                 "an order is waiting for your readback",
                 suggestion="correct",
                 expected=("correct", "negative"),
             )
-        if isinstance(first, SayAgain):
-            if self.last_reply is None:
-                raise InputError("I have said nothing yet")
-            return replace(self.last_reply, input=utterance.text)
         if isinstance(first, Undo):
             return self.undo(utterance.text)
         if isinstance(first, Help):
             text = "You can say:\n" + "\n".join(help_lines())
+            self._why_next = (
+                "The last reply listed the sentence forms: there is nothing to explain."
+            )
             return Reply(utterance.text, True, ANSWER, text)
         if isinstance(first, FollowUp):
             again = follow_up(self._last_question, first)
@@ -393,9 +585,15 @@ class Session:
         if isinstance(clause, AskCovered):
             return self._ask_covered(utterance, clause)
         if isinstance(clause, AskWhere):
-            return self._ask_where(utterance, clause)
+            reply = self._ask_where(utterance, clause)
+            origin = Origin(self.turn, utterance.text, clause.span)
+            self._why_next = _why_asked(fn("where", clause.agent), origin, reply.text, _position)
+            return reply
         if isinstance(clause, AskRoute):
-            return self._ask_route(utterance, clause)
+            reply = self._ask_route(utterance, clause)
+            origin = Origin(self.turn, utterance.text, clause.span)
+            self._why_next = _why_asked(fn("route", clause.agent), origin, reply.text, _plan)
+            return reply
         if isinstance(clause, WHY_CLAUSES):
             return self._why(utterance, clause)
         raise InputError("I cannot act on that sentence")
@@ -482,7 +680,6 @@ class Session:
         origin = Origin(self.turn + 1, utterance.text, clause.span)
         form = query_form(clause)
         q, model = self._query(form, origin)
-        self._last_query = (form, origin)
         ids = tuple(sorted(a for (n, a) in model.rows("answer", 2) if n == q))
         self._commit_turn()
         m, group = clause.uatm, ""
@@ -498,6 +695,7 @@ class Session:
             text = f"Of the agents{group}, UATM {m} covers {en.agents(ids)}."
         else:
             text = f"UATM {m} covers {en.agents(ids)}."
+        self._why_next = _why_asked(form, origin, text, _answers)
         return Reply(input=utterance.text, ok=True, kind=ANSWER, text=text, agents=ids)
 
     def _ask_where(self, utterance: Utterance, clause: AskWhere) -> Reply:
@@ -505,6 +703,7 @@ class Session:
         origin = Origin(self.turn + 1, utterance.text, clause.span)
         q, model = self._query(fn("where", a), origin)
         self._commit_turn()
+
         rows = [r[1:] for r in model.rows("position", 5) if r[0] == q]
         if not rows:
             t = self.now
@@ -538,6 +737,7 @@ class Session:
         origin = Origin(self.turn + 1, utterance.text, clause.span)
         q, model = self._query(fn("route", a), origin)
         self._commit_turn()
+
         legs = {(u, v) for (n, b, u, v) in model.rows("current_plan", 4) if n == q and b == a}
         stops = chain(legs)
         if not stops:
@@ -556,7 +756,13 @@ class Session:
     def _advance(self, utterance: Utterance, clause: NextStep | RunTo | RunUntilLands) -> Reply:
         """``Next step.``, ``Run to step N.``, ``Run until agent A lands.``: the
         reasoner grounds one step at a time; a run that cannot end is refused
-        and changes nothing."""
+        and changes nothing.
+
+        A run stopped by Ctrl-C (``KeyboardInterrupt``) or a limit of the
+        reasoning stands at the last step it completed and says so (``Stopped
+        at step 9 of 200: interrupted.``, ``extra["stopped"]``; ``ok`` false);
+        stopped before its first step, it changes nothing and the interrupt or
+        the limit's error goes on. ``stop_after`` replays a stopped run."""
         if self.pending is not None:
             raise InputError("an order is waiting for your readback", suggestion="correct")
         start = self.now
@@ -578,30 +784,57 @@ class Session:
         else:
             target = start + STEP_LIMIT
             self._can_land(clause.agent)
-        reports: list[StepReport] = []
-        sent: list[Message] = []
+        replayed, self.stop_after = self.stop_after, None
         reasoner = self._reasoner()
+        #: Each step done: its report, its messages, the atoms ``Why?`` explains.
+        done: list[tuple[StepReport, list[Message], list[Symbol]]] = []
         stop = ""
+        stopped: tuple[str, str] | None = None  # (by, reason): the run did not end
+        busy = False  # within a step: what the reasoner holds of it is not whole
+        deadline = reasoner.deadline
         try:
             while self.now < target:
+                if replayed is not None and self.now >= replayed[0]:
+                    stopped = (replayed[1], replayed[2])
+                    break
+                # The limits are checked between steps, where the run can stop
+                # cleanly; within a step, the reasoner's own checks allow it one
+                # more time limit before they stop it (and the step is taken back).
+                reasoner.deadline = deadline
+                reasoner._check_limits()
+                if deadline is not None:
+                    reasoner.deadline = deadline + reasoner.time_limit
+                busy = True
+                t = self.now + 1
                 before = self._carried(self.now)
                 reasoner.advance()
-                self.now += 1
                 fresh = reasoner.fresh
-                reports.append(step_report(self.now, fresh, before))
-                sent += messages(
-                    [a for a in fresh if a.name == "message"], self.now, self._outcomes()
-                )
-                self._carry = (self.now, carried_rows(fresh, self.now))
+                report = step_report(t, fresh, before)
+                said = messages([a for a in fresh if a.name == "message"], t, self._outcomes())
+                done.append((report, said, _step_atoms(report, fresh)))  # the step is done
+                self.now = t
+                self._carry = (t, carried_rows(fresh, t))
+                busy = False
                 if isinstance(clause, RunUntilLands):
                     stop = self._landing_stop(clause.agent)
                     if stop:
                         break
-        except InputError:
-            self.now = start
-            self._dirty = True
-            raise
-        if isinstance(clause, RunUntilLands) and not stop:
+        except (InputError, KeyboardInterrupt) as error:
+            # What stands is the last step done: time stops there (before the
+            # sentence, when no step was done), and what the reasoner grounded of
+            # the step under way is taken back (the session is grounded again).
+            self.now = start + len(done)
+            if busy:
+                self._dirty = True
+            if not done:
+                raise
+            if isinstance(error, InputError):
+                stopped = ("limit", error.message.removeprefix("Unable: "))
+            else:
+                stopped = ("interrupt", "interrupted")
+        finally:
+            reasoner.deadline = deadline
+        if isinstance(clause, RunUntilLands) and not stop and stopped is None:
             self.now = start
             self._dirty = True
             raise InputError(
@@ -611,6 +844,7 @@ class Session:
             )
         self._commit_turn()
         self._state = None
+        reports = [report for report, _, _ in done]
         lines: list[str] = []
         waits = ("requests_takeoff", "requests_landing")
         for report in reports[:-1]:  # a run: what happened at each step, positions at the end
@@ -621,18 +855,24 @@ class Session:
             lines += reports[-1].lines()
         if stop:
             lines.append(stop)
-        text = "\n".join(lines)
-        return Reply(
-            utterance.text,
-            True,
-            STEP,
-            text,
-            extra={
-                "step": self.now,
-                "timeline": [r.to_json() for r in reports],
-                "messages": [m.to_json() for m in sent],
-            },
-        )
+        extra: dict[str, Any] = {
+            "step": self.now,
+            "timeline": [r.to_json() for r in reports],
+            "messages": [m.to_json() for _, said, _ in done for m in said],
+        }
+        if stopped is not None:
+            by, reason = stopped
+            if isinstance(clause, RunUntilLands):
+                lines.append(
+                    f"Stopped at step {self.now}, before agent {clause.agent} landed: {reason}."
+                )
+            else:
+                lines.append(f"Stopped at step {self.now} of {target}: {reason}.")
+            extra["stopped"] = {"step": self.now, "target": target, "by": by, "reason": reason}
+        if done:
+            last, atoms = reports[-1].step, done[-1][2]
+            self._why_next = lambda session: (f"Step {last}:", session.explainer().why(*atoms))
+        return Reply(utterance.text, stopped is None, STEP, "\n".join(lines), extra=extra)
 
     def _outcomes(self) -> dict[int, tuple[tuple[int, ...], tuple[int, ...]]]:
         """The agents each kept order rerouted and holds a route for."""
@@ -716,6 +956,7 @@ class Session:
         model = self.state_model()
         found = messages(model.of("message", 4), t, self._outcomes())
         self._commit_turn()
+        self._why_next = _why_messages(t)
         if not found:
             text = f"No messages at step {t}."
         else:
@@ -856,12 +1097,20 @@ class Session:
         return explainer
 
     def _explained(
-        self, utterance: Utterance, clause: Clause, expl: Explanation, lead: str
+        self,
+        utterance: Utterance,
+        clause: Clause,
+        expl: Explanation,
+        lead: str,
+        turn: bool = True,
     ) -> Reply:
+        """An explanation as the reply; ``turn``: it counts as a turn (not while
+        a readback waits, whose order keeps the turn it was said at)."""
         detail = bool(getattr(clause, "detail", False))
         lines = tree_lines(expl) if detail else numbered(expl)
         text = lead + "\n" + "\n".join(lines)
-        self._commit_turn()
+        if turn:
+            self._commit_turn()
         return Reply(
             utterance.text,
             True,
@@ -874,10 +1123,10 @@ class Session:
         return [o for o in self.orders if agent in o.decision.concerned]
 
     def _why(self, utterance: Utterance, clause: Clause) -> Reply:
-        model = self.state_model()
-        ex = self.explainer()
         if isinstance(clause, WhyLast):
             return self._why_last(utterance, clause)
+        model = self.state_model()
+        ex = self.explainer()
         if isinstance(clause, WhyCovered):
             atom = fn("covers", clause.uatm, clause.agent, self.now)
             a, m = clause.agent, clause.uatm
@@ -967,37 +1216,21 @@ class Session:
         )
 
     def _why_last(self, utterance: Utterance, clause: WhyLast) -> Reply:
-        last = self.last_reply
-        if last is None or last.kind not in (ANSWER, ORDER):
+        """``Why?``: the explanation of the last reply, whatever it was (the
+        readback, while one waits), or one line saying it has none."""
+        waiting = self.pending is not None and self._readback is not None
+        why = self._readback[1] if self._readback is not None and waiting else self._last_why
+        if why is None:
             raise InputError(
-                "There is no answer to explain yet.", suggestion="Why was agent 3 rerouted?"
+                "There is no reply to explain yet.", suggestion="Why was agent 3 rerouted?"
             )
-        if last.kind == ORDER:
-            if self._last_order is None:  # cancelled at the readback, or undone
-                undone = last.extra.get("undone")
-                what = f"Order {undone} was undone" if undone else "That order was cancelled"
-                raise InputError(f"{what}, so it decided nothing there is to explain.")
-            number, model, pending = self._last_order
-            expl = self._not_kept
-            if expl is None:
-                atoms = _order_atoms(number, model, last.reroutes or ())
-                if not atoms:
-                    raise InputError(
-                        "That order concerned no agent, so there is nothing to explain."
-                    )
-                expl = self.explainer(pending).why(*atoms)
-            return self._explained(utterance, clause, expl, f"Order {number}:")
-        if self._last_query is None:
-            raise InputError(
-                "There is no answer to explain yet.", suggestion="Why was agent 3 rerouted?"
-            )
-        form, origin = self._last_query
-        q, model = self._query(form, origin)
-        atoms = [a for a in model.of("answer", 2) if a.arguments[0] == Number(q)]
-        if not atoms:
-            raise InputError("No agent answered that question, so there is nothing to explain.")
-        expl = self.explainer().why(*atoms)
-        return self._explained(utterance, clause, expl, f"{last.text}")
+        if isinstance(why, str):
+            raise InputError(why)
+        lead, expl = why(self)
+        reply = self._explained(utterance, clause, expl, lead, turn=not waiting)
+        if waiting:  # a question about the readback: it still waits
+            reply = replace(reply, text=reply.text + "\nThe readback waits: correct or negative?")
+        return reply
 
     # ----------------------------------------------------------------- orders
 
@@ -1037,30 +1270,43 @@ class Session:
         }
         said = messages(reasoner.fresh, self.now, outcome)  # the order's messages
         reply = replace(reply, extra={**reply.extra, "messages": [m.to_json() for m in said]})
-        self._last_order = (number, model, [*facts, *proposals])
-        self._not_kept = None
+        given_facts = [*facts, *proposals]
         if decision.refused:
-            reply = self._unable(reply, model, number, [*facts, *proposals])
+            reply = self._unable(reply, model, number, given_facts)
         reply = replace(reply, extra={**reply.extra, "readback": readback(decision, clauses)})
         changes = (
             decision.reroutes
             or decision.pending
             or any(not isinstance(c, (DetourVia, DetourRoute, ChangeRoute)) for c in clauses)
         )
+        atoms = _order_atoms(number, model, decision.reroutes)
+        lead = f"Order {number}:"
+        nothing = "That order concerned no agent, so there is nothing to explain."
         if decision.refused or not changes:
             # Not kept: the state it was decided in is given up at the next sentence,
             # so what ``Why?`` would explain of it is explained now.
-            atoms = _order_atoms(number, model, decision.reroutes)
             if atoms:
-                self._not_kept = self.explainer([*facts, *proposals]).why(*atoms)
+                expl = self.explainer(given_facts).why(*atoms)
+                self._why_next = lambda _: (lead, expl)
+            else:
+                self._why_next = nothing
             return reply
-        order = CommittedOrder(number, turn, utterance.text, [*facts, *proposals], decision)
+
+        def why(session: Session) -> tuple[str, Explanation]:
+            if not atoms:
+                raise InputError(nothing)
+            return lead, session.explainer(given_facts).why(*atoms)
+
+        self._why_next = why
+        order = CommittedOrder(number, turn, utterance.text, given_facts, decision)
         _ = order.tables  # made now, with the order (``CommittedOrder.tables``)
         if self._confirming:
             self.pending = (order, reply)
             self._dirty = False  # kept until dropped
-            text = f"{reply.extra['readback']} Correct?"
-            return replace(reply, text=text, extra={**reply.extra, "pending": True})
+            text = f"{said_back(utterance, clauses)} {reply.extra['readback']} Correct?"
+            asked = replace(reply, text=text, extra={**reply.extra, "pending": True})
+            self._readback = (asked, why)
+            return asked
         self._commit_turn()
         self.orders.append(order)
         self._dirty = False
@@ -1070,10 +1316,11 @@ class Session:
 
     def commit(self, text: str = "correct") -> Reply:
         """The order read back is correct: it takes effect."""
-        if self.pending is None:
+        if self.pending is None or self._readback is None:
             raise InputError("there is no order waiting for a readback")
         order, reply = self.pending
-        self.pending = None
+        self._why_next = self._readback[1]
+        self.pending = self._readback = None
         self._commit_turn()
         self.orders.append(order)
         return replace(reply, input=text, extra={**reply.extra, "pending": False})
@@ -1083,9 +1330,9 @@ class Session:
         if self.pending is None:
             raise InputError("there is no order waiting for a readback")
         order, _ = self.pending
-        self.pending = None
+        self.pending = self._readback = None
         self._dirty = True
-        self._last_order = self._not_kept = None
+        self._why_next = "That order was cancelled, so it decided nothing there is to explain."
         return Reply(
             text,
             True,
@@ -1109,7 +1356,9 @@ class Session:
             )
         order = self.orders.pop()
         self._dirty = True
-        self._last_order = self._not_kept = None
+        self._why_next = (
+            f"Order {order.number} was undone, so it decided nothing there is to explain."
+        )
         self._commit_turn()
         agents = en.agents(r.agent for r in order.decision.reroutes)
         closed = [en.corridor(u, v) for (u, v) in order.decision.closed]
@@ -1347,6 +1596,44 @@ class Session:
             column=match.start() + 1 if match else 0,
             suggestion=suggestion.strip(),
         )
+
+
+def callsign(addressee: AgentRef | UatmRef | None) -> str:
+    """How an order's addressee is called: ``UATM 1``, ``Agent 3``."""
+    if isinstance(addressee, AgentRef):
+        return f"Agent {addressee.id}"
+    if isinstance(addressee, UatmRef):
+        return f"UATM {addressee.id}"
+    return ""
+
+
+def instruction(clause: Order) -> str:
+    """One clause of an order in the words of the grammar, as it was understood
+    (``said_back`` is a sentence that parses into the same clauses)."""
+    if isinstance(clause, ReportCongested):
+        return f"the corridor from vp{clause.frm} to vp{clause.to} is congested"
+    if isinstance(clause, ReportClear):
+        return f"the corridor from vp{clause.frm} to vp{clause.to} is clear"
+    if isinstance(clause, DetourVia):
+        return f"detour all agents heading to vp{clause.target} via vp{clause.via}"
+    if isinstance(clause, DetourRoute):
+        stops = ", ".join(f"vp{x}" for x in clause.route)
+        return f"detour all agents heading to vp{clause.target} via {stops}"
+    if isinstance(clause, ChangeRoute):
+        return "change your route to " + ", ".join(f"vp{x}" for x in clause.route)
+    if isinstance(clause, ClearedTakeoff):
+        return "cleared for take-off"
+    if isinstance(clause, ClearedLanding):
+        return f"cleared to land at vp{clause.vp}"
+    if isinstance(clause, Hold):
+        return "hold" if clause.waypoint is None else f"hold at waypoint {clause.waypoint}"
+    return "resume"
+
+
+def said_back(utterance: Utterance, clauses: Sequence[Order]) -> str:
+    """The order as it was understood, addressee's callsign first, as a
+    readback says it: ``UATM 1, detour all agents heading to vp3 via vp7.``"""
+    return f"{callsign(utterance.addressee)}, {'; '.join(map(instruction, clauses))}."
 
 
 def readback(d: Decision, clauses: Sequence[Order]) -> str:

@@ -5,14 +5,20 @@ The format is plain text::
     # A comment.
     @scenario ../encodings/scenarios/paper.lp   (optional; relative to the transcript)
     @as vp3                                       (optional; the speaker)
+    @readback                                     (optional; orders wait for "correct")
     > Which agents are covered by UATM 1?
     UATM 1 covers agents 1, 2, 4 and 5.
 
 A line starting with ``>`` is the manager's sentence; the lines after it, up to
 the next sentence, blank line or comment, are the assistant's expected reply
 (compared with white space folded).  A sentence with no reply lines is replayed
-but not checked.  Directives (``@scenario``, ``@as``) come before the first
-sentence.
+but not checked.  Directives (``@scenario``, ``@as``, ``@readback``) come
+before the first sentence.
+
+Without ``@readback`` an order takes effect at once (the transcript is the
+confirmation) and its readback is only in the ``--json`` reply; with it, the
+dialogue is the one a person types: an order is read back and waits for
+``correct`` / ``wilco`` in the next sentence, as in ``uatm chat``.
 """
 
 from __future__ import annotations
@@ -49,6 +55,8 @@ class Transcript:
     scenario: Path | None
     speaker: int | None
     exchanges: tuple[Exchange, ...]
+    #: ``@readback``: orders are read back and wait for a confirmation.
+    confirm: bool = False
 
 
 @dataclass(frozen=True)
@@ -128,6 +136,7 @@ def read_transcript(path: Path) -> Transcript:
         raise InputError(f"{path}: not UTF-8 text (byte {error.start + 1})") from None
     scenario: Path | None = None
     speaker: int | None = None
+    confirm = False
     exchanges: list[Exchange] = []
     current: tuple[int, str] | None = None
     reply: list[str] = []
@@ -171,10 +180,17 @@ def read_transcript(path: Path) -> Transcript:
                     raise InputError(
                         f"{path}:{number}: @as: {error.message}", suggestion="@as vp3"
                     ) from None
+            elif key == "readback":
+                if value:
+                    raise InputError(
+                        f"{path}:{number}: @readback takes nothing after it",
+                        suggestion="@readback",
+                    )
+                confirm = True
             else:
                 raise InputError(
                     f"{path}:{number}: unknown directive @{key}",
-                    suggestion="@scenario FILE or @as vp3",
+                    suggestion="@scenario FILE, @as vp3 or @readback",
                 )
         elif current is not None:
             reply.append(line.strip())
@@ -185,7 +201,7 @@ def read_transcript(path: Path) -> Transcript:
                 suggestion="start the sentence with '> '",
             )
     close()
-    return Transcript(path, scenario, speaker, tuple(exchanges))
+    return Transcript(path, scenario, speaker, tuple(exchanges), confirm)
 
 
 def rewrite(path: Path, outcomes: Iterable[Outcome]) -> str:

@@ -228,7 +228,7 @@ def test_error_with_a_caret_in_the_chat(paper: Scenario) -> None:
         '  ^^^^ I did not understand "Whre" here',
         '  expected "affirm", "agent", "cancel", "correct", "help", "how", "negative", "next", '
         '"no", "run", "say", "show", "this", "UATM", "undo", "what", "where", "which", "why", '
-        '"yes", "and" or "please"',
+        '"wilco", "yes", "and" or "please"',
         "  did you mean: Where is agent 3?",
     ]
     assert out[5:] == [
@@ -265,7 +265,10 @@ def test_order_is_read_back_and_committed_on_correct(paper: Scenario) -> None:
         output=screen.output,
     )
     assert code == 0
-    assert out[2].startswith("Readback: the corridor from vp2 to vp3 closed; ")
+    assert out[2].startswith(
+        "UATM 1, the corridor from vp2 to vp3 is congested. "
+        "Readback: the corridor from vp2 to vp3 closed; "
+    )
     assert out[2].endswith(" Correct?")
     assert out[3].startswith("UATM 1: the corridor from vp2 to vp3 is closed to new routes.")
     assert len(out) == 4

@@ -34,15 +34,18 @@ DETOUR = "UATM 1, detour all agents heading to vp3 via vp7."
 
 #: The dialogue of the resume test; the first ``KILL_AFTER`` sentences are said
 #: before the kill, the others after the resume.
+#: A chat from a pipe: every order is read back and confirmed.
 DIALOGUE = [
     "This is the manager of vp3.",
     "Which agents are covered by UATM 1?",
     CONGESTED,
+    "Correct.",
     "What is the route of agent 3?",
     "Why was agent 3 rerouted?",
     "Undo",
     "Where is agent 3?",
     DETOUR,
+    "Wilco.",
     "Why was agent 6 rerouted?",
     "Why was agent 8 not rerouted?",
 ]

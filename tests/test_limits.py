@@ -17,17 +17,40 @@ def snapshot(s: Session) -> tuple[object, ...]:
     return (s.now, s.turn, len(s.orders), s.speaker, atoms)
 
 
-def test_a_run_past_the_time_limit_is_unable_and_changes_nothing() -> None:
+def test_a_run_past_the_time_limit_stops_at_the_last_step_it_did() -> None:
+    """A run of time past the limit stands at the last step it completed and
+    says so, its state that of a run to that step; with no step done it is
+    Unable and changes nothing. The session goes on."""
     s = Session(load_scenario(TRIP), speaker=3)
     assert s.handle("Next step.").ok
     s.reasoner.time_limit = 0.05
     before = snapshot(s)
     reply = s.handle("Run to step 200.")
     assert not reply.ok
-    assert reply.text == "Unable: reasoning took longer than 0.05 s"
-    assert snapshot(s) == before
     s.reasoner.time_limit = 10.0
-    assert s.handle("Next step.").ok and s.now == 3  # the session goes on
+    if reply.kind == "error":
+        assert reply.text == "Unable: reasoning took longer than 0.05 s"
+        assert snapshot(s) == before
+    else:
+        k = s.now
+        assert 2 < k < 200
+        assert reply.text.splitlines()[-1] == (
+            f"Stopped at step {k} of 200: reasoning took longer than 0.05 s."
+        )
+        assert reply.extra["step"] == k
+        assert [r["step"] for r in reply.extra["timeline"]] == list(range(3, k + 1))
+        assert reply.extra["stopped"] == {
+            "step": k,
+            "target": 200,
+            "by": "limit",
+            "reason": "reasoning took longer than 0.05 s",
+        }
+        straight = Session(load_scenario(TRIP), speaker=3)
+        assert straight.handle("Next step.").ok
+        assert straight.handle(f"Run to step {k}.").ok
+        assert snapshot(s) == snapshot(straight)
+    now = s.now
+    assert s.handle("Next step.").ok and s.now == now + 1  # the session goes on
 
 
 def test_an_order_past_the_memory_limit_is_unable_and_changes_nothing() -> None:

@@ -76,6 +76,7 @@ def test_chat_from_a_pipe(uatm: Callable[..., Run]) -> None:
         "\n"
         "Whre is agent 3?\n"
         "UATM 1, the corridor from vp2 to vp3 is congested.\n"
+        "wilco\n"
         "   What is the route of agent 3?   \n",
     )
     assert run.code == 0
@@ -84,13 +85,17 @@ def test_chat_from_a_pipe(uatm: Callable[..., Run]) -> None:
         "> This is the manager of vp3.",
         "> Whre is agent 3?",
         "> UATM 1, the corridor from vp2 to vp3 is congested.",
+        "> wilco",
         "> What is the route of agent 3?",
     ]
     assert lines[1] == "Roger, manager of vp3; your orders go through UATM 1."
     assert lines[3].startswith('column 1: I did not understand "Whre"')
-    assert "agents 1, 2, 3, 4, 5 and 6 get the route vp1 -> vp2 -> vp7 -> vp3" in lines[5]
-    assert lines[7] == "Agent 3's route is vp1 -> vp2 -> vp7 -> vp3, since step 2."
-    assert len(lines) == 8
+    # read back with the callsign, as at the prompt; it takes effect on "wilco"
+    assert lines[5].startswith("UATM 1, the corridor from vp2 to vp3 is congested. Readback: ")
+    assert lines[5].endswith(" Correct?")
+    assert "agents 1, 2, 3, 4, 5 and 6 get the route vp1 -> vp2 -> vp7 -> vp3" in lines[7]
+    assert lines[9] == "Agent 3's route is vp1 -> vp2 -> vp7 -> vp3, since step 2."
+    assert len(lines) == 10
     assert run.err.count("warning: ") == 1
 
 
