@@ -511,14 +511,14 @@ class Session:
         finally:
             self._confirming = False
             self.reasoner.deadline = None
-        reply = _after(not_given, reply)
         first = utterance.clauses[0]
         if isinstance(first, SayAgain):
             self._last_why = self._why_next  # what the reply said again was
         else:
-            self.last_reply = reply
+            self.last_reply = reply  # (what ``Say again`` repeats: not the note)
             self._last_why = self._why_next or _nothing_to_explain(reply)
             self._said_why = self._last_why
+        reply = _after(not_given, reply)
         for observe in self.observers:
             observe(self, reply, utterance)
         return reply
