@@ -27,8 +27,10 @@ from assistant import cli, journal, repl
 from assistant.language import (
     AgentRef,
     ChangeRoute,
+    Clause,
     ClearedLanding,
     ClearedTakeoff,
+    Confirm,
     DetourRoute,
     DetourVia,
     Hold,
@@ -100,12 +102,12 @@ def committed(session: Session) -> list[tuple[int, int, str, Any]]:
 
 def test_wilco_confirms() -> None:
     [clause] = parse("Wilco.").clauses
-    assert type(clause).__name__ == "Confirm" and getattr(clause, "yes") is True
+    assert isinstance(clause, Confirm) and clause.yes is True
 
 
-def _meaning(clause: object) -> tuple[object, ...]:
+def _meaning(clause: Clause) -> tuple[object, ...]:
     return (type(clause).__name__,) + tuple(
-        getattr(clause, f.name) for f in fields(clause) if f.name != "span"  # type: ignore[arg-type]
+        getattr(clause, f.name) for f in fields(clause) if f.name != "span"
     )
 
 
@@ -125,7 +127,9 @@ agent_clauses = st.one_of(
     st.just(Resume(S)),
 )
 orders = st.one_of(
-    st.tuples(st.builds(UatmRef, st.integers(1, 9)), st.lists(uatm_clauses, min_size=1, max_size=3)),
+    st.tuples(
+        st.builds(UatmRef, st.integers(1, 9)), st.lists(uatm_clauses, min_size=1, max_size=3)
+    ),
     st.tuples(st.builds(AgentRef, st.integers(1, 99)), agent_clauses.map(lambda c: [c])),
 )
 
@@ -287,9 +291,7 @@ def test_a_pipe_commits_what_the_prompt_commits(
     assert run.out.count("Correct?") == sum("Correct?" in r.text for r in tty_replies)
     turns = [json.loads(x) for x in path.read_text(encoding="utf-8").splitlines()][1:]
     decisions = [t["decision"] for t in turns if t.get("decision")]
-    assert [(d["order"], d["words"]) for d in decisions] == [
-        (o.number, o.text) for o in tty.orders
-    ]
+    assert [(d["order"], d["words"]) for d in decisions] == [(o.number, o.text) for o in tty.orders]
     assert turns[-1]["state"] == journal.state_of(tty)
     again = Session(paper)
     journal.rebuild(again, path)
