@@ -327,7 +327,7 @@ def _answers(model: Model, q: int, now: int) -> tuple[list[Atom], bool]:
 
 def _position(model: Model, q: int, now: int) -> tuple[list[Atom], bool]:
     """Where the agent of a ``where`` question is: in the air, on the ground,
-    or (not flying) why it has no position."""
+    or why it is not flying (the reply says it is not)."""
     rows = [r for r in model.rows("position", 5) if r[0] == q]
     if rows:
         return [("position", *rows[0])], True
@@ -343,7 +343,7 @@ def _position(model: Model, q: int, now: int) -> tuple[list[Atom], bool]:
         for row in model.rows(name, 3):
             if row[0] == agent and row[1] == now:
                 return [(name, *row)], True
-    return [("position", q, agent, ANY, ANY, ANY)], False
+    return [("flying", agent, now)], False  # "Agent A is not flying"
 
 
 def _plan(model: Model, q: int, now: int) -> tuple[list[Atom], bool]:
