@@ -760,8 +760,10 @@ def _transcript_sentences() -> list[tuple[str, str, str]]:
         lines = path.read_text(encoding="utf-8").splitlines()
         for number, line in enumerate(lines):
             if line.startswith("> "):
-                reply = lines[number + 1] if number + 1 < len(lines) else ""
-                found.append((path.name, line[2:], reply))
+                said = lines[number + 1 : number + 3]
+                if said[:1] and said[0].startswith("Order not given: "):
+                    said = said[1:]  # (an order read back before it, not given)
+                found.append((path.name, line[2:], said[0] if said else ""))
     return found
 
 
