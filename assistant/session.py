@@ -469,7 +469,8 @@ class Session:
     # ------------------------------------------------------------------ turns
 
     def handle(self, text: str, confirm: bool = False) -> Reply:
-        """One sentence in, one reply out; on error the state is unchanged.
+        """One sentence in, one reply out; on error the state is unchanged (but
+        for a readback waiting, which an error does not confirm either).
 
         With ``confirm``, an order is only read back (with its addressee's
         callsign) and waits for ``correct`` / ``affirm`` / ``yes`` / ``wilco``
