@@ -787,7 +787,7 @@ class Session:
             self._can_land(clause.agent)
         replayed, self.stop_after = self.stop_after, None
         reasoner = self._reasoner()
-        #: Each step done: its report, its messages, the atoms ``Why?`` explains.
+        #: Each step done: its report, its messages and its event atoms.
         done: list[tuple[StepReport, list[Message], list[Symbol]]] = []
         stop = ""
         stopped: tuple[str, str] | None = None  # (by, reason): the run did not end
@@ -812,7 +812,7 @@ class Session:
                 fresh = reasoner.fresh
                 report = step_report(t, fresh, before)
                 said = messages([a for a in fresh if a.name == "message"], t, self._outcomes())
-                done.append((report, said, _step_atoms(report, fresh)))  # the step is done
+                done.append((report, said, fresh))  # the step is done
                 self.now = t
                 self._carry = (t, carried_rows(fresh, t))
                 busy = False
@@ -871,7 +871,7 @@ class Session:
                 lines.append(f"Stopped at step {self.now} of {target}: {reason}.")
             extra["stopped"] = {"step": self.now, "target": target, "by": by, "reason": reason}
         if done:
-            last, atoms = reports[-1].step, done[-1][2]
+            last, atoms = reports[-1].step, _step_atoms(reports[-1], done[-1][2])
             self._why_next = lambda session: (f"Step {last}:", session.explainer().why(*atoms))
         return Reply(utterance.text, stopped is None, STEP, "\n".join(lines), extra=extra)
 
