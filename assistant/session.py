@@ -704,7 +704,6 @@ class Session:
         origin = Origin(self.turn + 1, utterance.text, clause.span)
         q, model = self._query(fn("where", a), origin)
         self._commit_turn()
-
         rows = [r[1:] for r in model.rows("position", 5) if r[0] == q]
         if not rows:
             t = self.now
@@ -738,7 +737,6 @@ class Session:
         origin = Origin(self.turn + 1, utterance.text, clause.span)
         q, model = self._query(fn("route", a), origin)
         self._commit_turn()
-
         legs = {(u, v) for (n, b, u, v) in model.rows("current_plan", 4) if n == q and b == a}
         stops = chain(legs)
         if not stops:

@@ -388,3 +388,17 @@ def test_audit_sees_an_order_not_given(tmp_path: Path, paper: Scenario) -> None:
     statuses = [a["status"] for a in report["attempts"]]
     assert statuses == ["cancelled"]
     assert [o["words"] for o in report["orders"]] == [CONGESTED]
+
+
+def test_leaving_the_prompt_while_a_readback_waits(paper: Scenario) -> None:
+    for leave in (CTRL_D, "quit" + ENTER):
+        session = Session(paper, speaker=3)
+        buffer = io.StringIO()
+        with create_pipe_input() as pipe:
+            pipe.send_text(CONGESTED + ENTER + leave)
+            assert (
+                repl.run_chat(session, input=pipe, output=DummyOutput(), out=console(buffer)) == 0
+            )
+        out = buffer.getvalue().splitlines()
+        assert out[-1] == f"Order not given: {CONGESTED!r} was read back and never confirmed."
+        assert session.orders == []
