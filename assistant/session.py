@@ -99,6 +99,12 @@ def _atoms(facts: Sequence[InputFact]) -> list[Atom]:
 Told = dict[tuple[str, int], list[Atom]]
 #: The predicates of the route planner's facts: their source is the planner.
 _PLANNER = ("proposal", "no_proposal")
+#: What the lead sentence of a why or why-not states: ``fact`` (``rerouted``,
+#: ``covered``, ``relayed``, ``reached``) and its ``agent``, ``uatm``, ``order``
+#: or ``step`` (``Session._explained`` adds ``holds``).
+Claim = dict[str, int | str]
+#: The facts of the order clauses that can give agents new routes.
+_ROUTING = ("congested", "detour_via", "detour_route", "reroute_agent")
 
 
 def _told(facts: Sequence[InputFact], atoms: Sequence[Atom]) -> tuple[Told, dict[Atom, Origin]]:
@@ -241,6 +247,9 @@ class Decision:
     pending: tuple[int, ...] = ()
     #: Whether a refusal is (also) a matter of authority (encodings/authority.lp).
     denied: bool = False
+    #: For each corridor the order reports congested: the agents already inside
+    #: it when the order is given (a closure does not concern them).
+    inside: tuple[tuple[int, int, tuple[int, ...]], ...] = ()
 
 
 @dataclass
@@ -856,19 +865,29 @@ class Session:
         return explainer
 
     def _explained(
-        self, utterance: Utterance, clause: Clause, expl: Explanation, lead: str
+        self,
+        utterance: Utterance,
+        clause: Clause,
+        expl: Explanation,
+        lead: str,
+        claim: Claim | None = None,
+        holds: bool | None = None,
     ) -> Reply:
+        """An explanation under its lead sentence. ``claim`` and ``holds``: the
+        fact the lead states (the JSON field ``claim``: ``fact``, its agent,
+        UATM, order or step, and ``holds``), for a why or why-not about one."""
         detail = bool(getattr(clause, "detail", False))
         lines = tree_lines(expl) if detail else numbered(expl)
         text = lead + "\n" + "\n".join(lines)
         self._commit_turn()
-        return Reply(
-            utterance.text,
-            True,
-            EXPLANATION,
-            text,
-            extra={"steps": expl.to_json(), "roots": list(expl.roots), "others": expl.others},
-        )
+        extra: dict[str, object] = {
+            "steps": expl.to_json(),
+            "roots": list(expl.roots),
+            "others": expl.others,
+        }
+        if claim is not None:
+            extra["claim"] = {**claim, "holds": bool(holds)}
+        return Reply(utterance.text, True, EXPLANATION, text, extra=extra)
 
     def _orders_about(self, agent: int) -> list[CommittedOrder]:
         return [o for o in self.orders if agent in o.decision.concerned]
@@ -881,58 +900,99 @@ class Session:
         if isinstance(clause, WhyCovered):
             atom = fn("covers", clause.uatm, clause.agent, self.now)
             a, m = clause.agent, clause.uatm
+            claim: Claim = {"fact": "covered", "agent": a, "uatm": m, "step": self.now}
             if atom in model:
                 lead = (
                     f"Agent {a} is covered by UATM {m}:"
                     if not clause.negated
                     else (f"Agent {a} is in fact covered by UATM {m}:")
                 )
-                return self._explained(utterance, clause, ex.why(atom), lead)
+                return self._explained(utterance, clause, ex.why(atom), lead, claim, True)
             lead = (
                 f"Agent {a} is not covered by UATM {m}:"
                 if clause.negated
                 else (f"Agent {a} is in fact not covered by UATM {m}:")
             )
-            return self._explained(utterance, clause, ex.why_not(atom), lead)
+            return self._explained(utterance, clause, ex.why_not(atom), lead, claim, False)
         if not self.orders:
-            raise InputError("No order has been given yet, so I have made no decision.")
+            raise InputError("No order is in force yet, so I have made no decision.")
         if isinstance(clause, WhyDelivered):
             return self._why_delivered(utterance, clause, model, ex)
         if isinstance(clause, WhyRerouted):
-            a = clause.agent
-            rerouted = [o for o in self.orders if any(r.agent == a for r in o.decision.reroutes)]
-            if rerouted:
-                o = rerouted[-1]
-                atom = fn("rerouted", o.number, a)
-                lead = f"Agent {a} was rerouted by order {o.number} (turn {o.turn}):"
-                if clause.negated:
-                    lead = f"Agent {a} was in fact rerouted by order {o.number} (turn {o.turn}):"
-                return self._explained(utterance, clause, ex.why(atom), lead)
-            about = self._orders_about(a)
-            if not clause.negated and not about:
-                raise InputError(f"I have made no decision about agent {a} yet.")
-            o = about[-1] if about else self.orders[-1]
-            atom = fn("rerouted", o.number, a)
-            lead = f"Agent {a} was not rerouted by order {o.number} (turn {o.turn}):"
-            return self._explained(utterance, clause, ex.why_not(atom), lead)
+            return self._why_rerouted(utterance, clause, ex)
         if isinstance(clause, (WhyRelayed, WhyReached)):
-            a, m = clause.agent, clause.uatm
-            about = self._orders_about(a)
-            o = about[-1] if about else self.orders[-1]
-            speaker = next((t for (r, t) in model.rows("speaks_through", 2) if r == o.number), None)
-            atom = fn("direct", o.number, a) if m == speaker else fn("relay", o.number, a, m)
-            verb = "relayed the new route to" if isinstance(clause, WhyRelayed) else "reached"
-            if atom in model:
-                if isinstance(clause, WhyReached) and clause.negated:
-                    lead = f"UATM {m} in fact reached agent {a} in order {o.number}:"
-                else:
-                    lead = f"UATM {m} {verb} agent {a} in order {o.number}:"
-                return self._explained(utterance, clause, ex.why(atom), lead)
-            if not about and not (isinstance(clause, WhyReached) and clause.negated):
-                raise InputError(f"I have made no decision about agent {a} yet.")
-            lead = f"UATM {m} did not {'relay the new route to' if isinstance(clause, WhyRelayed) else 'reach'} agent {a} in order {o.number}:"
-            return self._explained(utterance, clause, ex.why_not(atom), lead)
+            return self._why_sent(utterance, clause, model, ex)
         raise InputError("I cannot explain that")
+
+    def _decided_about(self, agent: int) -> CommittedOrder:
+        """The order a why or why-not about ``agent`` cites when no order rerouted
+        it: the last that concerned it, else the last that could give routes
+        (a report or a detour), else the last order."""
+        about = self._orders_about(agent)
+        if about:
+            return about[-1]
+        routing = [o for o in self.orders if any(f.atom[0] in _ROUTING for f in o.facts)]
+        return (routing or self.orders)[-1]
+
+    def _why_rerouted(self, utterance: Utterance, clause: WhyRerouted, ex: Explainer) -> Reply:
+        """``Why was agent A [not] rerouted?``: whatever the polarity asked, the
+        reply states the same fact (the last order that rerouted the agent, or
+        that no order did) and explains it."""
+        a = clause.agent
+        rerouted = [o for o in self.orders if any(r.agent == a for r in o.decision.reroutes)]
+        if rerouted:
+            o = rerouted[-1]
+            claim: Claim = {"fact": "rerouted", "agent": a, "order": o.number}
+            atom = fn("rerouted", o.number, a)
+            lead = f"Agent {a} was rerouted by order {o.number} (turn {o.turn}):"
+            if clause.negated:
+                lead = f"Agent {a} was in fact rerouted by order {o.number} (turn {o.turn}):"
+            return self._explained(utterance, clause, ex.why(atom), lead, claim, True)
+        o = self._decided_about(a)
+        claim = {"fact": "rerouted", "agent": a, "order": o.number}
+        atom = fn("rerouted", o.number, a)
+        fact = "" if clause.negated else "in fact "
+        others = " or any other order" if len(self.orders) > 1 else ""
+        lead = f"Agent {a} was {fact}not rerouted by order {o.number} (turn {o.turn}){others}:"
+        return self._explained(utterance, clause, ex.why_not(atom), lead, claim, False)
+
+    def _why_sent(
+        self, utterance: Utterance, clause: WhyRelayed | WhyReached, model: Model, ex: Explainer
+    ) -> Reply:
+        """``Why did UATM M relay the new route to agent A?``, ``Why did UATM M
+        [not] reach agent A?``, about the order that rerouted the agent last (or
+        that concerned it last). What is said is read from the order's decision,
+        as its reply lists it: M *reached* A when M sent A the new route (the
+        last UATM of its ``via``), and *relayed* it when M is a relaying UATM
+        that did (not the speaker's UATM)."""
+        a, m = clause.agent, clause.uatm
+        relay = isinstance(clause, WhyRelayed)
+        rerouted = [o for o in self.orders if any(r.agent == a for r in o.decision.reroutes)]
+        o = rerouted[-1] if rerouted else self._decided_about(a)
+        given = next((r for r in o.decision.reroutes if r.agent == a), None)
+        speaker = next((t for (r, t) in model.rows("speaks_through", 2) if r == o.number), None)
+        sent = given is not None and given.via[-1] == m
+        holds = sent and not (relay and m == speaker)
+        claim: Claim = {"fact": "relayed" if relay else "reached", "agent": a, "uatm": m}
+        claim["order"] = o.number
+        atom = fn("direct", o.number, a) if m == speaker else fn("relay", o.number, a, m)
+        verb = "relayed the new route to" if relay else "reached"
+        negated = isinstance(clause, WhyReached) and clause.negated
+        if holds:
+            fact = "in fact " if negated else ""
+            lead = f"UATM {m} {fact}{verb} agent {a} in order {o.number}:"
+            return self._explained(utterance, clause, ex.why(atom), lead, claim, True)
+        lead = f"UATM {m} did not {'relay the new route to' if relay else 'reach'} agent {a} in order {o.number}"
+        if sent:  # the speaker's UATM sent the route itself: nothing was relayed
+            lead += ": it sent it directly:"
+            return self._explained(utterance, clause, ex.why(atom), lead, claim, False)
+        if atom in model:
+            # M could send it a route (it covers the agent), but the order gives
+            # it none it can fly: what is explained is why it was not rerouted.
+            lead += f", which does not reroute agent {a}:"
+            expl = ex.why_not(fn("rerouted", o.number, a))
+            return self._explained(utterance, clause, expl, lead, claim, False)
+        return self._explained(utterance, clause, ex.why_not(atom), lead + ":", claim, False)
 
     def _why_delivered(
         self, utterance: Utterance, clause: WhyDelivered, model: Model, ex: Explainer
@@ -1212,9 +1272,18 @@ class Session:
                 unable=(),
                 extra={"refused": list(d.refused)},
             )
+        inside = {(u, v): ids for (u, v, ids) in d.inside}
         for c in clauses:
             if isinstance(c, ReportCongested):
                 parts.append(f"UATM {through}: {en.corridor(c.frm, c.to)} is closed to new routes.")
+                within = inside.get((c.frm, c.to), ())
+                if within:
+                    verb = "is" if len(within) == 1 else "are"
+                    parts.append(
+                        f"{en.capital(en.agents(within))} {verb} already in "
+                        f"{en.corridor(c.frm, c.to)}: a closure changes only routes that "
+                        "have yet to enter it."
+                    )
         by_route: dict[tuple[int, ...], list[Reroute]] = {}
         for r in d.reroutes:
             by_route.setdefault(r.route, []).append(r)
@@ -1249,7 +1318,7 @@ class Session:
         for why, ids in reasons.items():
             parts.append(f"Unable: {en.agents(ids)}: {why}.")
         if not d.concerned and any(isinstance(c, ROUTE_CLAUSES) for c in clauses):
-            parts.append(self._nobody(clauses))
+            parts.append(self._nobody(clauses, d))
         only_reports = all(
             not isinstance(c, (DetourVia, DetourRoute, ChangeRoute)) for c in clauses
         )
@@ -1266,6 +1335,15 @@ class Session:
                 "order": d.order,
                 "closed": [list(c) for c in d.closed],
                 "held": list(d.pending),
+                **(
+                    {
+                        "inside": [
+                            {"corridor": [u, v], "agents": list(ids)} for (u, v, ids) in d.inside
+                        ]
+                    }
+                    if d.inside
+                    else {}
+                ),
             },
         )
 
@@ -1306,9 +1384,14 @@ class Session:
         return out
 
     @staticmethod
-    def _nobody(clauses: list[Order]) -> str:
+    def _nobody(clauses: list[Order], d: Decision) -> str:
+        """What an order that concerns no agent says of its last clause."""
         c = clauses[-1]
         if isinstance(c, ReportCongested):
+            if any(ids for (u, v, ids) in d.inside if (u, v) == (c.frm, c.to)):
+                reports = sum(isinstance(k, ReportCongested) for k in clauses)
+                it = "it" if reports == 1 else en.corridor(c.frm, c.to)
+                return f"No other agent's remaining route uses {it}."
             return f"No agent's remaining route uses {en.corridor(c.frm, c.to)}."
         if isinstance(c, DetourVia):
             return f"No agent heading to vp{c.target} needs a detour via vp{c.via}."
@@ -1517,4 +1600,18 @@ def read_decision(
             for atom in model.of("refused", 2)
             if atom.arguments[0].number == number
         ),
+        inside=_inside(model, number),
     )
+
+
+def _inside(model: Model, number: int) -> tuple[tuple[int, int, tuple[int, ...]], ...]:
+    """The corridors order ``number`` reports congested, each with the agents
+    already inside it when the order is given (``inside/4``)."""
+    reported = dict.fromkeys((u, v) for (r, _, u, v) in model.rows("congested", 4) if r == number)
+    if not reported:
+        return ()
+    within: dict[tuple[int, int], set[int]] = {}
+    for r, a, u, v in model.rows("inside", 4):
+        if r == number and (u, v) in reported:
+            within.setdefault((u, v), set()).add(a)
+    return tuple((u, v, tuple(sorted(within.get((u, v), ())))) for (u, v) in reported)

@@ -81,7 +81,7 @@ def test_verify_intact(paper: Path, tmp_path: Path) -> None:
     run = uatm_run(tmp_path, "audit", "verify", str(paper))
     assert run.code == 0
     [line] = run.out.splitlines()
-    assert "chain intact: 10 lines, 9 turns, 1 order committed" in line
+    assert "chain intact: 11 lines, 10 turns, 1 order committed" in line
 
 
 def test_verify_names_a_changed_line(copy: Callable[[], Path], tmp_path: Path) -> None:
@@ -168,7 +168,7 @@ def test_verify_missing_empty_and_cut_short(copy: Callable[[], Path], tmp_path: 
     path = copy()
     path.write_bytes(path.read_bytes()[:-40])
     run = uatm_run(tmp_path, "audit", "verify", str(path))
-    assert run.code == 2 and ":10: line 10 is incomplete" in run.err
+    assert run.code == 2 and ":11: line 11 is incomplete" in run.err
 
 
 def test_report_and_why_of_a_missing_journal(tmp_path: Path) -> None:
@@ -243,7 +243,7 @@ def test_json_report(paper: Path, tmp_path: Path) -> None:
     assert [a["agent"] for a in data["agents"]] == REROUTED
     assert data["open"][0]["status"] == "never acknowledged"
     assert data["acks"] == [] and "No acknowledgements" in data["acks_note"]
-    assert len(data["turns"]) == 9  # the error turn changed nothing and is not journaled
+    assert len(data["turns"]) == 10  # every turn is a reply (none of them an error)
 
 
 def test_html_report_is_self_contained(paper: Path, tmp_path: Path) -> None:

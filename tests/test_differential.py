@@ -21,14 +21,19 @@ positions are compared with the reference's simulation.
 
 from __future__ import annotations
 
+import argparse
 import random
+import re
+import tempfile
 from collections.abc import Callable, Sequence
 from functools import partial
 from pathlib import Path
 from typing import Any
 
 import pytest
-from generator import GeneratedScenario, generate
+from generator import GeneratedScenario, generate, paper
+from hypothesis import HealthCheck, Phase, given, settings
+from hypothesis import strategies as st
 from reference import Clause, Interpretation, Motion, OrderResult, Reference, pairs
 
 #: The documented reading; the reference can also run the others, for exploring.
@@ -405,3 +410,365 @@ def test_differential_in_time(seed: int, tmp_path: Path) -> None:
     n = len(scenario.agents)
     diff.run_in_time(steps=3 if n > 90 else 5 if n > 15 else 7)
     print(f"seed {seed}: {len(diff.transcript)} sentences agree")
+
+
+# --- The consistency matrix (one truth) ------------------------------------------------
+#
+# Every reply about one fact agrees with every other reply about it in the same state:
+# an order's reroute / unreachable / unable lists, the coverage answers, the why and
+# why-not of rerouting, coverage, relay and reach (their ``claim``: the fact the lead
+# sentence states), where and route, and the audit report of the session's journal.
+# Scenarios are generated; orders come from speakers at every vertiport some UATM
+# covers, about corridors inside and outside their authority (the agents' current
+# corridors too), with detours and one-agent route changes; after every order every
+# question is asked about every agent.  Structured replies only (``Reply.to_json``).
+
+
+class Matrix:
+    """A ``Differential`` session, asked every question about every agent after
+    every order; ``contradictions`` lists what disagreed, ``checked`` counts the
+    replies compared."""
+
+    def __init__(self, diff: Differential) -> None:
+        self.diff = diff
+        self.checked = 0
+        self.contradictions: list[str] = []
+        #: How many claims of each fact held and did not (that both were seen).
+        self.seen: dict[tuple[str, bool], int] = {}
+        #: The kept orders' replies by number, with the step each was given at.
+        self.kept: dict[int, tuple[int, dict[str, Any]]] = {}
+
+    def bad(self, sentence: str, what: str) -> None:
+        self.contradictions.append(f"seed {self.diff.seed}: {sentence!r}: {what}")
+
+    def ask(self, sentence: str) -> dict[str, Any]:
+        self.checked += 1
+        return self.diff.handle(sentence)
+
+    # --- Orders -----------------------------------------------------------------
+
+    def order(self, speaker: int, clauses: Sequence[Clause]) -> None:
+        diff = self.diff
+        allowed = [
+            v for v in diff.scenario.speaker_candidates() if diff.ref.denied(v, clauses) is None
+        ]
+        if speaker not in allowed and allowed and diff.rng.random() < 0.7:
+            speaker = diff.rng.choice(allowed)  # mostly one who may give it
+        diff.speak_as(speaker)
+        sentence = order_sentence(diff.uatm, clauses)
+        before = len(diff.session.orders)
+        now = diff.session.now
+        data = diff.handle(sentence)
+        views = {i: expected_order(r.order(diff.speaker, clauses)) for i, r in diff.refs.items()}
+        diff.keep(sentence, data, views, lambda v: got_order(data, "kind" not in v))
+        self.checked += 1
+        if len(diff.session.orders) > before:
+            self.kept[int(data["order"])] = (now, data)
+            for key in ("reroutes", "unreachable", "unable"):
+                self.seen[(key, True)] = self.seen.get((key, True), 0) + len(data.get(key) or [])
+        lists = [
+            {int(r["agent"]) for r in data.get("reroutes") or []},
+            set(data.get("unreachable") or []),
+            {int(u["agent"]) for u in data.get("unable") or []},
+        ]
+        if any(x & y for i, x in enumerate(lists) for y in lists[i + 1 :]):
+            self.bad(sentence, f"an agent in two of reroutes/unreachable/unable: {lists}")
+        for inside in data.get("inside") or []:
+            u, v = inside["corridor"]
+            truly = {a for a, (x, y, _) in diff.ref.positions.items() if (x, y) == (u, v)}
+            if set(inside["agents"]) != truly:
+                self.bad(sentence, f"inside {u}->{v}: {inside['agents']}, positions: {truly}")
+
+    # --- What the orders say, by agent -----------------------------------------------
+
+    def rerouted_by(self, agent: int) -> int | None:
+        """The last kept order whose reply rerouted the agent."""
+        found = [n for n, (_, d) in self.kept.items() if agent in _agents(d["reroutes"])]
+        return max(found, default=None)
+
+    def concerned_by(self, agent: int) -> int | None:
+        """The last kept order whose reply names the agent in a list."""
+        found = [
+            n
+            for n, (_, d) in self.kept.items()
+            if agent in _agents(d["reroutes"]) | set(d["unreachable"]) | _agents(d["unable"])
+        ]
+        return max(found, default=None)
+
+    def sender(self, order: int, agent: int) -> list[int] | None:
+        """The ``via`` of the agent in the order's reroutes, or None."""
+        for r in self.kept[order][1]["reroutes"]:
+            if int(r["agent"]) == agent:
+                return [int(m) for m in r["via"]]
+        return None
+
+    # --- The matrix -------------------------------------------------------------------
+
+    def claim(self, sentence: str, data: dict[str, Any], fact: str) -> dict[str, Any] | None:
+        claim = data.get("claim")
+        if data.get("kind") != "explanation" or not isinstance(claim, dict):
+            self.bad(sentence, f"no explanation stating a fact: {data.get('text')!r}")
+            return None
+        if claim.get("fact") != fact:
+            self.bad(sentence, f"states {claim} instead of a {fact} fact")
+            return None
+        key = (fact, bool(claim.get("holds")))
+        self.seen[key] = self.seen.get(key, 0) + 1
+        lead = str(data.get("text", "")).split("\n")[0]
+        if bool(re.search(r"\bnot\b", lead)) == claim["holds"]:
+            self.bad(sentence, f"the lead {lead!r} does not say what it claims: {claim}")
+        return claim
+
+    def root(self, data: dict[str, Any]) -> dict[str, Any]:
+        steps, roots = data.get("steps") or [], data.get("roots") or []
+        return dict(steps[roots[-1] - 1]) if steps and roots else {}
+
+    def questions(self) -> None:
+        diff, ref = self.diff, self.diff.ref
+        sc = diff.scenario
+        now = diff.session.now
+        flying = set(ref.active())
+        covered: dict[int, set[int]] = {}
+        for m in sc.uatms:
+            s1 = f"Which agents are covered by UATM {m}?"
+            yes = set(self.ask(s1).get("agents") or [])
+            s2 = f"Which agents are not covered by UATM {m}?"
+            no = set(self.ask(s2).get("agents") or [])
+            if yes & no or (yes | no) != flying:
+                self.bad(s1, f"covered {sorted(yes)}, not covered {sorted(no)}, flying {flying}")
+            covered[m] = yes
+        for a in sorted(sc.agents):
+            self.about(a, covered, now)
+
+    def about(self, a: int, covered: dict[int, set[int]], now: int) -> None:
+        diff, ref = self.diff, self.diff.ref
+        uatms = sorted(diff.scenario.uatms)
+        # Coverage: both polarities state the answer's fact, and so does the root.
+        for m in uatms:
+            for neg in ("", "not "):
+                s = f"Why is agent {a} {neg}covered by UATM {m}?"
+                data = self.ask(s)
+                c = self.claim(s, data, "covered")
+                if c is None:
+                    continue
+                if c["holds"] != (a in covered[m]) or (c["agent"], c["uatm"]) != (a, m):
+                    self.bad(s, f"claims {c}, the coverage answer: {sorted(covered[m])}")
+                root = self.root(data)
+                if root.get("atom") != f"covers({m},{a},{now})" or root["holds"] != c["holds"]:
+                    self.bad(s, f"claims {c}, explains {root.get('atom')} {root.get('holds')}")
+        # Rerouting: both polarities state the same fact, the one the orders' lists say.
+        last = self.rerouted_by(a)
+        about = self.concerned_by(a)
+        said: list[dict[str, Any]] = []
+        for neg in ("", "not "):
+            s = f"Why was agent {a} {neg}rerouted?"
+            data = self.ask(s)
+            c = self.claim(s, data, "rerouted")
+            if c is None:
+                continue
+            said.append(c)
+            if c["order"] not in self.kept:
+                self.bad(s, f"cites order {c['order']}, not an order in force ({list(self.kept)})")
+            elif c["holds"] != (last is not None) or (last is not None and c["order"] != last):
+                self.bad(s, f"claims {c}; the orders' replies: last rerouted by {last}")
+            elif last is None and about is not None and c["order"] != about:
+                self.bad(s, f"cites order {c['order']}; the last concerning it is {about}")
+            root = self.root(data)
+            if root.get("atom") != f"rerouted({c['order']},{a})" or root["holds"] != c["holds"]:
+                self.bad(s, f"claims {c}, explains {root.get('atom')} {root.get('holds')}")
+        if len(said) == 2 and said[0] != said[1]:
+            self.bad(f"Why was agent {a} [not] rerouted?", f"the polarities disagree: {said}")
+        order = said[0]["order"] if said and said[0]["order"] in self.kept else None
+        # Relay and reach, about the same order.
+        for m in uatms:
+            for s, fact in (
+                (f"Why did UATM {m} relay the new route to agent {a}?", "relayed"),
+                (f"Why did UATM {m} reach agent {a}?", "reached"),
+                (f"Why did UATM {m} not reach agent {a}?", "reached"),
+            ):
+                data = self.ask(s)
+                c = self.claim(s, data, fact)
+                if c is None or order is None:
+                    continue
+                via = self.sender(order, a)
+                holds = via is not None and via[-1] == m and (fact == "reached" or len(via) > 1)
+                if c["order"] != order or c["holds"] != holds:
+                    self.bad(s, f"claims {c}; order {order}'s reply: via {via}")
+                root = self.root(data)
+                sent = root.get("atom") in (f"direct({order},{a})", f"relay({order},{a},{m})")
+                if sent and root["holds"] != c["holds"] and not (fact == "relayed" and via == [m]):
+                    self.bad(s, f"claims {c}, explains {root['atom']} {root['holds']}")
+                given_at = self.kept[order][0]
+                if holds and given_at == now and a not in covered[m]:
+                    self.bad(s, f"claims {c}, but UATM {m} does not cover agent {a}")
+        # What the orders' lists say of coverage, at the step they were given.
+        for n, (given_at, d) in self.kept.items():
+            if given_at != now:
+                continue
+            via = self.sender(n, a)
+            if via is not None and len(via) > 1 and a in covered[via[0]]:
+                self.bad(f"order {n}", f"relayed agent {a} though UATM {via[0]} covers it")
+            if a in set(d["unreachable"]) and any(a in covered[m] for m in uatms):
+                self.bad(f"order {n}", f"agent {a} unreachable but covered: {covered}")
+        # Where and route: the reference's, and the last reroute's route.
+        s = f"Where is agent {a}?"
+        pos = self.ask(s).get("position")
+        want = ref.position(a)
+        got = None if pos is None else (*pos["corridor"], pos["waypoint"])
+        if got != want:
+            self.bad(s, f"{got}, the reference: {want}")
+        s = f"What is the route of agent {a}?"
+        route = self.ask(s).get("route") or []
+        if route != (ref.route(a) or []):
+            self.bad(s, f"{route}, the reference: {ref.route(a)}")
+        held = [n for n, (_, d) in self.kept.items() if a in set(d["unreachable"])]
+        if last is not None and not [n for n in held if n > last]:
+            routes = [r["route"] for r in self.kept[last][1]["reroutes"] if r["agent"] == a]
+            if routes and list(routes[0]) != route[len(route) - len(routes[0]) :]:
+                self.bad(s, f"{route}, but order {last} gave it {routes[0]}")
+
+    # --- The audit report ---------------------------------------------------------------
+
+    def audit(self, journal: Path) -> None:
+        from assistant.audit import audit_data
+        from assistant.journal import read_journal
+
+        data = audit_data(read_journal(journal))
+        orders = {int(o["order"]): o for o in data["orders"]}
+        if set(orders) != set(self.kept):
+            self.bad("audit", f"orders {sorted(orders)}, in force: {sorted(self.kept)}")
+        for n, (_, d) in self.kept.items():
+            o = orders.get(n)
+            self.checked += 1
+            if o is None:
+                continue
+            for key in ("reroutes", "unreachable", "unable"):
+                if o[key] != d[key]:
+                    self.bad(f"audit order {n}", f"{key}: {o[key]}, the reply: {d[key]}")
+        changes = {
+            (int(e["order"]), int(x["agent"]))
+            for x in data["agents"]
+            for e in x["events"]
+            if e.get("change")
+        }
+        said = {(n, int(r["agent"])) for n, (_, d) in self.kept.items() for r in d["reroutes"]}
+        self.checked += 1
+        if changes != said:
+            self.bad("audit", f"route changes by agent {sorted(changes)}, replies: {sorted(said)}")
+
+
+def _agents(rows: Sequence[dict[str, Any]]) -> set[int]:
+    return {int(r["agent"]) for r in rows}
+
+
+def matrix_order(diff: Differential, draw: Callable[..., Any]) -> tuple[int, list[Clause]] | None:
+    """An order drawn for the session as it stands: a speaker at any vertiport
+    some UATM covers, and a report on a corridor (mostly one some agent's route
+    has ahead; or one agents are already in; or any), touching the speaker's
+    vertiport or not, a via detour, a report and a via detour, a full route or a
+    change of route."""
+    sc, ref = diff.scenario, diff.ref
+    speaker = draw(st.sampled_from(sc.speaker_candidates()))
+    kind = draw(st.sampled_from(["report", "report", "via", "both", "route", "change"]))
+    ahead = sorted({c for a in ref.active() for c in pairs(ref.remaining(a))[1:]} - ref.closed)
+    current = sorted({(u, v) for (u, v, _) in ref.positions.values()})
+    corridors = sorted(ref.wp)
+    pool = draw(st.sampled_from([ahead, ahead, ahead, current, corridors])) or corridors
+    own = [c for c in pool if speaker in c]
+    if own and draw(st.booleans()):
+        pool = own  # one the speaker may report on
+    report: Clause = ("congested", *draw(st.sampled_from(pool)))
+    if kind == "report":
+        return speaker, [report]
+    if kind in ("via", "both"):
+        if draw(st.booleans()):
+            via: Clause = diff.via()  # one that concerns some agents
+        else:
+            target = speaker if draw(st.integers(0, 4)) else draw(st.sampled_from(sc.vertiports))
+            via = ("via", target, draw(st.sampled_from([v for v in sc.vertiports if v != target])))
+        return speaker, [report, via] if kind == "both" else [via]
+    clause = diff.full_route(kind == "change")
+    return None if clause is None else (speaker, [clause])
+
+
+MATRIX_EXAMPLES = 8
+#: Orders drawn per scenario (refused ones and those that change nothing included).
+MATRIX_ORDERS = 3
+#: The fewest replies one scenario's matrix compares (two orders' states at least
+#: once in the run; a scenario has 6-10 agents and 2-4 UATMs).
+MATRIX_MINIMUM = 1000
+
+
+def test_consistency_matrix_paper() -> None:
+    """The paper's scenario: a report on the corridor every agent is already in,
+    from vp1 (the closure concerns none of them, and every reply says so), then
+    the paper's report from vp3, and a detour from vp3."""
+    journal_mod = pytest.importorskip("assistant.journal")
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "paper.lp"
+        scenario = paper()
+        path.write_text(scenario.to_asp())
+        diff = Differential(0, scenario, path)
+        journal = Path(tmp) / "journal.jsonl"
+        journal_mod.attach(diff.session, argparse.Namespace(journal=journal, command="ask"))
+        matrix = Matrix(diff)
+        matrix.order(1, [("congested", 1, 2)])
+        [(_, first)] = matrix.kept.values()
+        assert first["inside"] == [{"corridor": [1, 2], "agents": [1, 2, 3, 4, 5, 6]}]
+        assert not first["reroutes"] and "No agent's" not in first["text"]
+        matrix.questions()
+        matrix.order(3, [("congested", 2, 3)])
+        matrix.order(3, [("via", 3, 7)])
+        matrix.questions()
+        matrix.audit(journal)
+    print(f"paper: {matrix.checked} replies compared; claims: {sorted(matrix.seen.items())}")
+    assert not matrix.contradictions, "\n".join(matrix.contradictions[:20])
+    assert len(matrix.kept) >= 2 and matrix.checked >= 300
+
+
+def test_consistency_matrix() -> None:
+    journal_mod = pytest.importorskip("assistant.journal")
+    tally = {"replies": 0, "states": 0, "scenarios": 0}
+    seen: dict[tuple[str, bool], int] = {}
+    found: list[str] = []
+
+    @settings(
+        max_examples=MATRIX_EXAMPLES,
+        deadline=None,
+        derandomize=True,
+        phases=[Phase.explicit, Phase.generate],  # no shrinking: a failure names its seed
+        suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
+    )
+    @given(seed=st.integers(0, 10_000), data=st.data())
+    def one(seed: int, data: st.DataObject) -> None:
+        scenario = generate(seed)
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / f"matrix{seed}.lp"
+            path.write_text(scenario.to_asp())
+            diff = Differential(seed, scenario, path)
+            journal = Path(tmp) / "journal.jsonl"
+            journal_mod.attach(diff.session, argparse.Namespace(journal=journal, command="ask"))
+            matrix = Matrix(diff)
+            for _ in range(MATRIX_ORDERS):
+                drawn = matrix_order(diff, data.draw)
+                if drawn is None:
+                    continue
+                matrix.order(*drawn)
+                if matrix.kept:
+                    matrix.questions()
+                    tally["states"] += 1
+            matrix.audit(journal)
+        tally["replies"] += matrix.checked
+        tally["scenarios"] += 1
+        found.extend(matrix.contradictions)
+        for key, n in matrix.seen.items():
+            seen[key] = seen.get(key, 0) + n
+
+    one()
+    print(
+        f"consistency matrix: {tally['replies']} replies compared in {tally['states']} states "
+        f"of {tally['scenarios']} scenarios; {len(found)} contradictions; claims: "
+        + ", ".join(f"{f} {'holds' if h else 'not'} {n}" for (f, h), n in sorted(seen.items()))
+    )
+    assert not found, "\n".join(found[:20])
+    assert tally["replies"] >= MATRIX_MINIMUM

@@ -112,8 +112,12 @@ def test_bad_why_questions() -> None:
     session = Session(load_scenario(default_scenario()), speaker=3)
     assert not session.handle("Why was agent 3 rerouted?").ok  # no order yet
     session.handle("UATM 1, the corridor from vp2 to vp3 is congested.")
+    # Agent 7 is idle: no order concerned it, and both polarities say so alike.
     reply = session.handle("Why was agent 7 rerouted?")
-    assert not reply.ok and reply.text == "I have made no decision about agent 7 yet."
+    assert reply.ok and reply.text.startswith("Agent 7 was in fact not rerouted by order 1")
+    other = session.handle("Why was agent 7 not rerouted?")
+    assert other.extra["claim"] == reply.extra["claim"]
+    assert reply.extra["claim"] == {"fact": "rerouted", "agent": 7, "order": 1, "holds": False}
     reply = session.handle("Why was agent 42 rerouted?")
     assert not reply.ok and "agent 42" in reply.text and "\n" not in reply.text
 

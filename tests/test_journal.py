@@ -216,9 +216,9 @@ def test_replay_and_ask_write_journals(uatm: Any, tmp_path: Path) -> None:
     assert run.code == 0
     lines = records(path)
     assert lines[0]["command"] == "replay" and lines[0]["transcript"] == "transcripts/paper.txt"
-    # ten sentences; the one that is an error ("Why was agent 7 rerouted?": no
-    # decision about it yet) changes nothing and is not journaled
-    assert len(lines) == 1 + 9
+    # ten sentences, each a reply ("Why was agent 7 rerouted?" explains that it
+    # was not), each journaled
+    assert len(lines) == 1 + 10
     assert sum(1 for r in lines if r.get("decision")) == 1
 
 

@@ -187,7 +187,8 @@ def test_replay_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert replies[1]["line"] == 13
     assert replies[4]["kind"] == "order" and len(replies[4]["reroutes"]) == 6
     assert [r["kind"] for r in replies[6:9]] == ["explanation"] * 3
-    assert replies[9]["kind"] == "error"  # "Why was agent 7 rerouted?": no decision about it
+    # "Why was agent 7 rerouted?": it was not (no order concerned it)
+    assert replies[9]["kind"] == "explanation" and replies[9]["claim"]["holds"] is False
 
 
 def changed_copy(tmp_path: Path) -> tuple[Path, int]:
