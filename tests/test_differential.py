@@ -17,6 +17,16 @@ waiting to take off and sparse UATM links (``motion(seed)``); the session is
 driven through steps, clearances, holds and orders given as time runs, from
 managers who may and may not give them, and after every step the agents'
 positions are compared with the reference's simulation.
+
+``test_consistency_matrix`` checks that every reply about one fact agrees with
+every other in the same state ("one truth"): after every order of a generated
+session (hypothesis draws the scenario, the speakers, the orders and the steps
+of time between them) it asks, for every agent, why and why not it was
+rerouted, covered by every UATM, relayed to and reached by every UATM, where it
+is and its route, and compares the facts the replies state (the JSON ``claim``
+of a why) with the orders' reroute / unreachable / unable lists, the coverage
+answers, the reference and the audit report of the session's journal.  It
+prints how many replies it compared, and fails on any contradiction.
 """
 
 from __future__ import annotations
@@ -433,6 +443,15 @@ class Matrix:
         self.diff = diff
         self.checked = 0
         self.contradictions: list[str] = []
+        #: The UATM each kept order went through.
+        self.through: dict[int, int] = {}
+        #: The coverage answers of the state being asked about, and its step.
+        self.covered: dict[int, set[int]] = {}
+        self.now = 0
+        #: Sentences of explanations about coverage that the coverage answers
+        #: contradict (the English of the templates, counted apart).
+        self.said: list[str] = []
+        self.sentences = 0
         #: How many claims of each fact held and did not (that both were seen).
         self.seen: dict[tuple[str, bool], int] = {}
         #: The kept orders' replies by number, with the step each was given at.
@@ -464,6 +483,7 @@ class Matrix:
         self.checked += 1
         if len(diff.session.orders) > before:
             self.kept[int(data["order"])] = (now, data)
+            self.through[int(data["order"])] = diff.uatm
             for key in ("reroutes", "unreachable", "unable"):
                 self.seen[(key, True)] = self.seen.get((key, True), 0) + len(data.get(key) or [])
         lists = [
@@ -514,10 +534,49 @@ class Matrix:
             return None
         key = (fact, bool(claim.get("holds")))
         self.seen[key] = self.seen.get(key, 0) + 1
+        self.steps_agree(sentence, data)
         lead = str(data.get("text", "")).split("\n")[0]
         if bool(re.search(r"\bnot\b", lead)) == claim["holds"]:
             self.bad(sentence, f"the lead {lead!r} does not say what it claims: {claim}")
         return claim
+
+    def steps_agree(self, sentence: str, data: dict[str, Any]) -> None:
+        """Every step of the explanation about coverage now agrees with the coverage
+        answers: as an atom (``covers/3``), and in its English (counted apart)."""
+        for step in data.get("steps") or []:
+            atom = COVERS.fullmatch(str(step["atom"]))
+            if atom is not None:
+                m, a, t = map(int, atom.groups())
+                if t == self.now and step["holds"] != (a in self.covered.get(m, set())):
+                    self.bad(sentence, f"step {step['atom']} {step['holds']}: {self.covered}")
+            if step["hidden"]:
+                continue
+            for problem in self.coverage_sentence(str(step["atom"]), str(step["text"])):
+                self.said.append(f"seed {self.diff.seed}: {sentence!r}: {problem}")
+            self.sentences += 1
+
+    def coverage_sentence(self, atom: str, text: str) -> list[str]:
+        """What an explanation's sentence says of coverage now that is not so."""
+        out: list[str] = []
+        order = ORDER_OF.match(atom)
+        through = self.through.get(int(order.group(1))) if order else None
+        for pattern, negated in SAYS_COVERS:
+            for found in pattern.finditer(text):
+                a, t = int(found.group("a")), int(found.group("t"))
+                if t != self.now:
+                    continue
+                if found.group("m") is not None:
+                    ms = [int(found.group("m"))]
+                elif found.group("s") is not None:
+                    if through is None:
+                        continue
+                    ms = [through]
+                else:  # "no UATM (the speaker's UATM can reach) covers": none does
+                    ms, negated = sorted(self.covered), True
+                covers = any(a in self.covered.get(m, set()) for m in ms)
+                if covers == negated:
+                    out.append(f"{atom}: {text!r}, but coverage: {self.covered}")
+        return out
 
     def root(self, data: dict[str, Any]) -> dict[str, Any]:
         steps, roots = data.get("steps") or [], data.get("roots") or []
@@ -537,6 +596,7 @@ class Matrix:
             if yes & no or (yes | no) != flying:
                 self.bad(s1, f"covered {sorted(yes)}, not covered {sorted(no)}, flying {flying}")
             covered[m] = yes
+        self.covered, self.now = covered, now
         for a in sorted(sc.agents):
             self.about(a, covered, now)
 
@@ -657,6 +717,24 @@ class Matrix:
             self.bad("audit", f"route changes by agent {sorted(changes)}, replies: {sorted(said)}")
 
 
+COVERS = re.compile(r"covers\((\d+),(\d+),(\d+)\)")
+ORDER_OF = re.compile(r"[a-z_]+\((\d+),")
+#: Sentences of the explanations about coverage: who (a UATM's number, "speaker"
+#: for the speaker's UATM, "any" for no UATM), the agent, the step; and whether
+#: the sentence says it does not cover.
+_WHO = r"(?:UATM (?P<m>\d+)|the speaker's UATM(?P<s>)|no UATM(?P<n>)(?: the speaker's UATM can reach)?)"
+SAYS_COVERS: tuple[tuple[re.Pattern[str], bool], ...] = tuple(
+    (re.compile(p, re.IGNORECASE), negated)
+    for p, negated in (
+        (
+            _WHO + r" covers agent (?P<a>\d+)(?:'s waypoint)?(?: [a-z ]+?)? at step (?P<t>\d+)",
+            False,
+        ),
+        (_WHO + r" does not cover agent (?P<a>\d+)(?:'s waypoint)? at step (?P<t>\d+)", True),
+    )
+)
+
+
 def _agents(rows: Sequence[dict[str, Any]]) -> set[int]:
     return {int(r["agent"]) for r in rows}
 
@@ -699,10 +777,10 @@ MATRIX_ORDERS = 3
 MATRIX_MINIMUM = 1000
 
 
-def test_consistency_matrix_paper() -> None:
+def paper_matrix() -> Matrix:
     """The paper's scenario: a report on the corridor every agent is already in,
     from vp1 (the closure concerns none of them, and every reply says so), then
-    the paper's report from vp3, and a detour from vp3."""
+    the paper's report from vp3, and a detour from vp3; every question after each."""
     journal_mod = pytest.importorskip("assistant.journal")
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "paper.lp"
@@ -721,14 +799,36 @@ def test_consistency_matrix_paper() -> None:
         matrix.order(3, [("via", 3, 7)])
         matrix.questions()
         matrix.audit(journal)
+    return matrix
+
+
+def test_consistency_matrix_paper() -> None:
+    matrix = paper_matrix()
     print(f"paper: {matrix.checked} replies compared; claims: {sorted(matrix.seen.items())}")
     assert not matrix.contradictions, "\n".join(matrix.contradictions[:20])
     assert len(matrix.kept) >= 2 and matrix.checked >= 300
 
 
+@pytest.mark.xfail(
+    strict=True,
+    reason="the 'not:' English of direct_at/relay_at (encodings/orders.lp) says the speaker's "
+    "UATM does not cover an agent it covers when the order does not concern the agent; "
+    "drop this mark when the templates say what the atoms mean",
+)
+def test_explanations_agree_with_coverage() -> None:
+    """What the explanations' sentences say of coverage now (``UATM 1 covers agent
+    3's waypoint at step 1``, ``the speaker's UATM does not cover agent 1 at step
+    1``) agrees with the coverage answers."""
+    matrix = paper_matrix()
+    print(f"paper: {len(matrix.said)} of {matrix.sentences} sentences contradict coverage")
+    assert matrix.sentences >= 1000
+    assert not matrix.said, "\n".join(matrix.said[:20])
+
+
 def test_consistency_matrix() -> None:
     journal_mod = pytest.importorskip("assistant.journal")
-    tally = {"replies": 0, "states": 0, "scenarios": 0}
+    tally = {"replies": 0, "states": 0, "scenarios": 0, "sentences": 0}
+    said: list[str] = []
     seen: dict[tuple[str, bool], int] = {}
     found: list[str] = []
 
@@ -750,6 +850,8 @@ def test_consistency_matrix() -> None:
             journal_mod.attach(diff.session, argparse.Namespace(journal=journal, command="ask"))
             matrix = Matrix(diff)
             for _ in range(MATRIX_ORDERS):
+                if matrix.kept and data.draw(st.integers(0, 2)) == 0:
+                    diff.step()  # time moves on: the orders' facts stay, coverage changes
                 drawn = matrix_order(diff, data.draw)
                 if drawn is None:
                     continue
@@ -761,6 +863,8 @@ def test_consistency_matrix() -> None:
         tally["replies"] += matrix.checked
         tally["scenarios"] += 1
         found.extend(matrix.contradictions)
+        said.extend(matrix.said)
+        tally["sentences"] += matrix.sentences
         for key, n in matrix.seen.items():
             seen[key] = seen.get(key, 0) + n
 
@@ -769,6 +873,8 @@ def test_consistency_matrix() -> None:
         f"consistency matrix: {tally['replies']} replies compared in {tally['states']} states "
         f"of {tally['scenarios']} scenarios; {len(found)} contradictions; claims: "
         + ", ".join(f"{f} {'holds' if h else 'not'} {n}" for (f, h), n in sorted(seen.items()))
+        + f"; {len(said)} of {tally['sentences']} explanation sentences contradict coverage"
+        " (test_explanations_agree_with_coverage)"
     )
     assert not found, "\n".join(found[:20])
     assert tally["replies"] >= MATRIX_MINIMUM
