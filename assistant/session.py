@@ -497,7 +497,12 @@ class Session:
         m, group = clause.uatm, ""
         if clause.heading_to is not None:
             group = f" heading to vp{clause.heading_to}"
-        if clause.negated:
+        if not ids and (clause.negated or group) and not self._any_flying(model, clause.heading_to):
+            # Nobody to cover or not: say so, not "every flying agent is covered".
+            text = f"No flying agent is heading to vp{clause.heading_to}."
+            if clause.heading_to is None:
+                text = f"No agent is flying at step {self.now}."
+        elif clause.negated:
             if ids:
                 verb = "is" if len(ids) == 1 else "are"
                 text = f"{en.capital(en.agents(ids))}{',' + group + ',' if group else ''} {verb} not covered by UATM {m}."
@@ -508,6 +513,15 @@ class Session:
         else:
             text = f"UATM {m} covers {en.agents(ids)}."
         return Reply(input=utterance.text, ok=True, kind=ANSWER, text=text, agents=ids)
+
+    def _any_flying(self, model: Model, heading_to: int | None) -> bool:
+        """Whether some agent flies now (heading to ``heading_to``, when given)."""
+        last = len(self.orders)
+        return any(
+            fn("flying", a, self.now) in model
+            and (heading_to is None or fn("target", last, a, heading_to) in model)
+            for a in self.scenario.agents
+        )
 
     def _ask_where(self, utterance: Utterance, clause: AskWhere) -> Reply:
         a = clause.agent

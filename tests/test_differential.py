@@ -597,6 +597,17 @@ class Matrix:
                 self.bad(s1, f"covered {sorted(yes)}, not covered {sorted(no)}, flying {flying}")
             covered[m] = yes
         self.covered, self.now = covered, now
+        heads = {a: ref.target(a) for a in flying}
+        targets = sorted({g for g in heads.values() if g is not None})[:2]
+        targets += [v for v in sc.vertiports if v not in heads.values()][:1]
+        for m in sc.uatms:
+            for g in targets:
+                group = {a for a, h in heads.items() if h == g}
+                for neg, want in (("", covered[m] & group), ("not ", group - covered[m])):
+                    s = f"Which agents heading to vp{g} are {neg}covered by UATM {m}?"
+                    got = set(self.ask(s).get("agents") or [])
+                    if got != want:
+                        self.bad(s, f"{sorted(got)}; covered {sorted(covered[m])}, heading {group}")
         for a in sorted(sc.agents):
             self.about(a, covered, now)
 
@@ -804,6 +815,10 @@ def paper_matrix() -> Matrix:
 
 def test_consistency_matrix_paper() -> None:
     matrix = paper_matrix()
+    # No agent heads to vp5: not "every flying agent heading to vp5 is covered".
+    for neg in ("", "not "):
+        data = matrix.ask(f"Which agents heading to vp5 are {neg}covered by UATM 1?")
+        assert data["agents"] == [] and data["text"] == "No flying agent is heading to vp5."
     print(f"paper: {matrix.checked} replies compared; claims: {sorted(matrix.seen.items())}")
     assert not matrix.contradictions, "\n".join(matrix.contradictions[:20])
     assert len(matrix.kept) >= 2 and matrix.checked >= 300
