@@ -493,6 +493,8 @@ class Matrix:
         ]
         if any(x & y for i, x in enumerate(lists) for y in lists[i + 1 :]):
             self.bad(sentence, f"an agent in two of reroutes/unreachable/unable: {lists}")
+        if not set(data.get("held") or []) <= lists[1]:
+            self.bad(sentence, f"held {data.get('held')}, not all unreachable: {lists[1]}")
         for inside in data.get("inside") or []:
             u, v = inside["corridor"]
             truly = {a for a, (x, y, _) in diff.ref.positions.items() if (x, y) == (u, v)}
