@@ -83,6 +83,26 @@ class AskRoute:
     span: Span
 
 
+@dataclass(frozen=True)
+class AskCovering:
+    """``Which UATM covers agent 3?``: the UATMs that cover an agent now."""
+
+    agent: int
+    span: Span
+
+
+@dataclass(frozen=True)
+class AskCorridor:
+    """``Is the corridor from vp2 to vp3 (still) congested?`` (``closed`` True:
+    asked whether it is closed, said ``congested`` or ``closed``; False: whether
+    it is open, said ``clear`` or ``open``). Answered from the orders kept."""
+
+    frm: int
+    to: int
+    closed: bool
+    span: Span
+
+
 # --- Reports and orders (addressed to a UATM or an agent) --------------------
 
 
@@ -281,9 +301,10 @@ class Undo:
 
 @dataclass(frozen=True)
 class Help:
-    """``Help``: the sentence forms."""
+    """``Help``: the sentence forms; ``Help why``: those of one topic."""
 
     span: Span
+    topic: str | None = None
 
 
 @dataclass(frozen=True)
@@ -305,7 +326,7 @@ class FollowUp:
     span: Span
 
 
-Question = AskCovered | AskWhere | AskRoute
+Question = AskCovered | AskWhere | AskRoute | AskCovering | AskCorridor
 Clearance = ClearedTakeoff | ClearedLanding | Hold | Resume | ReportClear
 Order = ReportCongested | DetourVia | DetourRoute | ChangeRoute | Clearance
 Time = NextStep | RunTo | RunUntilLands | ShowMessages
@@ -321,8 +342,13 @@ class Utterance:
     ``UATM 1, the corridor from vp2 to vp3 is congested; detour all agents
     heading to vp3 via vp7.`` has addressee ``UatmRef(1)`` and two clauses.
     Questions and statements have no addressee.
+
+    ``asked``: the sentence ends in ``?`` or opens with ``what if``, ``can``,
+    ``will``, ...: it is a question whatever its clauses, and nothing it says
+    is done (``UATM 1, the corridor from vp2 to vp3 is congested?``).
     """
 
     text: str
     addressee: Addressee | None
     clauses: tuple[Clause, ...]
+    asked: bool = False

@@ -45,7 +45,9 @@ from .errors import InputError
 from .language import (
     Addressee,
     AgentRef,
+    AskCorridor,
     AskCovered,
+    AskCovering,
     AskRoute,
     AskWhere,
     ChangeRoute,
@@ -106,28 +108,37 @@ __all__ = [
 # --- The sentence forms, from the grammar's comments ------------------------------
 
 _FORM_RE = re.compile(r"^//\?\s*(?P<description>[^|]+?)\s*\|\s*(?P<example>.+?)\s*$")
+_TOPIC_RE = re.compile(r"^//#\s*(?P<topic>[a-z]+)\s*$")
 _RULE_RE = re.compile(r"^\??(?P<rule>[a-z_][a-z0-9_]*)\s*(\.\d+)?\s*:")
 
 
 @dataclass(frozen=True)
 class Form:
-    """One sentence form: the grammar rule it is an example of, what it is for, an example."""
+    """One sentence form: the grammar rule it is an example of, what it is for, an
+    example, and the topic of ``Help <topic>`` it is listed under."""
 
     rule: str
     description: str
     example: str
+    topic: str = ""
 
 
 def read_forms(grammar: str) -> tuple[Form, ...]:
     """The ``//? description | example`` comments of a grammar, each with the rule below it.
 
     A form comment must be followed (after more form comments or plain
-    comments) by a rule definition; otherwise ``ValueError``.
+    comments) by a rule definition; otherwise ``ValueError``.  A line
+    ``//# topic`` gives the topic of the forms after it.
     """
     found: list[Form] = []
     waiting: list[tuple[str, str, int]] = []
+    topic = ""
     for number, line in enumerate(grammar.splitlines(), 1):
         stripped = line.strip()
+        named = _TOPIC_RE.match(stripped)
+        if named is not None:
+            topic = named["topic"]
+            continue
         form = _FORM_RE.match(stripped)
         if form is not None:
             waiting.append((form["description"], form["example"], number))
@@ -140,7 +151,7 @@ def read_forms(grammar: str) -> tuple[Form, ...]:
         if waiting and rule is None:
             raise ValueError(f"line {waiting[0][2]}: a form comment must stand above a rule")
         if rule is not None:
-            found += [Form(rule["rule"], d, e) for d, e, _ in waiting]
+            found += [Form(rule["rule"], d, e, topic) for d, e, _ in waiting]
         waiting = []
     if waiting:
         raise ValueError(f"line {waiting[0][2]}: a form comment must stand above a rule")
@@ -155,6 +166,11 @@ def forms() -> tuple[Form, ...]:
 
 #: One sentence per sentence form, in the order a ``Help`` command shows them.
 EXAMPLES: tuple[str, ...] = tuple(form.example for form in forms())
+
+
+def topics() -> tuple[str, ...]:
+    """The topics of ``Help <topic>``, in the order of the grammar."""
+    return tuple(dict.fromkeys(form.topic for form in forms() if form.topic))
 
 #: The largest id: clingo's integers are 32-bit.
 MAX_ID = 2**31 - 1
@@ -215,6 +231,7 @@ _SPELLING = {
 # Terminals written into a repaired sentence, when their pattern is no plain string.
 _WRITTEN = {"_PLEASE": "please", "_AND": "and"}
 _END_MARKS = (".", "?", "!", "the end of the sentence")
+_END_RE = re.compile(r"[.?!\s]*$")  # the marks that end a sentence
 _PUNCTUATION = {",", ";", ".", "?", "!", "'s"}
 _SHOWN = 30  # characters of a word quoted in a message
 _REPAIRABLE = 1_000  # longer sentences get no repaired suggestion
@@ -277,13 +294,35 @@ def normalized(text: str) -> str:
     return text.translate(_LOOKALIKES)
 
 
-class _KeepWords(PostLex):
-    """Keeps WORD in the lexer although no rule uses it (see the grammar)."""
+@cache
+def _keywords() -> dict[str, str]:
+    """Each keyword of the grammar, in lower case, and its terminal."""
+    return {
+        t.pattern.value.lower(): t.name
+        for t in parser().terminals
+        if isinstance(t.pattern, PatternStr) and t.pattern.value.isalpha()
+    }
 
-    always_accept = ("WORD",)
+
+class _KeepWords(PostLex):
+    """Keeps WORD and CONTRACTION in the lexer although no rule uses them, and
+    splits a contraction into its word and NOT (see the grammar): ``wasn't`` is
+    ``was`` (the keyword WAS, or a WORD) and ``n't`` (NOT)."""
+
+    always_accept = ("WORD", "CONTRACTION")
 
     def process(self, stream: Iterator[Token]) -> Iterator[Token]:
-        return stream
+        for token in stream:
+            if token.type != "CONTRACTION":
+                yield token
+                continue
+            text = str(token)
+            start = token.start_pos or 0
+            cut = start + len(text) - 3
+            kind = _keywords().get(text[:-3].lower(), "WORD")
+            line, column = token.line, token.column
+            yield Token(kind, text[:-3], start, line, column, line, column, cut)
+            yield Token("NOT", text[-3:], cut, line, column, line, column, cut + 3)
 
 
 def build_parser(*, debug: bool = False) -> Lark:
@@ -437,6 +476,20 @@ def _number(token: Token, kind: str, least: int = 1) -> int:
     return int(digits or "0")
 
 
+def _negated(children: tuple[Any, ...]) -> tuple[tuple[int, ...], bool]:
+    """The ids among a rule's children, in order, and whether a NOT is among them
+    (before or after its subject: ``_agent_not`` in the grammar)."""
+    ids = tuple(c for c in children if isinstance(c, int))
+    return ids, any(isinstance(c, Token) and c.type == "NOT" for c in children)
+
+
+@dataclass(frozen=True)
+class _Asked:
+    """A sentence said as a question (the rule ``asked``), while it is built."""
+
+    sentence: Any
+
+
 @v_args(inline=True, meta=True)
 class _Build(Transformer[Token, Utterance]):
     """Parse tree to ``Utterance``: one method per rule of the grammar."""
@@ -446,10 +499,16 @@ class _Build(Transformer[Token, Utterance]):
         self.text = text
 
     def start(self, meta: Meta, sentence: Any) -> Utterance:
+        asked = isinstance(sentence, _Asked)
+        if asked:
+            sentence = sentence.sentence
         if isinstance(sentence, tuple):
             addressee, clauses = sentence
-            return Utterance(self.text, addressee, clauses)
-        return Utterance(self.text, None, (sentence,))
+            return Utterance(self.text, addressee, clauses, asked)
+        return Utterance(self.text, None, (sentence,), asked)
+
+    def asked(self, meta: Meta, sentence: Any) -> _Asked:
+        return _Asked(sentence)
 
     # names and numbers
     def agent(self, meta: Meta, number: Token) -> int:
@@ -479,6 +538,22 @@ class _Build(Transformer[Token, Utterance]):
     ) -> AskCovered:
         return AskCovered(uatm, negation is not None, heading_to, _span(meta))
 
+    def ask_covers(self, meta: Meta, heading_to: int | None, *rest: Any) -> AskCovered:
+        (uatm,), negated = _negated(rest)
+        return AskCovered(uatm, negated, heading_to, _span(meta))
+
+    def ask_covering(self, meta: Meta, agent: int) -> AskCovering:
+        return AskCovering(agent, _span(meta))
+
+    def ask_corridor(self, meta: Meta, frm: int, to: int, closed: bool) -> AskCorridor:
+        return AskCorridor(frm, to, closed, _span(meta))
+
+    def closed_word(self, meta: Meta) -> bool:
+        return True
+
+    def open_word(self, meta: Meta) -> bool:
+        return False
+
     def ask_where(self, meta: Meta, agent: int) -> AskWhere:
         return AskWhere(agent, _span(meta))
 
@@ -486,23 +561,20 @@ class _Build(Transformer[Token, Utterance]):
         return AskRoute(agent, _span(meta))
 
     # why questions
-    def why_rerouted(
-        self, meta: Meta, agent: int, negation: Token | None, detail: bool | None
-    ) -> WhyRerouted:
-        return WhyRerouted(agent, negation is not None, bool(detail), _span(meta))
+    def why_rerouted(self, meta: Meta, *rest: Any) -> WhyRerouted:
+        (agent,), negated = _negated(rest[:-1])
+        return WhyRerouted(agent, negated, bool(rest[-1]), _span(meta))
 
-    def why_covered(
-        self, meta: Meta, agent: int, negation: Token | None, uatm: int, detail: bool | None
-    ) -> WhyCovered:
-        return WhyCovered(agent, uatm, negation is not None, bool(detail), _span(meta))
+    def why_covered(self, meta: Meta, *rest: Any) -> WhyCovered:
+        (agent, uatm), negated = _negated(rest[:-1])
+        return WhyCovered(agent, uatm, negated, bool(rest[-1]), _span(meta))
 
     def why_relayed(self, meta: Meta, uatm: int, agent: int, detail: bool | None) -> WhyRelayed:
         return WhyRelayed(uatm, agent, bool(detail), _span(meta))
 
-    def why_reached(
-        self, meta: Meta, uatm: int, negation: Token | None, agent: int, detail: bool | None
-    ) -> WhyReached:
-        return WhyReached(uatm, agent, negation is not None, bool(detail), _span(meta))
+    def why_reached(self, meta: Meta, *rest: Any) -> WhyReached:
+        (uatm, agent), negated = _negated(rest[:-1])
+        return WhyReached(uatm, agent, negated, bool(rest[-1]), _span(meta))
 
     def why_delivered(
         self, meta: Meta, agent: int, step: Token | None, detail: bool | None
@@ -573,8 +645,11 @@ class _Build(Transformer[Token, Utterance]):
     def undo(self, meta: Meta) -> Undo:
         return Undo(_span(meta))
 
-    def help(self, meta: Meta) -> Help:
-        return Help(_span(meta))
+    def help(self, meta: Meta, topic: str | None) -> Help:
+        return Help(_span(meta), topic)
+
+    def topic(self, meta: Meta) -> str:
+        return self.text[meta.start_pos : meta.end_pos].lower()
 
     def confirm_yes(self, meta: Meta) -> Confirm:
         return Confirm(True, _span(meta))
@@ -793,7 +868,7 @@ def _understand(text: str) -> Utterance:
     except LarkError as error:  # not raised by lark's LALR parser for text, but never leak
         raise _Failure(f"I did not understand this sentence ({error})", 1) from None
     try:
-        return _Build(text).transform(tree)
+        built = _Build(text).transform(tree)
     except VisitError as error:
         if isinstance(error.orig_exc, _BadNumber):
             bad = error.orig_exc
@@ -801,6 +876,9 @@ def _understand(text: str) -> Utterance:
             word = (start, bad.token.end_pos or start + len(bad.token))
             raise _Failure(bad.message, start + 1, (), word, number_kind=bad.kind) from None
         raise
+    if not built.asked and "?" in _END_RE.search(clean).group():  # type: ignore[union-attr]
+        built = Utterance(built.text, built.addressee, built.clauses, True)
+    return built
 
 
 def _understood(text: str) -> bool:

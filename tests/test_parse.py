@@ -29,7 +29,9 @@ from assistant.errors import InputError
 from assistant.language import (
     Addressee,
     AgentRef,
+    AskCorridor,
     AskCovered,
+    AskCovering,
     AskRoute,
     AskWhere,
     ChangeRoute,
@@ -522,7 +524,7 @@ def test_very_long_lines(text: str) -> None:
 
 def test_expected_words_are_never_terminal_names() -> None:
     for terminal in parser().terminals:
-        if terminal.name in ("WORD", "WS"):
+        if terminal.name in ("WORD", "WS", "CONTRACTION"):
             continue
         (word,) = words_for([terminal.name])
         assert word == "UATM" or word not in TERMINAL_NAMES, terminal.name
@@ -621,6 +623,9 @@ def test_each_example_parses_into_its_rule(form: Form) -> None:
 CLAUSE_RULES: dict[str, tuple[type, ...]] = {
     "identify": (Identify,),
     "ask_covered": (AskCovered,),
+    "ask_covers": (AskCovered,),
+    "ask_covering": (AskCovering,),
+    "ask_corridor": (AskCorridor,),
     "ask_where": (AskWhere,),
     "ask_route": (AskRoute,),
     "why_rerouted": (WhyRerouted,),
