@@ -48,9 +48,14 @@ _LEADS: dict[str, tuple[tuple[str, ...], ...]] = {
 _NAMED = {"agent": "agent {}", "uatm": "UATM {}", "vp": "vp{}"}
 
 
-def help_lines() -> list[str]:
-    """The sentence forms, one line each: ``what it is for: an example``."""
-    return [f"{form.description}: {form.example}" for form in forms()]
+def help_lines(topic: str | None = None) -> list[str]:
+    """The sentence forms (of one topic: ``Help why``), one line each: ``what it
+    is for: an example``."""
+    return [
+        f"{form.description}: {form.example}"
+        for form in forms()
+        if topic is None or form.topic == topic
+    ]
 
 
 def _subject(follow: FollowUp) -> tuple[str, int]:

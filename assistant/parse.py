@@ -102,6 +102,8 @@ __all__ = [
     "parser",
     "read_forms",
     "spelling",
+    "statement_of",
+    "topics",
     "words_for",
 ]
 
@@ -900,6 +902,24 @@ def parse(text: str, names: Names | None = None) -> Utterance:
         raise InputError(
             failure.message, failure.column, failure.expected, _suggest(text, failure, names)
         ) from None
+
+
+_ASKING = {("WHAT", "IF"), ("CAN",), ("COULD",), ("WILL",), ("WOULD",), ("SHALL",), ("SHOULD",)}
+
+
+def statement_of(text: str) -> str:
+    """A sentence said as a question (``Utterance.asked``) as the statement that
+    would do it: without ``what if`` / ``can`` / ... and ending in ``.``
+    (``Run to step 8?`` -> ``Run to step 8.``)."""
+    clean = normalized(text)
+    tokens = _tokens(clean)
+    start = 0
+    for opener in _ASKING:
+        if tuple(t.type for t in tokens[: len(opener)]) == opener and len(tokens) > len(opener):
+            start = tokens[len(opener)].start_pos or 0
+    body = text[start:].rstrip()
+    body = body[: len(body) - len(_END_RE.search(body).group())]  # type: ignore[union-attr]
+    return f"{body[:1].upper()}{body[1:]}." if body else text
 
 
 # --- Suggestions: the closest sentence the parser takes ----------------------------------

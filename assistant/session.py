@@ -27,7 +27,9 @@ from .explain import Explainer, Explanation, numbered, tree_lines
 from .facts import InputFact, Origin, fn, order_facts, query_form, session_facts
 from .language import (
     AgentRef,
+    AskCorridor,
     AskCovered,
+    AskCovering,
     AskRoute,
     AskWhere,
     ChangeRoute,
@@ -62,7 +64,7 @@ from .language import (
     WhyRerouted,
 )
 from .match import Table
-from .parse import parse
+from .parse import parse, statement_of
 from .reason import ENCODINGS, Model, Reasoner
 from .reply import ANSWER, EXPLANATION, ORDER, STEP, Reply, Reroute, Unable, error_reply
 from .routes import Network, plan_route
@@ -223,6 +225,8 @@ TIME_CLAUSES = (NextStep, RunTo, RunUntilLands)
 #: The most steps one sentence may advance time by.
 STEP_LIMIT = 200
 WHY_CLAUSES = (WhyRerouted, WhyCovered, WhyRelayed, WhyReached, WhyDelivered, WhyLast)
+#: Clauses that act: said as a question (``Utterance.asked``), they are answered instead.
+ACTING_CLAUSES = (*ORDER_CLAUSES, *TIME_CLAUSES, Identify, Undo, Confirm)
 
 
 @dataclass(frozen=True)
@@ -307,6 +311,9 @@ class Session:
     _confirming: bool = False
     _addressed: int | None = None
     _carry: tuple[int, dict[str, set[tuple[int, ...]]]] | None = None
+    #: The last answer about one fact (a corridor, an agent's coverage): the
+    #: reply and the atoms ``Why?`` explains, and whether they hold.
+    _last_fact: tuple[Reply, tuple[Symbol, ...], bool] | None = None
 
     def __post_init__(self) -> None:
         self.reasoner = Reasoner(self.scenario, self.time_limit, self.memory_limit)
@@ -353,6 +360,8 @@ class Session:
     def _dispatch(self, utterance: Utterance) -> Reply:
         clauses = utterance.clauses
         first = clauses[0]
+        if utterance.asked and any(isinstance(c, ACTING_CLAUSES) for c in clauses):
+            return self._asked(utterance)
         if isinstance(first, Confirm):
             return self.commit(utterance.text) if first.yes else self.drop(utterance.text)
         if self.pending is not None:
@@ -368,7 +377,10 @@ class Session:
         if isinstance(first, Undo):
             return self.undo(utterance.text)
         if isinstance(first, Help):
-            text = "You can say:\n" + "\n".join(help_lines())
+            if first.topic is None:
+                text = "You can say:\n" + "\n".join(help_lines())
+            else:
+                text = f"You can say, about {first.topic}:\n" + "\n".join(help_lines(first.topic))
             return Reply(utterance.text, True, ANSWER, text)
         if isinstance(first, FollowUp):
             again = follow_up(self._last_question, first)
@@ -396,6 +408,10 @@ class Session:
             return self._ask_where(utterance, clause)
         if isinstance(clause, AskRoute):
             return self._ask_route(utterance, clause)
+        if isinstance(clause, AskCorridor):
+            return self._ask_corridor(utterance, clause)
+        if isinstance(clause, AskCovering):
+            return self._ask_covering(utterance, clause)
         if isinstance(clause, WHY_CLAUSES):
             return self._why(utterance, clause)
         raise InputError("I cannot act on that sentence")
@@ -550,6 +566,125 @@ class Session:
         since = f", since step {changed[-1]}" if changed else ""
         text = f"Agent {a}'s route is {en.route(stops)}{since}."
         return Reply(utterance.text, True, ANSWER, text, extra={"route": list(stops)})
+
+    def _corridor_state(self, frm: int, to: int) -> tuple[bool, Symbol | None, str]:
+        """Whether the corridor ``frm -> to`` is closed by the orders in force, the
+        atom that says so (``closed/3`` of the last order kept; None before any
+        order), and a sentence saying it."""
+        said = en.capital(en.corridor(frm, to))
+        if not self.orders:
+            return False, None, f"{said} is open; no order has been given"
+        atom = fn("closed", self.orders[-1].number, frm, to)
+        if atom not in self.state_model():
+            return False, atom, f"{said} is open; no order in force closes it"
+        since = self.orders[-1]
+        for o in reversed(self.orders):
+            if (frm, to) not in o.decision.closed:
+                break
+            since = o
+        return True, atom, (
+            f"{said} is closed to new routes, since order {since.number} "
+            f'(turn {since.turn}: "{since.text.strip()}")'
+        )
+
+    def _ask_corridor(self, utterance: Utterance, clause: AskCorridor) -> Reply:
+        """``Is the corridor from vp2 to vp3 still congested?``: whether an order in
+        force closes it (a report of congestion not cleared since)."""
+        closed, atom, said = self._corridor_state(clause.frm, clause.to)
+        self._commit_turn()
+        answer = "Yes" if closed == clause.closed else "No"
+        reply = Reply(
+            utterance.text,
+            True,
+            ANSWER,
+            f"{answer}: {said[0].lower()}{said[1:]}.",
+            extra={"corridor": [clause.frm, clause.to], "closed": closed},
+        )
+        self._last_fact = (reply, (atom,) if atom is not None else (), closed)
+        return reply
+
+    def _ask_covering(self, utterance: Utterance, clause: AskCovering) -> Reply:
+        """``Which UATM covers agent 3?``: the UATMs covering it now (``covers/3``,
+        the atom every coverage answer reads)."""
+        a, t = clause.agent, self.now
+        model = self.state_model()
+        ids = sorted(m for (m, b, u) in model.rows("covers", 3) if b == a and u == t)
+        self._commit_turn()
+        if ids:
+            verb = "covers" if len(ids) == 1 else "cover"
+            text = f"{en.capital(en.uatms(ids))} {verb} agent {a} at step {t}."
+        elif fn("flying", a, t) in model:
+            text = f"No UATM covers agent {a} at step {t}."
+        else:
+            text = f"No UATM covers agent {a}: it is not flying at step {t}."
+        reply = Reply(utterance.text, True, ANSWER, text, extra={"uatms": ids})
+        if ids:
+            atoms = tuple(fn("covers", m, a, t) for m in ids)
+        elif fn("flying", a, t) in model:
+            atoms = (fn("covered", a, t),)
+        else:
+            atoms = (fn("flying", a, t),)
+        self._last_fact = (reply, atoms, bool(ids))
+        return reply
+
+    def _asked(self, utterance: Utterance) -> Reply:
+        """An order, a time command or a statement said as a question
+        (``Utterance.asked``): nothing is done; answered where it can be, with the
+        sentence that would do it."""
+        answers: list[str] = []
+        facts: dict[str, object] = {}
+        for c in utterance.clauses:
+            if isinstance(c, CORRIDOR_CLAUSES):
+                closed, _, said = self._corridor_state(c.frm, c.to)
+                answers.append(said)
+                facts.setdefault("corridors", []).append(  # type: ignore[union-attr]
+                    {"corridor": [c.frm, c.to], "closed": closed}
+                )
+            elif isinstance(c, TIME_CLAUSES):
+                answers.append(f"It is step {self.now}")
+            elif isinstance(c, Identify):
+                who = f"vp{self.speaker}" if self.speaker is not None else None
+                answers.append(
+                    f"You speak as the manager of {who}" if who else "I do not know who is speaking"
+                )
+            elif isinstance(c, Confirm) and self.pending is not None:
+                answers.append(f"Order {self.pending[0].number} waits for your readback")
+            elif isinstance(c, Confirm):
+                answers.append("No order waits for a readback")
+            elif isinstance(c, Undo):
+                answers.append(
+                    f"The last order kept is order {self.orders[-1].number}"
+                    if self.orders
+                    else "No order has been given"
+                )
+        first = utterance.clauses[0]
+        if isinstance(first, CORRIDOR_CLAUSES) and len(utterance.clauses) == 1:
+            verb = "congested" if isinstance(first, ReportCongested) else "clear"
+            how = f"To report it {verb}"
+        elif isinstance(first, ORDER_CLAUSES):
+            how = "To give the order"
+        elif isinstance(first, TIME_CLAUSES):
+            how = "To move time"
+        elif isinstance(first, Identify):
+            how = "To say who you are"
+        elif isinstance(first, Confirm):
+            how = "To answer a readback"
+        else:
+            how = "To take back the last order"
+        said = "".join(f" {en.capital(a)}." for a in dict.fromkeys(answers))
+        statement = statement_of(utterance.text)
+        text = (
+            f"I read that as a question, so nothing was done.{said} "
+            f"{how}, say it as a statement: {statement}"
+        )
+        self._commit_turn()
+        return Reply(
+            utterance.text,
+            True,
+            ANSWER,
+            text,
+            extra={"asked": True, "statement": statement, **facts},
+        )
 
     # ------------------------------------------------------------------- time
 
@@ -968,6 +1103,13 @@ class Session:
 
     def _why_last(self, utterance: Utterance, clause: WhyLast) -> Reply:
         last = self.last_reply
+        if self._last_fact is not None and last is not None and self._last_fact[0] is last:
+            _, atoms, holds = self._last_fact
+            if not atoms:
+                raise InputError("No order has been given, so no corridor is closed: there is nothing to explain.")
+            ex = self.explainer()
+            expl = ex.why(*atoms) if holds else ex.why_not(*atoms)
+            return self._explained(utterance, clause, expl, last.text)
         if last is None or last.kind not in (ANSWER, ORDER):
             raise InputError(
                 "There is no answer to explain yet.", suggestion="Why was agent 3 rerouted?"
@@ -1330,22 +1472,39 @@ class Session:
             for kind, value in names(c):
                 pool = {"agent": sc.agents, "vertiport": sc.vertiports, "UATM": sc.uatms}[kind]
                 self._exists(kind, value, pool, text)
+        for c in utterance.clauses:
+            for frm, to in corridors(c):
+                self._corridor_exists(frm, to)
+
+    def _corridor_exists(self, frm: int, to: int) -> None:
+        """A corridor named (reported, asked about, a leg of a given route) must be
+        one of the scenario's: else it is named as missing, with the corridors
+        that do leave ``frm``, before any rule of authority is consulted."""
+        edges = self.scenario.edges
+        if (frm, to) in edges:
+            return
+        leaving = sorted(v for (u, v) in edges if u == frm)
+        if leaving:
+            known = f"corridors from vp{frm}: {en.join([f'vp{v}' for v in leaving])}"
+        else:
+            known = f"no corridor leaves vp{frm}"
+        if (to, frm) in edges:
+            known += f" ({en.corridor(to, frm)} goes the other way)"
+        raise InputError(f"There is no corridor from vp{frm} to vp{to}; {known}.")
 
     @staticmethod
     def _exists(kind: str, value: int, pool: frozenset[int], text: str) -> None:
+        """An agent, vertiport or UATM named must be the scenario's; else it is named
+        as missing with those there are (no sentence with another one is
+        suggested: a suggestion never changes a name the manager gave)."""
         if value in pool:
             return
         match = re.search(rf"(?<!\d){value}(?!\d)", text)
         plural = {"agent": "agents", "vertiport": "vertiports", "UATM": "UATMs"}[kind]
         known = f" ({plural} here: {en.ranges(pool)})" if pool else ""
-        suggestion = ""
-        if match and pool:
-            nearest = min(pool, key=lambda k: (abs(k - value), k))
-            suggestion = text[: match.start()] + str(nearest) + text[match.end() :]
         raise InputError(
             f"there is no {kind} {value} in this scenario{known}",
             column=match.start() + 1 if match else 0,
-            suggestion=suggestion.strip(),
         )
 
 
@@ -1425,9 +1584,9 @@ def names(clause: Clause) -> list[tuple[str, int]]:
         return [("vertiport", x) for x in clause.route]
     if isinstance(clause, ClearedLanding):
         return [("vertiport", clause.vp)]
-    if isinstance(clause, ReportClear):
+    if isinstance(clause, (ReportClear, AskCorridor)):
         return [("vertiport", clause.frm), ("vertiport", clause.to)]
-    if isinstance(clause, RunUntilLands):
+    if isinstance(clause, (RunUntilLands, AskCovering)):
         return [("agent", clause.agent)]
     if isinstance(clause, FollowUp):
         if clause.agent is not None:
@@ -1436,6 +1595,15 @@ def names(clause: Clause) -> list[tuple[str, int]]:
             return [("UATM", clause.uatm)]
         if clause.vp is not None:
             return [("vertiport", clause.vp)]
+    return []
+
+
+def corridors(clause: Clause) -> list[tuple[int, int]]:
+    """The corridors a clause names: reported, asked about, or legs of a route given."""
+    if isinstance(clause, (ReportCongested, ReportClear, AskCorridor)):
+        return [(clause.frm, clause.to)]
+    if isinstance(clause, (DetourRoute, ChangeRoute)):
+        return list(zip(clause.route, clause.route[1:]))
     return []
 
 
