@@ -29,7 +29,8 @@ from __future__ import annotations
 
 import heapq
 import re
-from collections.abc import Collection, Iterable, Iterator
+from collections import Counter
+from collections.abc import Callable, Collection, Iterable, Iterator
 from dataclasses import dataclass, field
 from functools import cache, lru_cache
 from typing import Any
@@ -83,8 +84,13 @@ from .language import (
 from .resources import grammar_path
 
 __all__ = [
+    "CONVERSATION",
     "EXAMPLES",
     "MAX_ID",
+    "ORDER",
+    "QUESTION",
+    "TIME",
+    "Features",
     "MAX_LENGTH",
     "NUMBER_KIND",
     "Form",
@@ -94,8 +100,11 @@ __all__ = [
     "advance",
     "build_parser",
     "default_number",
+    "features",
     "forms",
+    "help_for",
     "initial_state",
+    "keeps_meaning",
     "lex",
     "normalized",
     "parse",
@@ -320,11 +329,12 @@ class _KeepWords(PostLex):
                 continue
             text = str(token)
             start = token.start_pos or 0
-            cut = start + len(text) - 3
-            kind = _keywords().get(text[:-3].lower(), "WORD")
+            size = 3 if text.endswith("'t") else 2  # "wasn't", "wasnt"
+            cut = start + len(text) - size
+            kind = _keywords().get(text[:-size].lower(), "WORD")
             line, column = token.line, token.column
-            yield Token(kind, text[:-3], start, line, column, line, column, cut)
-            yield Token("NOT", text[-3:], cut, line, column, line, column, cut + 3)
+            yield Token(kind, text[:-size], start, line, column, line, column, cut)
+            yield Token("NOT", text[-size:], cut, line, column, line, column, cut + size)
 
 
 def build_parser(*, debug: bool = False) -> Lark:
@@ -1046,7 +1056,9 @@ def _lowered_after_insertions(pieces: tuple[_Piece, ...]) -> tuple[_Piece, ...]:
     return pieces
 
 
-def _repair(text: str, failure: _Failure, names: Names | None) -> str | None:
+def _repair(
+    text: str, failure: _Failure, names: Names | None, keeps: Callable[[str], bool]
+) -> str | None:
     """The cheapest sentence the parser takes that keeps most of ``text``'s words.
 
     Dijkstra over (token index, parser state): at the token the parser does not
@@ -1095,7 +1107,7 @@ def _repair(text: str, failure: _Failure, names: Names | None) -> str | None:
         pops += 1
         if done:
             repaired = _render(text, tokens, _lowered_after_insertions(pieces))
-            if _understood(repaired):
+            if keeps(repaired):
                 return repaired
             continue
         while index < total:  # what the parser takes as it is, it keeps
@@ -1161,6 +1173,13 @@ def _repair(text: str, failure: _Failure, names: Names | None) -> str | None:
 
 def _rewrites(text: str) -> Iterator[str]:
     """Whole-phrase fixes of near-misses the word-by-word search cannot make."""
+    yield re.sub(
+        r"(?i)^\s*agent\s*(\d+)\s*,?\s*(?:report|say|give|state)\s+(?:your\s+)?position\b.*$",
+        r"Where is agent \1?",
+        text,
+    )
+    keywords = "|".join(sorted(w for w in _keywords() if len(w) >= 4))
+    yield re.sub(rf"(?i)\bun-?({keywords})\b", r"not \1", text)
     yield re.sub(r"(?i)\b(?:cleared\s+(?:to|for)\s+)?take[\s-]?off\b", "cleared for take-off", text)
     yield re.sub(
         r"(?i)\b(?:cleared\s+(?:to|for)\s+)?land(?:ing)?\s+at\b", "cleared to land at", text
@@ -1169,20 +1188,27 @@ def _rewrites(text: str) -> Iterator[str]:
 
 
 def _suggest(text: str, failure: _Failure, names: Names | None = None) -> str:
-    """A whole sentence that would be understood, as close to ``text`` as found."""
+    """A whole sentence that would be understood and means what ``text`` does (the
+    same ``features``), as close to ``text`` as found; else ``Help`` for the
+    topic ``text`` seems to be about (``help_topic``)."""
     if not text.strip():
         return EXAMPLES[0]
     if len(text) > _REPAIRABLE:
         return "Help"
     clean = text.translate(_LOOKALIKES)
+    said = features(clean)
+
+    def keeps(candidate: str) -> bool:
+        return _understood(candidate) and keeps_meaning(said, features(candidate))
+
     if failure.number_kind is not None and failure.word is not None:
         start, end = failure.word
         number = str(default_number(failure.number_kind, names))
         repaired = clean[:start] + number + clean[end:]
-        if _understood(repaired):
+        if keeps(repaired):
             return repaired
     for rewritten in _rewrites(clean):
-        if rewritten != clean and _understood(rewritten):
+        if rewritten != clean and keeps(rewritten):
             return rewritten
     if failure.tokens is None:
         failure = _syntax_failure(clean)
@@ -1192,7 +1218,282 @@ def _suggest(text: str, failure: _Failure, names: Names | None = None) -> str:
         addressee = "Agent" if other == "AGENT" else "UATM"
         named = default_number(NUMBER_KIND[other], names)
         swapped = f"{addressee} {named}{clean[tokens[1].end_pos :]}".strip()
-        if _understood(swapped):
+        if keeps(swapped):
             return swapped
-    found = _repair(clean, failure, names)
-    return found if found is not None else "Help"
+    found = _repair(clean, failure, names, keeps)
+    return found if found is not None else help_for(clean)
+
+
+# --- What a sentence means, for suggestions that keep it ----------------------------------
+
+#: The moods of a sentence: what saying it does.
+QUESTION, ORDER, TIME, CONVERSATION = "question", "order", "time", "conversation"
+_KIND_WORDS = {"agent": "agent", "uatm": "uatm", "vp": "vp", "vertiport": "vp"}
+_KIND_WORDS |= {"step": "step", "waypoint": "waypoint", "drone": "agent", "uav": "agent"}
+_QUESTION_WORDS = frozenset(
+    "which where what why when who whom whose how is are was were did does do has have show"
+    " report tell".split()
+)
+_MODALS = frozenset("can could will would shall should may might must".split())
+_TIME_WORDS = frozenset("next run advance continue go wait".split())
+_CONVERSATION_WORDS = frozenset(
+    "this say undo help correct affirm affirmative yes negative cancel no roger ok okay wilco"
+    " i".split()
+)
+#: After an addressee, a word that asks for information rather than orders.
+_ASKING_VERBS = frozenset("report say tell state confirm give send".split())
+_NEGATIONS = frozenset({"not", "n't", "never"})
+#: The words that say what an order or a command does, each as the act it names.
+_ACTS = {
+    **{w: w for w in "congested clear detour reroute change hold resume land run next".split()},
+    **{w: w for w in "undo negative cancel correct affirm yes no help".split()},
+    **{"take": "takeoff", "takeoff": "takeoff", "take-off": "takeoff", "landing": "land"},
+}
+#: Words a manager may use for an act (``_SYNONYMS``), but "roger", which only
+#: says the readback was heard: a suggestion never makes it a confirmation.
+_ACT_SYNONYMS = {"affirmative": "affirm", "ok": "correct", "okay": "correct"}
+
+
+@dataclass(frozen=True)
+class Features:
+    """What a sentence means, as far as a suggestion must keep it.
+
+    ``polarity``: how many negations (``not``, ``n't``, ``never``, ``un-`` before
+    a keyword: ``uncovered``); ``entities``: the (kind, number) of each name
+    (``agent``, ``uatm``, ``vp``, ``step``, ``waypoint``; a kind without a number
+    or a number without a kind has None there, and a number that can name
+    nothing, as ``agent 0``, None); ``addressee``: the name it opens with;
+    ``moods``: what saying it may do (one of ``QUESTION``, ``ORDER``, ``TIME``,
+    ``CONVERSATION`` when it parses; guessed from its first words otherwise);
+    ``asked``: said as a question (a ``?``, an opening ``can`` / ``what if``,
+    or a question's own mood); ``acts``: what its words order or command
+    (``hold``, ``congested``, ``run``, ...: ``_ACTS``, also misspelt)."""
+
+    polarity: int
+    entities: tuple[tuple[str | None, int | None], ...]
+    addressee: tuple[str, int | None] | None
+    moods: frozenset[str]
+    asked: bool
+    acts: frozenset[str] = frozenset()
+
+
+def _mood_of(utterance: Utterance) -> str:
+    clause = utterance.clauses[0]
+    if utterance.addressee is not None:
+        return ORDER
+    if isinstance(clause, (NextStep, RunTo, RunUntilLands)):
+        return TIME
+    if isinstance(clause, (Identify, Undo, Confirm, Help, SayAgain)):
+        return CONVERSATION
+    return QUESTION
+
+
+def _close(word: str, words: Collection[str]) -> bool:
+    """``word`` is one of ``words``, or (four letters or more) one letter off one,
+    or two letters of one swapped (``hodl``)."""
+    if word in words:
+        return True
+    return len(word) >= 4 and any(
+        abs(len(w) - len(word)) <= 1 and (_distance(word, w) <= 1 or _swapped(word, w))
+        for w in words
+        if len(w) >= 4
+    )
+
+
+def _swapped(a: str, b: str) -> bool:
+    """``a`` is ``b`` with two neighbouring letters swapped."""
+    if len(a) != len(b):
+        return False
+    differ = [i for i, (x, y) in enumerate(zip(a, b)) if x != y]
+    return len(differ) == 2 and differ[1] == differ[0] + 1 and a[differ[0]] == b[differ[1]]
+
+
+def _entity_number(token: Token, kind: str | None) -> int | None:
+    said = str(token).lower()
+    if token.type == "DECIMAL":
+        said = said.split(".")[0]
+    if said in _NUMBER_WORDS:
+        value = _NUMBER_WORDS[said]
+    elif said.isdigit():
+        digits = said.lstrip("0")
+        if len(digits) > len(str(MAX_ID)) or (digits and int(digits) > MAX_ID):
+            return None
+        value = int(digits or "0")
+    else:
+        return None
+    if value == 0 and kind in ("agent", "uatm", "vp"):
+        return None  # ids start at 1: "agent 0" names nothing
+    return value
+
+
+def _kind(token: Token, numbered: bool) -> str | None:
+    """The kind of name ``token`` says: a keyword, or (``numbered``: a number
+    follows) a word spelt like one or standing for one (``drone``)."""
+    if token.type in NUMBER_KIND:
+        return NUMBER_KIND[token.type]
+    word = str(token).lower()
+    if numbered and token.type == "WORD" and word.isalpha():
+        for spelled, kind in _KIND_WORDS.items():
+            if word == spelled or (len(spelled) >= 4 and _close(word, (spelled,))):
+                return kind
+    return None
+
+
+def _is_number(token: Token) -> bool:
+    return token.type in ("INT", "DECIMAL") or str(token).lower() in _NUMBER_WORDS
+
+
+def features(text: str) -> Features:
+    """The ``Features`` of a sentence, parsed or not."""
+    clean = normalized(text)
+    tokens = _tokens(clean)
+    words = [t for t in tokens if t.type not in ("_PLEASE", "COMMA")]
+    polarity = 0
+    acts: set[str] = set()
+
+    def following_word(i: int) -> str:
+        rest = [str(t).lower() for t in tokens[i + 1 :] if any(c.isalnum() for c in str(t))]
+        return rest[0] if rest else ""
+
+    keywords = _keywords()
+    entities: list[tuple[str | None, int | None]] = []
+    i = 0
+    while i < len(tokens):
+        token, said = tokens[i], str(tokens[i]).lower()
+        if token.type == "NOT" or said in _NEGATIONS:
+            polarity += 1
+        elif said.startswith("un") and said[2:].lstrip("-") in keywords:
+            polarity += 1
+        if said == "cleared":  # "cleared to" land, "cleared for" take-off, "is cleared": clear
+            acts.add({"to": "land", "for": "takeoff"}.get(following_word(i), "clear"))
+        elif said in _ACTS or said in _ACT_SYNONYMS:
+            acts.add(_ACTS.get(said) or _ACT_SYNONYMS[said])
+        elif token.type == "WORD" and said.isalpha():
+            acts.update(_ACTS[w] for w in _ACTS if len(w) >= 4 and _close(said, (w,)))
+        following = tokens[i + 1] if i + 1 < len(tokens) else None
+        numbered = following is not None and _is_number(following)
+        kind = _kind(token, numbered)
+        if kind is not None and following is not None and numbered:
+            entities.append((kind, _entity_number(following, kind)))
+            i += 2
+            continue
+        if kind is not None:
+            entities.append((kind, None))
+        elif _is_number(token):
+            entities.append((None, _entity_number(token, None)))
+        i += 1
+    addressee = None
+    if len(words) >= 2 and _is_number(words[1]) and _kind(words[0], True) in ("agent", "uatm"):
+        kind = _kind(words[0], True) or ""
+        addressee = (kind, _entity_number(words[1], kind))
+    first = str(words[0]).lower() if words else ""
+    opener = tuple(t.type for t in words[:2])
+    modal = first in _MODALS or opener == ("WHAT", "IF")
+    moods: frozenset[str]
+    try:
+        utterance = _understand(clean)
+    except _Failure:
+        utterance = None
+    if utterance is not None:
+        moods = frozenset({_mood_of(utterance)})
+    elif modal:
+        moods = frozenset({QUESTION, ORDER, TIME})
+    elif words and words[0].type == "_AND":
+        moods = frozenset({QUESTION})
+    elif addressee is not None:
+        rest = [t for t in words[2:] if t.type != "COMMA"]
+        verb = str(rest[0]).lower() if rest else ""
+        moods = frozenset({QUESTION if _close(verb, _ASKING_VERBS) else ORDER})
+    elif _close(first, _QUESTION_WORDS):
+        moods = frozenset({QUESTION})
+    elif _close(first, _TIME_WORDS):
+        moods = frozenset({TIME})
+    elif _close(first, _CONVERSATION_WORDS):
+        moods = frozenset({CONVERSATION})
+    else:
+        moods = frozenset({QUESTION, ORDER, CONVERSATION})
+    asked = "?" in clean or modal or moods == {QUESTION}
+    named = tuple(sorted(entities, key=repr))
+    return Features(polarity, named, addressee, moods, asked, frozenset(acts))
+
+
+def keeps_meaning(said: Features, suggested: Features) -> bool:
+    """Whether a suggestion (``suggested``, of a sentence that parses) keeps the
+    meaning of what was said: the same polarity, asked as a question or not alike,
+    a mood ``said`` may have, no act ``said`` does not name, and the same names:
+    where ``said`` has a kind without a number, the suggestion may give it one
+    (``Where is agent?``: ``Where is agent 3?``), or a number without a kind, a
+    kind; an addressee may be put in before a sentence that named none of its
+    kind (a report needs one); a kind without a number in the suggestion names
+    nothing (``Next step``)."""
+    if said.polarity != suggested.polarity or said.asked != suggested.asked:
+        return False
+    if not suggested.moods <= said.moods or not suggested.acts <= said.acts:
+        return False
+    need = Counter(said.entities)
+    have = Counter(e for e in suggested.entities if e[1] is not None)
+    common = need & have
+    need, have = need - common, have - common
+    for entity in [e for e in need if e[0] is not None and e[1] is None]:
+        filled = sum(n for e, n in have.items() if e[0] == entity[0])
+        need[entity] = min(need[entity], filled)  # a kind left without a number: optional
+    if suggested.addressee is not None and said.addressee is None:
+        kind = suggested.addressee[0]
+        if suggested.addressee in have and not any(k == kind for k, _ in said.entities):
+            have[suggested.addressee] -= 1
+    for (kind, number), count in list(need.items()):
+        for _ in range(count):
+            match = next(
+                (
+                    e
+                    for e, n in have.items()
+                    if n > 0
+                    and (kind is None or e[0] == kind)
+                    and (number is None or e[1] == number)
+                ),
+                None,
+            )
+            if match is None:
+                return False
+            have[match] -= 1
+            need[(kind, number)] -= 1
+    return not +have and not +need
+
+
+_STOP_WORDS = frozenset("a an the of to by is are at in for and or it its".split())
+
+
+def _stems(sentence: str) -> set[str]:
+    """The words of a sentence but the smallest, each cut to its first five letters
+    (``covered``, ``covers``, ``coverage``: ``cover``)."""
+    return {w[:5] for w in re.findall(r"[a-z]+", sentence.lower()) if w not in _STOP_WORDS}
+
+
+@cache
+def _topic_words() -> dict[str, set[str]]:
+    """The words (``_stems``) of each topic's examples, descriptions and rules
+    (the keywords of the rules its forms stand above), and its name."""
+    grammar = grammar_path().read_text(encoding="utf-8")
+    keywords: dict[str, set[str]] = {}  # the keywords of each rule's definition
+    for rule, body in re.findall(r"(?ms)^\??([a-z_][a-z0-9_]*)\s*:(.*?)(?=^\S|\Z)", grammar):
+        keywords[rule] = _stems(" ".join(re.findall(r'"([A-Za-z-]+)"i', body)))
+    words: dict[str, set[str]] = {}
+    for form in forms():
+        if form.topic:
+            found = words.setdefault(form.topic, {form.topic[:5]})
+            found |= _stems(form.example) | _stems(form.description)
+            found |= keywords.get(form.rule, set())
+    return words
+
+
+def help_for(text: str) -> str:
+    """``Help <topic>`` for the topic whose forms share most words with ``text``
+    (examples, descriptions and the topic's name; a word counts 1/n when n
+    topics have it, so that "hold" says more than "UATM"), or ``Help`` when
+    none shares a word."""
+    said = _stems(text)
+    topics = _topic_words()
+    spread = Counter(w for words in topics.values() for w in words)
+    scores = {t: sum(1 / spread[w] for w in said & words) for t, words in topics.items()}
+    best = max(scores.items(), key=lambda item: item[1], default=("", 0.0))
+    return f"Help {best[0]}" if best[1] > 0 else "Help"

@@ -64,7 +64,7 @@ from .language import (
     WhyRerouted,
 )
 from .match import Table
-from .parse import parse, statement_of
+from .parse import help_for, parse, statement_of
 from .reason import ENCODINGS, Model, Reasoner
 from .reply import ANSWER, EXPLANATION, ORDER, STEP, Reply, Reroute, Unable, error_reply
 from .routes import Network, plan_route
@@ -338,7 +338,7 @@ class Session:
         otherwise it is committed at once and the readback is part of the reply.
         """
         try:
-            utterance = parse(text)
+            utterance = self._parse(text)
             self._check_names(utterance)
             self._confirming = confirm
             self.reasoner.begin()
@@ -356,6 +356,34 @@ class Session:
         for observe in self.observers:
             observe(self, reply, utterance)
         return reply
+
+    def _parse(self, text: str) -> Utterance:
+        """``parse``, whose suggestion the session would take as it is: one that
+        names what the scenario has and that the conversation allows now
+        (``correct`` only while an order waits for its readback, ``Undo`` only
+        after an order); else ``Help`` for the topic of ``text``."""
+        try:
+            return parse(text)
+        except InputError as error:
+            suggestion = error.suggestion
+            if suggestion and not suggestion.startswith("Help") and not self._takes(suggestion):
+                error.suggestion = help_for(f"{text} {suggestion}")
+            raise
+
+    def _takes(self, sentence: str) -> bool:
+        """Whether the session would take ``sentence`` as it is, as far as can be
+        known without acting on it."""
+        try:
+            utterance = parse(sentence)
+            self._check_names(utterance)
+        except InputError:
+            return False
+        first = utterance.clauses[0]
+        if isinstance(first, Confirm):
+            return self.pending is not None
+        if isinstance(first, Undo):
+            return bool(self.orders) and self.pending is None
+        return not (self.pending is not None and not utterance.asked)
 
     def _dispatch(self, utterance: Utterance) -> Reply:
         clauses = utterance.clauses

@@ -448,7 +448,9 @@ def test_error(text: str, column: int, expected: set[str], message: str) -> None
         ("", EXAMPLES[0]),
         # the known weaknesses of the first suggestions
         ("flibber", "Help"),
-        ("Wich agents are covered", "Which agents are covered by UATM 1"),
+        # no UATM was named: none is made up
+        ("Wich agents are covered", "Help coverage"),
+        ("Wich agents are covered by UATM 2", "Which agents are covered by UATM 2"),
         ("Where is agent 3.5?", "Where is agent 3?"),
         ("Where is agent three?", "Where is agent 3?"),
         (
@@ -456,7 +458,7 @@ def test_error(text: str, column: int, expected: set[str], message: str) -> None
             "UATM 1, the corridor from vp2 to vp3 is congested.",
         ),
         ("Agent 5, take off.", "Agent 5, cleared for take-off."),
-        ("UATM 1, hold.", "Agent 3, hold."),
+        ("UATM 1, hold.", "Help agents"),  # not "Agent 3, hold.": another name
         ("Run to 8", "Run to step 8"),
     ],
 )
