@@ -183,6 +183,7 @@ def topics() -> tuple[str, ...]:
     """The topics of ``Help <topic>``, in the order of the grammar."""
     return tuple(dict.fromkeys(form.topic for form in forms() if form.topic))
 
+
 #: The largest id: clingo's integers are 32-bit.
 MAX_ID = 2**31 - 1
 #: Longer input is refused before lexing: a sentence is typed by a person.
@@ -1231,22 +1232,73 @@ QUESTION, ORDER, TIME, CONVERSATION = "question", "order", "time", "conversation
 _KIND_WORDS = {"agent": "agent", "uatm": "uatm", "vp": "vp", "vertiport": "vp"}
 _KIND_WORDS |= {"step": "step", "waypoint": "waypoint", "drone": "agent", "uav": "agent"}
 _QUESTION_WORDS = frozenset(
-    "which where what why when who whom whose how is are was were did does do has have show"
-    " report tell".split()
+    [
+        "which",
+        "where",
+        "what",
+        "why",
+        "when",
+        "who",
+        "whom",
+        "whose",
+        "how",
+        "is",
+        "are",
+        "was",
+        "were",
+        "did",
+        "does",
+        "do",
+        "has",
+        "have",
+        "show",
+        "report",
+        "tell",
+    ]
 )
-_MODALS = frozenset("can could will would shall should may might must".split())
-_TIME_WORDS = frozenset("next run advance continue go wait".split())
+_MODALS = frozenset(["can", "could", "will", "would", "shall", "should", "may", "might", "must"])
+_TIME_WORDS = frozenset(["next", "run", "advance", "continue", "go", "wait"])
 _CONVERSATION_WORDS = frozenset(
-    "this say undo help correct affirm affirmative yes negative cancel no roger ok okay wilco"
-    " i".split()
+    [
+        "this",
+        "say",
+        "undo",
+        "help",
+        "correct",
+        "affirm",
+        "affirmative",
+        "yes",
+        "negative",
+        "cancel",
+        "no",
+        "roger",
+        "ok",
+        "okay",
+        "wilco",
+        "i",
+    ]
 )
 #: After an addressee, a word that asks for information rather than orders.
-_ASKING_VERBS = frozenset("report say tell state confirm give send".split())
+_ASKING_VERBS = frozenset(["report", "say", "tell", "state", "confirm", "give", "send"])
 _NEGATIONS = frozenset({"not", "n't", "never"})
 #: The words that say what an order or a command does, each as the act it names.
 _ACTS = {
-    **{w: w for w in "congested clear detour reroute change hold resume land run next".split()},
-    **{w: w for w in "undo negative cancel correct affirm yes no help".split()},
+    **{
+        w: w
+        for w in [
+            "congested",
+            "clear",
+            "detour",
+            "reroute",
+            "change",
+            "hold",
+            "resume",
+            "land",
+            "run",
+            "next",
+        ]
+    },
+    **{w: w for w in ["undo", "negative", "cancel", "correct", "affirm", "yes", "no", "help"]},
     **{"take": "takeoff", "takeoff": "takeoff", "take-off": "takeoff", "landing": "land"},
 }
 #: Words a manager may use for an act (``_SYNONYMS``), but "roger", which only
@@ -1360,9 +1412,12 @@ def features(text: str) -> Features:
     i = 0
     while i < len(tokens):
         token, said = tokens[i], str(tokens[i]).lower()
-        if token.type == "NOT" or said in _NEGATIONS:
-            polarity += 1
-        elif said.startswith("un") and said[2:].lstrip("-") in keywords:
+        if (
+            token.type == "NOT"
+            or said in _NEGATIONS
+            or said.startswith("un")
+            and said[2:].lstrip("-") in keywords
+        ):
             polarity += 1
         if said == "cleared":  # "cleared to" land, "cleared for" take-off, "is cleared": clear
             acts.add({"to": "land", "for": "takeoff"}.get(following_word(i), "clear"))
@@ -1423,9 +1478,9 @@ def keeps_meaning(said: Features, suggested: Features) -> bool:
     a mood ``said`` may have, no act ``said`` does not name, and the same names:
     where ``said`` has a kind without a number, the suggestion may give it one
     (``Where is agent?``: ``Where is agent 3?``), or a number without a kind, a
-    kind; an addressee may be put in before a sentence that named none of its
-    kind (a report needs one); a kind without a number in the suggestion names
-    nothing (``Next step``)."""
+    kind; a UATM may be put in as the addressee of a sentence that named none
+    (a report goes to the manager's UATM; an agent is never put in); a kind
+    without a number in the suggestion names nothing (``Next step``)."""
     if said.polarity != suggested.polarity or said.asked != suggested.asked:
         return False
     if not suggested.moods <= said.moods or not suggested.acts <= said.acts:
@@ -1438,8 +1493,12 @@ def keeps_meaning(said: Features, suggested: Features) -> bool:
         filled = sum(n for e, n in have.items() if e[0] == entity[0])
         need[entity] = min(need[entity], filled)  # a kind left without a number: optional
     if suggested.addressee is not None and said.addressee is None:
-        kind = suggested.addressee[0]
-        if suggested.addressee in have and not any(k == kind for k, _ in said.entities):
+        # a UATM, not an agent: which agent is the order
+        if (
+            suggested.addressee[0] == "uatm"
+            and suggested.addressee in have
+            and not any(k == "uatm" for k, _ in said.entities)
+        ):
             have[suggested.addressee] -= 1
     for (kind, number), count in list(need.items()):
         for _ in range(count):
@@ -1460,7 +1519,9 @@ def keeps_meaning(said: Features, suggested: Features) -> bool:
     return not +have and not +need
 
 
-_STOP_WORDS = frozenset("a an the of to by is are at in for and or it its".split())
+_STOP_WORDS = frozenset(
+    ["a", "an", "the", "of", "to", "by", "is", "are", "at", "in", "for", "and", "or", "it", "its"]
+)
 
 
 def _stems(sentence: str) -> set[str]:

@@ -610,9 +610,13 @@ class Session:
             if (frm, to) not in o.decision.closed:
                 break
             since = o
-        return True, atom, (
-            f"{said} is closed to new routes, since order {since.number} "
-            f'(turn {since.turn}: "{since.text.strip()}")'
+        return (
+            True,
+            atom,
+            (
+                f"{said} is closed to new routes, since order {since.number} "
+                f'(turn {since.turn}: "{since.text.strip()}")'
+            ),
         )
 
     def _ask_corridor(self, utterance: Utterance, clause: AskCorridor) -> Reply:
@@ -660,14 +664,12 @@ class Session:
         (``Utterance.asked``): nothing is done; answered where it can be, with the
         sentence that would do it."""
         answers: list[str] = []
-        facts: dict[str, object] = {}
+        corridors: list[dict[str, object]] = []
         for c in utterance.clauses:
             if isinstance(c, CORRIDOR_CLAUSES):
                 closed, _, said = self._corridor_state(c.frm, c.to)
                 answers.append(said)
-                facts.setdefault("corridors", []).append(  # type: ignore[union-attr]
-                    {"corridor": [c.frm, c.to], "closed": closed}
-                )
+                corridors.append({"corridor": [c.frm, c.to], "closed": closed})
             elif isinstance(c, TIME_CLAUSES):
                 answers.append(f"It is step {self.now}")
             elif isinstance(c, Identify):
@@ -711,7 +713,11 @@ class Session:
             True,
             ANSWER,
             text,
-            extra={"asked": True, "statement": statement, **facts},
+            extra={
+                "asked": True,
+                "statement": statement,
+                **({"corridors": corridors} if corridors else {}),
+            },
         )
 
     # ------------------------------------------------------------------- time
@@ -1132,12 +1138,14 @@ class Session:
     def _why_last(self, utterance: Utterance, clause: WhyLast) -> Reply:
         last = self.last_reply
         if self._last_fact is not None and last is not None and self._last_fact[0] is last:
-            _, atoms, holds = self._last_fact
-            if not atoms:
-                raise InputError("No order has been given, so no corridor is closed: there is nothing to explain.")
+            _, fact_atoms, holds = self._last_fact
+            if not fact_atoms:
+                raise InputError(
+                    "No order has been given, so no corridor is closed: there is nothing to explain."
+                )
             ex = self.explainer()
-            expl = ex.why(*atoms) if holds else ex.why_not(*atoms)
-            return self._explained(utterance, clause, expl, last.text)
+            found = ex.why(*fact_atoms) if holds else ex.why_not(*fact_atoms)
+            return self._explained(utterance, clause, found, last.text)
         if last is None or last.kind not in (ANSWER, ORDER):
             raise InputError(
                 "There is no answer to explain yet.", suggestion="Why was agent 3 rerouted?"
