@@ -1492,14 +1492,15 @@ def keeps_meaning(said: Features, suggested: Features) -> bool:
     for entity in [e for e in need if e[0] is not None and e[1] is None]:
         filled = sum(n for e, n in have.items() if e[0] == entity[0])
         need[entity] = min(need[entity], filled)  # a kind left without a number: optional
-    if suggested.addressee is not None and said.addressee is None:
-        # a UATM, not an agent: which agent is the order
-        if (
-            suggested.addressee[0] == "uatm"
-            and suggested.addressee in have
-            and not any(k == "uatm" for k, _ in said.entities)
-        ):
-            have[suggested.addressee] -= 1
+    # a UATM put in as the addressee, not an agent: which agent is the order
+    if (
+        suggested.addressee is not None
+        and said.addressee is None
+        and suggested.addressee[0] == "uatm"
+        and suggested.addressee in have
+        and not any(k == "uatm" for k, _ in said.entities)
+    ):
+        have[suggested.addressee] -= 1
     for (kind, number), count in list(need.items()):
         for _ in range(count):
             match = next(
