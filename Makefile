@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test lint bench clean
+.PHONY: demo test lint bench clean readme
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -24,6 +24,10 @@ lint: $(STAMP)
 	$(BIN)/ruff check assistant tests
 	$(BIN)/ruff format --check assistant tests
 	$(BIN)/mypy
+
+# The table of sentence forms in README.md, from the grammar (tests/test_console.py compares it).
+readme: $(STAMP)
+	$(BIN)/python -c "from pathlib import Path; from assistant.conversation import readme_with_forms as f; p = Path('README.md'); p.write_text(f(p.read_text()))"
 
 clean:
 	rm -rf $(VENV) build dist

@@ -5,6 +5,9 @@ from the grammar itself (the ``//? description | example`` comment above each
 rule of ``grammar/manager.lark``, see ``assistant.parse.forms``), and a test
 parses every example into its rule, so the help cannot drift from what parses.
 
+``forms_table()`` is the same list as a Markdown table, for README.md
+(``readme_with_forms``; ``make readme`` writes it, a test compares it).
+
 ``follow_up(previous, follow)`` turns ``And agent 4?`` / ``What about UATM 2?``
 / ``And vp5?`` into the last question with its subject replaced: the agent of a
 question about an agent, the UATM of a coverage question, the vertiport of
@@ -33,7 +36,7 @@ from .language import (
 )
 from .parse import forms, lex, normalized, parse
 
-__all__ = ["follow_up", "help_lines"]
+__all__ = ["follow_up", "forms_table", "help_lines", "readme_with_forms"]
 
 #: The questions a follow-up can ask again.
 QUESTIONS = (AskCovered, AskWhere, AskRoute, WhyRerouted, WhyCovered, WhyRelayed, WhyReached)
@@ -56,6 +59,33 @@ def help_lines(topic: str | None = None) -> list[str]:
         for form in forms()
         if topic is None or form.topic == topic
     ]
+
+
+#: The lines around the forms table in README.md, which ``readme_with_forms`` fills.
+README_BEGIN = "<!-- forms: made from grammar/manager.lark by `make readme`; do not edit -->"
+README_END = "<!-- end of forms -->"
+
+
+def forms_table() -> list[str]:
+    """The sentence forms as a Markdown table, by topic (``Help <topic>``), made from
+    the grammar's ``//?`` comments like ``help_lines``."""
+    lines = ["| topic | form | example |", "|---|---|---|"]
+    shown = ""
+    for form in forms():
+        topic = f"`Help {form.topic}`" if form.topic and form.topic != shown else ""
+        shown = form.topic
+        lines.append(f"| {topic} | {form.description} | `{form.example}` |")
+    return lines
+
+
+def readme_with_forms(readme: str) -> str:
+    """``readme`` with the lines between ``README_BEGIN`` and ``README_END`` made
+    again (``forms_table``); ``ValueError`` when the markers are missing."""
+    start, end = readme.find(README_BEGIN), readme.find(README_END)
+    if start < 0 or end < start:
+        raise ValueError("README.md has no forms table markers")
+    table = "\n".join(forms_table())
+    return f"{readme[: start + len(README_BEGIN)]}\n{table}\n{readme[end:]}"
 
 
 def _subject(follow: FollowUp) -> tuple[str, int]:

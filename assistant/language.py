@@ -343,8 +343,8 @@ class Utterance:
     heading to vp3 via vp7.`` has addressee ``UatmRef(1)`` and two clauses.
     Questions and statements have no addressee.
 
-    ``asked``: the sentence ends in ``?`` or opens with ``what if``, ``can``,
-    ``will``, ...: it is a question whatever its clauses, and nothing it says
+    ``asked``: the sentence ends in ``?`` or opens with ``what if``, ``can`` or
+    ``will``: it is a question whatever its clauses, and nothing it says
     is done (``UATM 1, the corridor from vp2 to vp3 is congested?``).
     """
 

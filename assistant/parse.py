@@ -915,12 +915,12 @@ def parse(text: str, names: Names | None = None) -> Utterance:
         ) from None
 
 
-_ASKING = {("WHAT", "IF"), ("CAN",), ("COULD",), ("WILL",), ("WOULD",), ("SHALL",), ("SHOULD",)}
+_ASKING = {("WHAT", "IF"), ("CAN",), ("WILL",)}
 
 
 def statement_of(text: str) -> str:
     """A sentence said as a question (``Utterance.asked``) as the statement that
-    would do it: without ``what if`` / ``can`` / ... and ending in ``.``
+    would do it: without ``what if`` / ``can`` / ``will`` and ending in ``.``
     (``Run to step 8?`` -> ``Run to step 8.``)."""
     clean = normalized(text)
     tokens = _tokens(clean)
@@ -1526,9 +1526,9 @@ _STOP_WORDS = frozenset(
 
 
 def _stems(sentence: str) -> set[str]:
-    """The words of a sentence but the smallest, each cut to its first five letters
-    (``covered``, ``covers``, ``coverage``: ``cover``)."""
-    return {w[:5] for w in re.findall(r"[a-z]+", sentence.lower()) if w not in _STOP_WORDS}
+    """The words of a sentence but the smallest, each cut to its first four letters
+    (``covered``, ``covers``, ``coverage``: ``cove``; ``lands``, ``land``: ``land``)."""
+    return {w[:4] for w in re.findall(r"[a-z]+", sentence.lower()) if w not in _STOP_WORDS}
 
 
 @cache
@@ -1542,7 +1542,7 @@ def _topic_words() -> dict[str, set[str]]:
     words: dict[str, set[str]] = {}
     for form in forms():
         if form.topic:
-            found = words.setdefault(form.topic, {form.topic[:5]})
+            found = words.setdefault(form.topic, {form.topic[:4]})
             found |= _stems(form.example) | _stems(form.description)
             found |= keywords.get(form.rule, set())
     return words

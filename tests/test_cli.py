@@ -258,7 +258,7 @@ def test_own_scenario_names(capsys: pytest.CaptureFixture[str], tiny: Path) -> N
     assert code == 1
     assert reply["kind"] == "error"
     assert "1-3" in reply["error"]["message"]  # the scenario's agents, not the paper's
-    assert reply["error"]["suggestion"] == "Where is agent 3?"
+    assert reply["error"]["suggestion"] == ""  # never another agent than the one named
 
 
 def test_scenario_warnings_once_on_stderr(capsys: pytest.CaptureFixture[str]) -> None:

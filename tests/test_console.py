@@ -26,12 +26,12 @@ from prompt_toolkit.output.vt100 import Vt100_Output
 
 from assistant import repl
 from assistant.complete import NextWordsSuggest, SentenceCompleter, candidates, hint
-from assistant.conversation import follow_up, help_lines
+from assistant.conversation import follow_up, forms_table, help_lines, readme_with_forms
 from assistant.errors import InputError
-from assistant.language import AskCovered, AskRoute, AskWhere, FollowUp, Span, WhyRelayed
-from assistant.parse import EXAMPLES, Names, forms, parse, parser
+from assistant.language import AskCovered, AskRoute, AskWhere, FollowUp, Help, Span, WhyRelayed
+from assistant.parse import EXAMPLES, Names, forms, parse, parser, topics
 from assistant.render import console
-from assistant.resources import default_scenario
+from assistant.resources import default_scenario, grammar_path
 from assistant.scenario import Scenario, load_scenario
 from assistant.session import Session
 
@@ -162,9 +162,9 @@ def test_completion_spells_words_as_typed() -> None:
 
 def test_grey_hint_of_the_next_words() -> None:
     names = Names.of(range(1, 21), range(1, 8), range(1, 4))
-    assert hint("Which", names) == " agents"
-    assert hint("Which ", names) == "agents"
-    assert hint("Whi", names) == "ch agents"
+    assert hint("Which", names) == ""  # "Which agents ..." or "Which UATM covers ..."
+    assert hint("Whi", names) == "ch"
+    assert hint("Which agents are not", names) == " covered by UATM"
     assert hint("Which agents are covered", names) == " by UATM"  # three UATMs: no number
     one = Names.of(range(1, 21), range(1, 8), [1])
     assert hint("Which agents are covered", one) == " by UATM 1"
@@ -226,9 +226,9 @@ def test_error_with_a_caret_in_the_chat(paper: Scenario) -> None:
     assert out[1:5] == [
         "  Whre is agent 3?",
         '  ^^^^ I did not understand "Whre" here',
-        '  expected "affirm", "agent", "cancel", "correct", "help", "how", "negative", "next", '
-        '"no", "run", "say", "show", "this", "UATM", "undo", "what", "where", "which", "why", '
-        '"yes", "and" or "please"',
+        '  expected "affirm", "agent", "can", "cancel", "correct", "help", "how", "is", '
+        '"negative", "next", "no", "run", "say", "show", "this", "UATM", "undo", "what", '
+        '"where", "which", "why", "will", "yes", "and" or "please"',
         "  did you mean: Where is agent 3?",
     ]
     assert out[5:] == [
@@ -244,7 +244,7 @@ def test_error_of_the_session_gets_a_caret_too(paper: Scenario) -> None:
     assert code == 0
     assert out[1] == "  Where is agent 42?"
     assert out[2].startswith("                 ^^^ there is no agent 42 in this scenario")
-    assert out[3] == "  did you mean: Where is agent 20?"
+    assert out[3:] == []  # no other agent is suggested: a suggestion never changes a name
 
 
 # ---------------------------------------------------------------------- readback
@@ -321,15 +321,15 @@ def _coloured(raw: str) -> bool:
 def test_no_color_turns_the_prompt_colours_off(
     paper: Scenario, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    keys = slowly("Which", CTRL_C, CTRL_D)
+    keys = slowly("Run to", CTRL_C, CTRL_D)
     screen = Screen()
     chat(Session(paper), output=screen.output, later=keys)
-    assert _coloured(screen.raw)  # the grey hint " agents"
-    assert "agents" in "".join(screen.lines)
+    assert _coloured(screen.raw)  # the grey hint " step"
+    assert "step" in "".join(screen.lines)
     monkeypatch.setenv("NO_COLOR", "1")
     screen = Screen()
     chat(Session(paper), output=screen.output, later=keys)
-    assert "agents" in "".join(screen.lines)
+    assert "step" in "".join(screen.lines)
     assert not _coloured(screen.raw)
 
 
@@ -342,6 +342,29 @@ def test_colour_depth(monkeypatch: pytest.MonkeyPatch) -> None:
 
 
 # --------------------------------------------------------- Help and follow-ups
+
+
+def test_the_readme_table_is_the_grammar_forms() -> None:
+    """README.md's table of forms is made from the grammar (``make readme``)."""
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text(encoding="utf-8")
+    assert readme_with_forms(readme) == readme, "README.md is stale: run make readme"
+    table = forms_table()
+    assert len(table) == 2 + len(forms())
+    for line, form in zip(table[2:], forms(), strict=True):
+        assert f"`{form.example}`" in line and form.description in line
+
+
+def test_help_of_each_topic_is_its_forms() -> None:
+    grammar = grammar_path().read_text(encoding="utf-8")
+    rule = re.search(r"(?ms)^topic:(.*?)(?=^\S)", grammar)
+    assert rule is not None
+    assert set(re.findall(r'"([a-z]+)"i', rule.group(1))) == set(topics())
+    for topic in topics():
+        lines = help_lines(topic)
+        assert lines and set(lines) < set(help_lines())
+        assert lines == [f"{f.description}: {f.example}" for f in forms() if f.topic == topic]
+        assert parse(f"Help {topic}").clauses[0] == Help(Span(0, 5 + len(topic)), topic)
+    assert {f.topic for f in forms()} == set(topics())  # every form has a topic
 
 
 def test_help_lines_are_the_grammar_forms() -> None:
