@@ -24,6 +24,7 @@ from lark import Token
 from .errors import InputError
 from .language import (
     AskCovered,
+    AskCovering,
     AskRoute,
     AskWhere,
     Clause,
@@ -39,7 +40,16 @@ from .parse import forms, lex, normalized, parse
 __all__ = ["follow_up", "forms_table", "help_lines", "readme_with_forms"]
 
 #: The questions a follow-up can ask again.
-QUESTIONS = (AskCovered, AskWhere, AskRoute, WhyRerouted, WhyCovered, WhyRelayed, WhyReached)
+QUESTIONS = (
+    AskCovered,
+    AskCovering,
+    AskWhere,
+    AskRoute,
+    WhyRerouted,
+    WhyCovered,
+    WhyRelayed,
+    WhyReached,
+)
 
 # The field of a question that each kind of subject replaces, and the words before it.
 _FIELD = {"agent": "agent", "uatm": "uatm", "vp": "heading_to"}

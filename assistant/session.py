@@ -426,7 +426,7 @@ class Session:
         if len(clauses) != 1:
             raise InputError("one question or statement at a time, please")
         clause = clauses[0]
-        if isinstance(clause, (AskCovered, AskWhere, AskRoute)):
+        if isinstance(clause, (AskCovered, AskWhere, AskRoute, AskCovering)):
             self._last_question = utterance
         if isinstance(clause, Identify):
             return self._identify(utterance, clause)

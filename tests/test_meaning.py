@@ -539,3 +539,11 @@ def test_a_question_utterance_is_marked_asked() -> None:
     ]:
         utterance: Utterance = parse(text)
         assert utterance.asked == asked, text
+
+
+def test_which_uatm_covers_takes_a_follow_up() -> None:
+    session = Session(_scenario(0), speaker=3)
+    first = session.handle("Which UATM covers agent 3?")
+    again = session.handle("And agent 1?")
+    assert again.kind == ANSWER and again.text == session.handle("Which UATM covers agent 1?").text
+    assert first.extra["uatms"] != again.extra["uatms"] or first.text != again.text
