@@ -8,12 +8,25 @@ column of the first word not understood), what could have come there, spelled
 as a manager types it (``"agent"``, ``"UATM"``, ``"vp<number>"``, ``"a
 number"``, ``"?"``), and a whole sentence that would have been understood: the
 closest one found by a search over the parser's states (a word replaced by a
-close keyword, a missing word put in, a stray word left out), or ``Help`` when
-nothing close enough is found.  ``parse(text, names=Names(...))`` fills the
-numbers of such a sentence with names the scenario has.
+close keyword, a missing word put in, a stray word left out) that keeps the
+meaning, or ``Help <topic>`` when none does.  A suggestion keeps the meaning
+when it has the ``features`` of the sentence said (``keeps_meaning``): as many
+negations (``not``, ``n't``, ``un-``), the same names (agents, vertiports,
+UATMs, steps, waypoints; a number may only fill a name left without one), the
+same mood (question, order, time command, conversation), asked as a question
+or not alike, and no act the sentence did not name (``hold``, ``run``, ...).
+``help_for(text)`` is the ``Help`` of the topic ``text`` seems to be about.
+``parse(text, names=Names(...))`` fills the numbers of such a sentence with
+names the scenario has.
+
+An ``Utterance`` is ``asked`` when it ends in ``?`` or opens with ``what if``,
+``can`` or ``will``: the session then does nothing it says
+(``statement_of(text)`` is the statement that would).  ``wasn't`` and the like
+are read as ``was`` and NOT (the terminal CONTRACTION, split after lexing).
 
 ``forms()`` reads the sentence forms from the grammar: each ``//? description |
-example`` comment above a rule (``EXAMPLES`` holds their examples, in order).
+example`` comment above a rule (``EXAMPLES`` holds their examples, in order),
+under the topic of the ``//# topic`` line above it (``topics()``).
 ``parser()`` is the one LALR parser, built once; ``words_for()`` spells its
 terminals as words.  ``initial_state()``, ``advance()`` and ``accepted()`` run
 its parse table on states alone (no tree), cached, for completion and repairs.

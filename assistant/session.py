@@ -1497,7 +1497,9 @@ class Session:
     # ------------------------------------------------------------------ names
 
     def _check_names(self, utterance: Utterance) -> None:
-        """Every agent, vertiport and UATM named must exist in the scenario."""
+        """Every agent, vertiport, UATM and corridor named must exist in the
+        scenario; checked before anything else, so that what is missing is named
+        as missing, not judged by a rule of authority."""
         text = utterance.text
         sc = self.scenario
         if isinstance(utterance.addressee, AgentRef):
