@@ -122,6 +122,7 @@ __all__ = [
     "normalized",
     "parse",
     "parser",
+    "postlex",
     "read_forms",
     "spelling",
     "statement_of",
@@ -343,12 +344,18 @@ class _KeepWords(PostLex):
                 continue
             text = str(token)
             start = token.start_pos or 0
-            size = 3 if text.endswith("'t") else 2  # "wasn't", "wasnt"
+            size = 3 if text.lower().endswith("'t") else 2  # "wasn't", "wasnt"
             cut = start + len(text) - size
             kind = _keywords().get(text[:-size].lower(), "WORD")
             line, column = token.line, token.column
             yield Token(kind, text[:-size], start, line, column, line, column, cut)
             yield Token("NOT", text[-size:], cut, line, column, line, column, cut + size)
+
+
+def postlex() -> PostLex:
+    """What the parser does after lexing (``_KeepWords``), for another parser of
+    the same grammar (the tests' Earley parser)."""
+    return _KeepWords()
 
 
 def build_parser(*, debug: bool = False) -> Lark:

@@ -77,6 +77,7 @@ from assistant.parse import (
     normalized,
     parse,
     parser,
+    postlex,
     read_forms,
     words_for,
 )
@@ -797,6 +798,7 @@ def test_earley_finds_no_ambiguous_sentence() -> None:
         lexer="basic",
         ambiguity="explicit",
         g_regex_flags=re.ASCII,
+        postlex=postlex(),  # "wasn't": "was" and NOT, as the LALR parser reads it
     )
     ambiguous = []
     for sentence in _valid_sentences():
