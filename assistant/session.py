@@ -225,6 +225,7 @@ TIME_CLAUSES = (NextStep, RunTo, RunUntilLands)
 #: The most steps one sentence may advance time by.
 STEP_LIMIT = 200
 WHY_CLAUSES = (WhyRerouted, WhyCovered, WhyRelayed, WhyReached, WhyDelivered, WhyLast)
+_NO_CLOSURE = "No order has been given, so no corridor is closed: there is nothing to explain."
 #: Clauses that act: said as a question (``Utterance.asked``), they are answered instead.
 ACTING_CLAUSES = (*ORDER_CLAUSES, *TIME_CLAUSES, Identify, Undo, Confirm)
 
@@ -313,7 +314,8 @@ class Session:
     _carry: tuple[int, dict[str, set[tuple[int, ...]]]] | None = None
     #: The last answer about one fact (a corridor, an agent's coverage): the
     #: reply and the atoms ``Why?`` explains, and whether they hold.
-    _last_fact: tuple[Reply, tuple[Symbol, ...], bool] | None = None
+    #: With no atoms, what ``Why?`` says instead.
+    _last_fact: tuple[Reply, tuple[Symbol, ...], bool, str] | None = None
 
     def __post_init__(self) -> None:
         self.reasoner = Reasoner(self.scenario, self.time_limit, self.memory_limit)
@@ -632,7 +634,7 @@ class Session:
             f"{answer}: {said[0].lower()}{said[1:]}.",
             extra={"corridor": [clause.frm, clause.to], "closed": closed},
         )
-        self._last_fact = (reply, (atom,) if atom is not None else (), closed)
+        self._last_fact = (reply, (atom,) if atom is not None else (), closed, _NO_CLOSURE)
         return reply
 
     def _ask_covering(self, utterance: Utterance, clause: AskCovering) -> Reply:
@@ -656,7 +658,7 @@ class Session:
             atoms = (fn("covered", a, t),)
         else:
             atoms = (fn("flying", a, t),)
-        self._last_fact = (reply, atoms, bool(ids))
+        self._last_fact = (reply, atoms, bool(ids), "")
         return reply
 
     def _asked(self, utterance: Utterance) -> Reply:
@@ -708,7 +710,7 @@ class Session:
             f"{how}, say it as a statement: {statement}"
         )
         self._commit_turn()
-        return Reply(
+        reply = Reply(
             utterance.text,
             True,
             ANSWER,
@@ -719,6 +721,18 @@ class Session:
                 **({"corridors": corridors} if corridors else {}),
             },
         )
+        # ``Why?`` then explains the one corridor answered, or says why it cannot.
+        corridor = [c for c in utterance.clauses if isinstance(c, CORRIDOR_CLAUSES)]
+        if len(corridor) == 1 and self.orders:
+            c = corridor[0]
+            atom = fn("closed", self.orders[-1].number, c.frm, c.to)
+            self._last_fact = (reply, (atom,), bool(corridors[0]["closed"]), "")
+        else:
+            instead = (
+                _NO_CLOSURE if corridor else "Nothing was done, so there is nothing to explain."
+            )
+            self._last_fact = (reply, (), False, instead)
+        return reply
 
     # ------------------------------------------------------------------- time
 
@@ -1138,11 +1152,9 @@ class Session:
     def _why_last(self, utterance: Utterance, clause: WhyLast) -> Reply:
         last = self.last_reply
         if self._last_fact is not None and last is not None and self._last_fact[0] is last:
-            _, fact_atoms, holds = self._last_fact
+            _, fact_atoms, holds, instead = self._last_fact
             if not fact_atoms:
-                raise InputError(
-                    "No order has been given, so no corridor is closed: there is nothing to explain."
-                )
+                raise InputError(instead)
             ex = self.explainer()
             found = ex.why(*fact_atoms) if holds else ex.why_not(*fact_atoms)
             return self._explained(utterance, clause, found, last.text)

@@ -547,3 +547,16 @@ def test_which_uatm_covers_takes_a_follow_up() -> None:
     again = session.handle("And agent 1?")
     assert again.kind == ANSWER and again.text == session.handle("Which UATM covers agent 1?").text
     assert first.extra["uatms"] != again.extra["uatms"] or first.text != again.text
+
+
+def test_why_after_a_question_shaped_order_explains_it_or_says_why_not() -> None:
+    """``Why?`` after an order said as a question is about that reply, not an
+    older answer."""
+    session = Session(_scenario(0), speaker=3)
+    session.handle("Which agents are covered by UATM 1?")
+    session.handle("Run to step 8?")
+    assert session.handle("Why?").text == "Nothing was done, so there is nothing to explain."
+    session.handle("UATM 1, the corridor from vp2 to vp3 is congested.")
+    session.handle("UATM 1, the corridor from vp2 to vp3 is congested?")
+    why = session.handle("Why?")
+    assert why.kind == EXPLANATION and "reported the corridor from vp2 to vp3 congested" in why.text
