@@ -914,6 +914,7 @@ def _understand(text: str) -> Utterance:
     return built
 
 
+@lru_cache(maxsize=4_096)
 def _understood(text: str) -> bool:
     try:
         _understand(text)
@@ -1415,6 +1416,7 @@ def _is_number(token: Token) -> bool:
     return token.type in ("INT", "DECIMAL") or str(token).lower() in _NUMBER_WORDS
 
 
+@lru_cache(maxsize=4_096)
 def features(text: str) -> Features:
     """The ``Features`` of a sentence, parsed or not."""
     clean = normalized(text)
