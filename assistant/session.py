@@ -385,7 +385,9 @@ class Session:
             return self.pending is not None
         if isinstance(first, Undo):
             return bool(self.orders) and self.pending is None
-        return not (self.pending is not None and not utterance.asked)
+        if self.pending is not None:  # only the readback's answer, or an order asked about
+            return utterance.asked and any(isinstance(c, ACTING_CLAUSES) for c in utterance.clauses)
+        return True
 
     def _dispatch(self, utterance: Utterance) -> Reply:
         clauses = utterance.clauses

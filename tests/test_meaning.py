@@ -560,3 +560,13 @@ def test_why_after_a_question_shaped_order_explains_it_or_says_why_not() -> None
     session.handle("UATM 1, the corridor from vp2 to vp3 is congested?")
     why = session.handle("Why?")
     assert why.kind == EXPLANATION and "reported the corridor from vp2 to vp3 congested" in why.text
+
+
+def test_while_a_readback_waits_no_suggestion_the_session_would_refuse() -> None:
+    session = Session(_scenario(0), speaker=3)
+    session.handle("UATM 1, the corridor from vp2 to vp3 is congested.", confirm=True)
+    typo = session.handle("Whre is agent 3?")  # "Where is agent 3?" would wait for the readback
+    assert typo.error is not None and typo.error.suggestion.startswith("Help")
+    confirm = session.handle("corect")
+    assert confirm.error is not None and confirm.error.suggestion == "correct"
+    assert session.pending is not None
