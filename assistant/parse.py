@@ -8,12 +8,25 @@ column of the first word not understood), what could have come there, spelled
 as a manager types it (``"agent"``, ``"UATM"``, ``"vp<number>"``, ``"a
 number"``, ``"?"``), and a whole sentence that would have been understood: the
 closest one found by a search over the parser's states (a word replaced by a
-close keyword, a missing word put in, a stray word left out), or ``Help`` when
-nothing close enough is found.  ``parse(text, names=Names(...))`` fills the
-numbers of such a sentence with names the scenario has.
+close keyword, a missing word put in, a stray word left out) that keeps the
+meaning, or ``Help <topic>`` when none does.  A suggestion keeps the meaning
+when it has the ``features`` of the sentence said (``keeps_meaning``): as many
+negations (``not``, ``n't``, ``un-``), the same names (agents, vertiports,
+UATMs, steps, waypoints; a number may only fill a name left without one), the
+same mood (question, order, time command, conversation), asked as a question
+or not alike, and no act the sentence did not name (``hold``, ``run``, ...).
+``help_for(text)`` is the ``Help`` of the topic ``text`` seems to be about.
+``parse(text, names=Names(...))`` fills the numbers of such a sentence with
+names the scenario has.
+
+An ``Utterance`` is ``asked`` when it ends in ``?`` or opens with ``what if``,
+``can`` or ``will``: the session then does nothing it says
+(``statement_of(text)`` is the statement that would).  ``wasn't`` and the like
+are read as ``was`` and NOT (the terminal CONTRACTION, split after lexing).
 
 ``forms()`` reads the sentence forms from the grammar: each ``//? description |
-example`` comment above a rule (``EXAMPLES`` holds their examples, in order).
+example`` comment above a rule (``EXAMPLES`` holds their examples, in order),
+under the topic of the ``//# topic`` line above it (``topics()``).
 ``parser()`` is the one LALR parser, built once; ``words_for()`` spells its
 terminals as words.  ``initial_state()``, ``advance()`` and ``accepted()`` run
 its parse table on states alone (no tree), cached, for completion and repairs.
@@ -29,7 +42,8 @@ from __future__ import annotations
 
 import heapq
 import re
-from collections.abc import Collection, Iterable, Iterator
+from collections import Counter
+from collections.abc import Callable, Collection, Iterable, Iterator
 from dataclasses import dataclass, field
 from functools import cache, lru_cache
 from typing import Any
@@ -45,7 +59,9 @@ from .errors import InputError
 from .language import (
     Addressee,
     AgentRef,
+    AskCorridor,
     AskCovered,
+    AskCovering,
     AskRoute,
     AskWhere,
     ChangeRoute,
@@ -81,8 +97,13 @@ from .language import (
 from .resources import grammar_path
 
 __all__ = [
+    "CONVERSATION",
     "EXAMPLES",
     "MAX_ID",
+    "ORDER",
+    "QUESTION",
+    "TIME",
+    "Features",
     "MAX_LENGTH",
     "NUMBER_KIND",
     "Form",
@@ -92,42 +113,57 @@ __all__ = [
     "advance",
     "build_parser",
     "default_number",
+    "features",
     "forms",
+    "help_for",
     "initial_state",
+    "keeps_meaning",
     "lex",
     "normalized",
     "parse",
     "parser",
+    "postlex",
     "read_forms",
     "spelling",
+    "statement_of",
+    "topics",
     "words_for",
 ]
 
 # --- The sentence forms, from the grammar's comments ------------------------------
 
 _FORM_RE = re.compile(r"^//\?\s*(?P<description>[^|]+?)\s*\|\s*(?P<example>.+?)\s*$")
+_TOPIC_RE = re.compile(r"^//#\s*(?P<topic>[a-z]+)\s*$")
 _RULE_RE = re.compile(r"^\??(?P<rule>[a-z_][a-z0-9_]*)\s*(\.\d+)?\s*:")
 
 
 @dataclass(frozen=True)
 class Form:
-    """One sentence form: the grammar rule it is an example of, what it is for, an example."""
+    """One sentence form: the grammar rule it is an example of, what it is for, an
+    example, and the topic of ``Help <topic>`` it is listed under."""
 
     rule: str
     description: str
     example: str
+    topic: str = ""
 
 
 def read_forms(grammar: str) -> tuple[Form, ...]:
     """The ``//? description | example`` comments of a grammar, each with the rule below it.
 
     A form comment must be followed (after more form comments or plain
-    comments) by a rule definition; otherwise ``ValueError``.
+    comments) by a rule definition; otherwise ``ValueError``.  A line
+    ``//# topic`` gives the topic of the forms after it.
     """
     found: list[Form] = []
     waiting: list[tuple[str, str, int]] = []
+    topic = ""
     for number, line in enumerate(grammar.splitlines(), 1):
         stripped = line.strip()
+        named = _TOPIC_RE.match(stripped)
+        if named is not None:
+            topic = named["topic"]
+            continue
         form = _FORM_RE.match(stripped)
         if form is not None:
             waiting.append((form["description"], form["example"], number))
@@ -140,7 +176,7 @@ def read_forms(grammar: str) -> tuple[Form, ...]:
         if waiting and rule is None:
             raise ValueError(f"line {waiting[0][2]}: a form comment must stand above a rule")
         if rule is not None:
-            found += [Form(rule["rule"], d, e) for d, e, _ in waiting]
+            found += [Form(rule["rule"], d, e, topic) for d, e, _ in waiting]
         waiting = []
     if waiting:
         raise ValueError(f"line {waiting[0][2]}: a form comment must stand above a rule")
@@ -155,6 +191,12 @@ def forms() -> tuple[Form, ...]:
 
 #: One sentence per sentence form, in the order a ``Help`` command shows them.
 EXAMPLES: tuple[str, ...] = tuple(form.example for form in forms())
+
+
+def topics() -> tuple[str, ...]:
+    """The topics of ``Help <topic>``, in the order of the grammar."""
+    return tuple(dict.fromkeys(form.topic for form in forms() if form.topic))
+
 
 #: The largest id: clingo's integers are 32-bit.
 MAX_ID = 2**31 - 1
@@ -215,6 +257,7 @@ _SPELLING = {
 # Terminals written into a repaired sentence, when their pattern is no plain string.
 _WRITTEN = {"_PLEASE": "please", "_AND": "and"}
 _END_MARKS = (".", "?", "!", "the end of the sentence")
+_END_RE = re.compile(r"[.?!\s]*$")  # the marks that end a sentence
 _PUNCTUATION = {",", ";", ".", "?", "!", "'s"}
 _SHOWN = 30  # characters of a word quoted in a message
 _REPAIRABLE = 1_000  # longer sentences get no repaired suggestion
@@ -277,13 +320,42 @@ def normalized(text: str) -> str:
     return text.translate(_LOOKALIKES)
 
 
-class _KeepWords(PostLex):
-    """Keeps WORD in the lexer although no rule uses it (see the grammar)."""
+@cache
+def _keywords() -> dict[str, str]:
+    """Each keyword of the grammar, in lower case, and its terminal."""
+    return {
+        t.pattern.value.lower(): t.name
+        for t in parser().terminals
+        if isinstance(t.pattern, PatternStr) and t.pattern.value.isalpha()
+    }
 
-    always_accept = ("WORD",)
+
+class _KeepWords(PostLex):
+    """Keeps WORD and CONTRACTION in the lexer although no rule uses them, and
+    splits a contraction into its word and NOT (see the grammar): ``wasn't`` is
+    ``was`` (the keyword WAS, or a WORD) and ``n't`` (NOT)."""
+
+    always_accept = ("WORD", "CONTRACTION")
 
     def process(self, stream: Iterator[Token]) -> Iterator[Token]:
-        return stream
+        for token in stream:
+            if token.type != "CONTRACTION":
+                yield token
+                continue
+            text = str(token)
+            start = token.start_pos or 0
+            size = 3 if text.lower().endswith("'t") else 2  # "wasn't", "wasnt"
+            cut = start + len(text) - size
+            kind = _keywords().get(text[:-size].lower(), "WORD")
+            line, column = token.line, token.column
+            yield Token(kind, text[:-size], start, line, column, line, column, cut)
+            yield Token("NOT", text[-size:], cut, line, column, line, column, cut + size)
+
+
+def postlex() -> PostLex:
+    """What the parser does after lexing (``_KeepWords``), for another parser of
+    the same grammar (the tests' Earley parser)."""
+    return _KeepWords()
 
 
 def build_parser(*, debug: bool = False) -> Lark:
@@ -437,6 +509,20 @@ def _number(token: Token, kind: str, least: int = 1) -> int:
     return int(digits or "0")
 
 
+def _negated(children: tuple[Any, ...]) -> tuple[tuple[int, ...], bool]:
+    """The ids among a rule's children, in order, and whether a NOT is among them
+    (before or after its subject: ``_agent_not`` in the grammar)."""
+    ids = tuple(c for c in children if isinstance(c, int))
+    return ids, any(isinstance(c, Token) and c.type == "NOT" for c in children)
+
+
+@dataclass(frozen=True)
+class _Asked:
+    """A sentence said as a question (the rule ``asked``), while it is built."""
+
+    sentence: Any
+
+
 @v_args(inline=True, meta=True)
 class _Build(Transformer[Token, Utterance]):
     """Parse tree to ``Utterance``: one method per rule of the grammar."""
@@ -446,10 +532,16 @@ class _Build(Transformer[Token, Utterance]):
         self.text = text
 
     def start(self, meta: Meta, sentence: Any) -> Utterance:
+        asked = isinstance(sentence, _Asked)
+        if asked:
+            sentence = sentence.sentence
         if isinstance(sentence, tuple):
             addressee, clauses = sentence
-            return Utterance(self.text, addressee, clauses)
-        return Utterance(self.text, None, (sentence,))
+            return Utterance(self.text, addressee, clauses, asked)
+        return Utterance(self.text, None, (sentence,), asked)
+
+    def asked(self, meta: Meta, sentence: Any) -> _Asked:
+        return _Asked(sentence)
 
     # names and numbers
     def agent(self, meta: Meta, number: Token) -> int:
@@ -479,6 +571,22 @@ class _Build(Transformer[Token, Utterance]):
     ) -> AskCovered:
         return AskCovered(uatm, negation is not None, heading_to, _span(meta))
 
+    def ask_covers(self, meta: Meta, heading_to: int | None, *rest: Any) -> AskCovered:
+        (uatm,), negated = _negated(rest)
+        return AskCovered(uatm, negated, heading_to, _span(meta))
+
+    def ask_covering(self, meta: Meta, agent: int) -> AskCovering:
+        return AskCovering(agent, _span(meta))
+
+    def ask_corridor(self, meta: Meta, frm: int, to: int, closed: bool) -> AskCorridor:
+        return AskCorridor(frm, to, closed, _span(meta))
+
+    def closed_word(self, meta: Meta) -> bool:
+        return True
+
+    def open_word(self, meta: Meta) -> bool:
+        return False
+
     def ask_where(self, meta: Meta, agent: int) -> AskWhere:
         return AskWhere(agent, _span(meta))
 
@@ -486,23 +594,20 @@ class _Build(Transformer[Token, Utterance]):
         return AskRoute(agent, _span(meta))
 
     # why questions
-    def why_rerouted(
-        self, meta: Meta, agent: int, negation: Token | None, detail: bool | None
-    ) -> WhyRerouted:
-        return WhyRerouted(agent, negation is not None, bool(detail), _span(meta))
+    def why_rerouted(self, meta: Meta, *rest: Any) -> WhyRerouted:
+        (agent,), negated = _negated(rest[:-1])
+        return WhyRerouted(agent, negated, bool(rest[-1]), _span(meta))
 
-    def why_covered(
-        self, meta: Meta, agent: int, negation: Token | None, uatm: int, detail: bool | None
-    ) -> WhyCovered:
-        return WhyCovered(agent, uatm, negation is not None, bool(detail), _span(meta))
+    def why_covered(self, meta: Meta, *rest: Any) -> WhyCovered:
+        (agent, uatm), negated = _negated(rest[:-1])
+        return WhyCovered(agent, uatm, negated, bool(rest[-1]), _span(meta))
 
     def why_relayed(self, meta: Meta, uatm: int, agent: int, detail: bool | None) -> WhyRelayed:
         return WhyRelayed(uatm, agent, bool(detail), _span(meta))
 
-    def why_reached(
-        self, meta: Meta, uatm: int, negation: Token | None, agent: int, detail: bool | None
-    ) -> WhyReached:
-        return WhyReached(uatm, agent, negation is not None, bool(detail), _span(meta))
+    def why_reached(self, meta: Meta, *rest: Any) -> WhyReached:
+        (uatm, agent), negated = _negated(rest[:-1])
+        return WhyReached(uatm, agent, negated, bool(rest[-1]), _span(meta))
 
     def why_delivered(
         self, meta: Meta, agent: int, step: Token | None, detail: bool | None
@@ -573,8 +678,11 @@ class _Build(Transformer[Token, Utterance]):
     def undo(self, meta: Meta) -> Undo:
         return Undo(_span(meta))
 
-    def help(self, meta: Meta) -> Help:
-        return Help(_span(meta))
+    def help(self, meta: Meta, topic: str | None) -> Help:
+        return Help(_span(meta), topic)
+
+    def topic(self, meta: Meta) -> str:
+        return self.text[meta.start_pos : meta.end_pos].lower()
 
     def confirm_yes(self, meta: Meta) -> Confirm:
         return Confirm(True, _span(meta))
@@ -793,7 +901,7 @@ def _understand(text: str) -> Utterance:
     except LarkError as error:  # not raised by lark's LALR parser for text, but never leak
         raise _Failure(f"I did not understand this sentence ({error})", 1) from None
     try:
-        return _Build(text).transform(tree)
+        built = _Build(text).transform(tree)
     except VisitError as error:
         if isinstance(error.orig_exc, _BadNumber):
             bad = error.orig_exc
@@ -801,8 +909,12 @@ def _understand(text: str) -> Utterance:
             word = (start, bad.token.end_pos or start + len(bad.token))
             raise _Failure(bad.message, start + 1, (), word, number_kind=bad.kind) from None
         raise
+    if not built.asked and "?" in _END_RE.search(clean).group():  # type: ignore[union-attr]
+        built = Utterance(built.text, built.addressee, built.clauses, True)
+    return built
 
 
+@lru_cache(maxsize=4_096)
 def _understood(text: str) -> bool:
     try:
         _understand(text)
@@ -822,6 +934,24 @@ def parse(text: str, names: Names | None = None) -> Utterance:
         raise InputError(
             failure.message, failure.column, failure.expected, _suggest(text, failure, names)
         ) from None
+
+
+_ASKING = {("WHAT", "IF"), ("CAN",), ("WILL",)}
+
+
+def statement_of(text: str) -> str:
+    """A sentence said as a question (``Utterance.asked``) as the statement that
+    would do it: without ``what if`` / ``can`` / ``will`` and ending in ``.``
+    (``Run to step 8?`` -> ``Run to step 8.``)."""
+    clean = normalized(text)
+    tokens = _tokens(clean)
+    start = 0
+    for opener in _ASKING:
+        if tuple(t.type for t in tokens[: len(opener)]) == opener and len(tokens) > len(opener):
+            start = tokens[len(opener)].start_pos or 0
+    body = text[start:].rstrip()
+    body = body[: len(body) - len(_END_RE.search(body).group())]  # type: ignore[union-attr]
+    return f"{body[:1].upper()}{body[1:]}." if body else text
 
 
 # --- Suggestions: the closest sentence the parser takes ----------------------------------
@@ -948,7 +1078,9 @@ def _lowered_after_insertions(pieces: tuple[_Piece, ...]) -> tuple[_Piece, ...]:
     return pieces
 
 
-def _repair(text: str, failure: _Failure, names: Names | None) -> str | None:
+def _repair(
+    text: str, failure: _Failure, names: Names | None, keeps: Callable[[str], bool]
+) -> str | None:
     """The cheapest sentence the parser takes that keeps most of ``text``'s words.
 
     Dijkstra over (token index, parser state): at the token the parser does not
@@ -997,7 +1129,7 @@ def _repair(text: str, failure: _Failure, names: Names | None) -> str | None:
         pops += 1
         if done:
             repaired = _render(text, tokens, _lowered_after_insertions(pieces))
-            if _understood(repaired):
+            if keeps(repaired):
                 return repaired
             continue
         while index < total:  # what the parser takes as it is, it keeps
@@ -1063,6 +1195,13 @@ def _repair(text: str, failure: _Failure, names: Names | None) -> str | None:
 
 def _rewrites(text: str) -> Iterator[str]:
     """Whole-phrase fixes of near-misses the word-by-word search cannot make."""
+    yield re.sub(
+        r"(?i)^\s*agent\s*(\d+)\s*,?\s*(?:report|say|give|state)\s+(?:your\s+)?position\b.*$",
+        r"Where is agent \1?",
+        text,
+    )
+    keywords = "|".join(sorted(w for w in _keywords() if len(w) >= 4))
+    yield re.sub(rf"(?i)\bun-?({keywords})\b", r"not \1", text)
     yield re.sub(r"(?i)\b(?:cleared\s+(?:to|for)\s+)?take[\s-]?off\b", "cleared for take-off", text)
     yield re.sub(
         r"(?i)\b(?:cleared\s+(?:to|for)\s+)?land(?:ing)?\s+at\b", "cleared to land at", text
@@ -1071,20 +1210,27 @@ def _rewrites(text: str) -> Iterator[str]:
 
 
 def _suggest(text: str, failure: _Failure, names: Names | None = None) -> str:
-    """A whole sentence that would be understood, as close to ``text`` as found."""
+    """A whole sentence that would be understood and means what ``text`` does (the
+    same ``features``), as close to ``text`` as found; else ``Help`` for the
+    topic ``text`` seems to be about (``help_topic``)."""
     if not text.strip():
         return EXAMPLES[0]
     if len(text) > _REPAIRABLE:
         return "Help"
     clean = text.translate(_LOOKALIKES)
+    said = features(clean)
+
+    def keeps(candidate: str) -> bool:
+        return _understood(candidate) and keeps_meaning(said, features(candidate))
+
     if failure.number_kind is not None and failure.word is not None:
         start, end = failure.word
         number = str(default_number(failure.number_kind, names))
         repaired = clean[:start] + number + clean[end:]
-        if _understood(repaired):
+        if keeps(repaired):
             return repaired
     for rewritten in _rewrites(clean):
-        if rewritten != clean and _understood(rewritten):
+        if rewritten != clean and keeps(rewritten):
             return rewritten
     if failure.tokens is None:
         failure = _syntax_failure(clean)
@@ -1094,7 +1240,344 @@ def _suggest(text: str, failure: _Failure, names: Names | None = None) -> str:
         addressee = "Agent" if other == "AGENT" else "UATM"
         named = default_number(NUMBER_KIND[other], names)
         swapped = f"{addressee} {named}{clean[tokens[1].end_pos :]}".strip()
-        if _understood(swapped):
+        if keeps(swapped):
             return swapped
-    found = _repair(clean, failure, names)
-    return found if found is not None else "Help"
+    found = _repair(clean, failure, names, keeps)
+    return found if found is not None else help_for(clean)
+
+
+# --- What a sentence means, for suggestions that keep it ----------------------------------
+
+#: The moods of a sentence: what saying it does.
+QUESTION, ORDER, TIME, CONVERSATION = "question", "order", "time", "conversation"
+_KIND_WORDS = {"agent": "agent", "uatm": "uatm", "vp": "vp", "vertiport": "vp"}
+_KIND_WORDS |= {"step": "step", "waypoint": "waypoint", "drone": "agent", "uav": "agent"}
+_QUESTION_WORDS = frozenset(
+    [
+        "which",
+        "where",
+        "what",
+        "why",
+        "when",
+        "who",
+        "whom",
+        "whose",
+        "how",
+        "is",
+        "are",
+        "was",
+        "were",
+        "did",
+        "does",
+        "do",
+        "has",
+        "have",
+        "show",
+        "report",
+        "tell",
+    ]
+)
+_MODALS = frozenset(["can", "could", "will", "would", "shall", "should", "may", "might", "must"])
+_TIME_WORDS = frozenset(["next", "run", "advance", "continue", "go", "wait"])
+_CONVERSATION_WORDS = frozenset(
+    [
+        "this",
+        "say",
+        "undo",
+        "help",
+        "correct",
+        "affirm",
+        "affirmative",
+        "yes",
+        "negative",
+        "cancel",
+        "no",
+        "roger",
+        "ok",
+        "okay",
+        "wilco",
+        "i",
+    ]
+)
+#: After an addressee, a word that asks for information rather than orders.
+_ASKING_VERBS = frozenset(["report", "say", "tell", "state", "confirm", "give", "send"])
+_NEGATIONS = frozenset({"not", "n't", "never"})
+#: The words that say what an order or a command does, each as the act it names.
+_ACTS = {
+    **{
+        w: w
+        for w in [
+            "congested",
+            "clear",
+            "detour",
+            "reroute",
+            "change",
+            "hold",
+            "resume",
+            "land",
+            "run",
+            "next",
+        ]
+    },
+    **{w: w for w in ["undo", "negative", "cancel", "correct", "affirm", "yes", "no", "help"]},
+    **{"take": "takeoff", "takeoff": "takeoff", "take-off": "takeoff", "landing": "land"},
+}
+#: Words a manager may use for an act (``_SYNONYMS``), but "roger", which only
+#: says the readback was heard: a suggestion never makes it a confirmation.
+_ACT_SYNONYMS = {"affirmative": "affirm", "ok": "correct", "okay": "correct"}
+
+
+@dataclass(frozen=True)
+class Features:
+    """What a sentence means, as far as a suggestion must keep it.
+
+    ``polarity``: how many negations (``not``, ``n't``, ``never``, ``un-`` before
+    a keyword: ``uncovered``); ``entities``: the (kind, number) of each name
+    (``agent``, ``uatm``, ``vp``, ``step``, ``waypoint``; a kind without a number
+    or a number without a kind has None there, and a number that can name
+    nothing, as ``agent 0``, None); ``addressee``: the name it opens with;
+    ``moods``: what saying it may do (one of ``QUESTION``, ``ORDER``, ``TIME``,
+    ``CONVERSATION`` when it parses; guessed from its first words otherwise);
+    ``asked``: said as a question (a ``?``, an opening ``can`` / ``what if``,
+    or a question's own mood); ``acts``: what its words order or command
+    (``hold``, ``congested``, ``run``, ...: ``_ACTS``, also misspelt)."""
+
+    polarity: int
+    entities: tuple[tuple[str | None, int | None], ...]
+    addressee: tuple[str, int | None] | None
+    moods: frozenset[str]
+    asked: bool
+    acts: frozenset[str] = frozenset()
+
+
+def _mood_of(utterance: Utterance) -> str:
+    clause = utterance.clauses[0]
+    if utterance.addressee is not None:
+        return ORDER
+    if isinstance(clause, (NextStep, RunTo, RunUntilLands)):
+        return TIME
+    if isinstance(clause, (Identify, Undo, Confirm, Help, SayAgain)):
+        return CONVERSATION
+    return QUESTION
+
+
+def _close(word: str, words: Collection[str]) -> bool:
+    """``word`` is one of ``words``, or (four letters or more) one letter off one,
+    or two letters of one swapped (``hodl``)."""
+    if word in words:
+        return True
+    return len(word) >= 4 and any(
+        abs(len(w) - len(word)) <= 1 and (_distance(word, w) <= 1 or _swapped(word, w))
+        for w in words
+        if len(w) >= 4
+    )
+
+
+def _swapped(a: str, b: str) -> bool:
+    """``a`` is ``b`` with two neighbouring letters swapped."""
+    if len(a) != len(b):
+        return False
+    differ = [i for i, (x, y) in enumerate(zip(a, b)) if x != y]
+    return len(differ) == 2 and differ[1] == differ[0] + 1 and a[differ[0]] == b[differ[1]]
+
+
+def _entity_number(token: Token, kind: str | None) -> int | None:
+    said = str(token).lower()
+    if token.type == "DECIMAL":
+        said = said.split(".")[0]
+    if said in _NUMBER_WORDS:
+        value = _NUMBER_WORDS[said]
+    elif said.isdigit():
+        digits = said.lstrip("0")
+        if len(digits) > len(str(MAX_ID)) or (digits and int(digits) > MAX_ID):
+            return None
+        value = int(digits or "0")
+    else:
+        return None
+    if value == 0 and kind in ("agent", "uatm", "vp"):
+        return None  # ids start at 1: "agent 0" names nothing
+    return value
+
+
+def _kind(token: Token, numbered: bool) -> str | None:
+    """The kind of name ``token`` says: a keyword, or (``numbered``: a number
+    follows) a word spelt like one or standing for one (``drone``)."""
+    if token.type in NUMBER_KIND:
+        return NUMBER_KIND[token.type]
+    word = str(token).lower()
+    if numbered and token.type == "WORD" and word.isalpha():
+        for spelled, kind in _KIND_WORDS.items():
+            if word == spelled or (len(spelled) >= 4 and _close(word, (spelled,))):
+                return kind
+    return None
+
+
+def _is_number(token: Token) -> bool:
+    return token.type in ("INT", "DECIMAL") or str(token).lower() in _NUMBER_WORDS
+
+
+@lru_cache(maxsize=4_096)
+def features(text: str) -> Features:
+    """The ``Features`` of a sentence, parsed or not."""
+    clean = normalized(text)
+    tokens = _tokens(clean)
+    words = [t for t in tokens if t.type not in ("_PLEASE", "COMMA")]
+    polarity = 0
+    acts: set[str] = set()
+
+    def following_word(i: int) -> str:
+        rest = [str(t).lower() for t in tokens[i + 1 :] if any(c.isalnum() for c in str(t))]
+        return rest[0] if rest else ""
+
+    keywords = _keywords()
+    entities: list[tuple[str | None, int | None]] = []
+    i = 0
+    while i < len(tokens):
+        token, said = tokens[i], str(tokens[i]).lower()
+        if (
+            token.type == "NOT"
+            or said in _NEGATIONS
+            or said.startswith("un")
+            and said[2:].lstrip("-") in keywords
+        ):
+            polarity += 1
+        if said == "cleared":  # "cleared to" land, "cleared for" take-off, "is cleared": clear
+            acts.add({"to": "land", "for": "takeoff"}.get(following_word(i), "clear"))
+        elif said in _ACTS or said in _ACT_SYNONYMS:
+            acts.add(_ACTS.get(said) or _ACT_SYNONYMS[said])
+        elif token.type == "WORD" and said.isalpha():
+            acts.update(_ACTS[w] for w in _ACTS if len(w) >= 4 and _close(said, (w,)))
+        following = tokens[i + 1] if i + 1 < len(tokens) else None
+        numbered = following is not None and _is_number(following)
+        kind = _kind(token, numbered)
+        if kind is not None and following is not None and numbered:
+            entities.append((kind, _entity_number(following, kind)))
+            i += 2
+            continue
+        if kind is not None:
+            entities.append((kind, None))
+        elif _is_number(token):
+            entities.append((None, _entity_number(token, None)))
+        i += 1
+    addressee = None
+    if len(words) >= 2 and _is_number(words[1]) and _kind(words[0], True) in ("agent", "uatm"):
+        kind = _kind(words[0], True) or ""
+        addressee = (kind, _entity_number(words[1], kind))
+    first = str(words[0]).lower() if words else ""
+    opener = tuple(t.type for t in words[:2])
+    modal = first in _MODALS or opener == ("WHAT", "IF")
+    moods: frozenset[str]
+    try:
+        utterance = _understand(clean)
+    except _Failure:
+        utterance = None
+    if utterance is not None:
+        moods = frozenset({_mood_of(utterance)})
+    elif modal:
+        moods = frozenset({QUESTION, ORDER, TIME})
+    elif words and words[0].type == "_AND":
+        moods = frozenset({QUESTION})
+    elif addressee is not None:
+        rest = [t for t in words[2:] if t.type != "COMMA"]
+        verb = str(rest[0]).lower() if rest else ""
+        moods = frozenset({QUESTION if _close(verb, _ASKING_VERBS) else ORDER})
+    elif _close(first, _QUESTION_WORDS):
+        moods = frozenset({QUESTION})
+    elif _close(first, _TIME_WORDS):
+        moods = frozenset({TIME})
+    elif _close(first, _CONVERSATION_WORDS):
+        moods = frozenset({CONVERSATION})
+    else:
+        moods = frozenset({QUESTION, ORDER, CONVERSATION})
+    asked = "?" in clean or modal or moods == {QUESTION}
+    named = tuple(sorted(entities, key=repr))
+    return Features(polarity, named, addressee, moods, asked, frozenset(acts))
+
+
+def keeps_meaning(said: Features, suggested: Features) -> bool:
+    """Whether a suggestion (``suggested``, of a sentence that parses) keeps the
+    meaning of what was said: the same polarity, asked as a question or not alike,
+    a mood ``said`` may have, no act ``said`` does not name, and the same names:
+    where ``said`` has a kind without a number, the suggestion may give it one
+    (``Where is agent?``: ``Where is agent 3?``), or a number without a kind, a
+    kind; a UATM may be put in as the addressee of a sentence that named none
+    (a report goes to the manager's UATM; an agent is never put in); a kind
+    without a number in the suggestion names nothing (``Next step``)."""
+    if said.polarity != suggested.polarity or said.asked != suggested.asked:
+        return False
+    if not suggested.moods <= said.moods or not suggested.acts <= said.acts:
+        return False
+    need = Counter(said.entities)
+    have = Counter(e for e in suggested.entities if e[1] is not None)
+    common = need & have
+    need, have = need - common, have - common
+    for entity in [e for e in need if e[0] is not None and e[1] is None]:
+        filled = sum(n for e, n in have.items() if e[0] == entity[0])
+        need[entity] = min(need[entity], filled)  # a kind left without a number: optional
+    # a UATM put in as the addressee, not an agent: which agent is the order
+    if (
+        suggested.addressee is not None
+        and said.addressee is None
+        and suggested.addressee[0] == "uatm"
+        and suggested.addressee in have
+        and not any(k == "uatm" for k, _ in said.entities)
+    ):
+        have[suggested.addressee] -= 1
+    for (kind, number), count in list(need.items()):
+        for _ in range(count):
+            match = next(
+                (
+                    e
+                    for e, n in have.items()
+                    if n > 0
+                    and (kind is None or e[0] == kind)
+                    and (number is None or e[1] == number)
+                ),
+                None,
+            )
+            if match is None:
+                return False
+            have[match] -= 1
+            need[(kind, number)] -= 1
+    return not +have and not +need
+
+
+_STOP_WORDS = frozenset(
+    ["a", "an", "the", "of", "to", "by", "is", "are", "at", "in", "for", "and", "or", "it", "its"]
+)
+
+
+def _stems(sentence: str) -> set[str]:
+    """The words of a sentence but the smallest, each cut to its first four letters
+    (``covered``, ``covers``, ``coverage``: ``cove``; ``lands``, ``land``: ``land``)."""
+    return {w[:4] for w in re.findall(r"[a-z]+", sentence.lower()) if w not in _STOP_WORDS}
+
+
+@cache
+def _topic_words() -> dict[str, set[str]]:
+    """The words (``_stems``) of each topic's examples, descriptions and rules
+    (the keywords of the rules its forms stand above), and its name."""
+    grammar = grammar_path().read_text(encoding="utf-8")
+    keywords: dict[str, set[str]] = {}  # the keywords of each rule's definition
+    for rule, body in re.findall(r"(?ms)^\??([a-z_][a-z0-9_]*)\s*:(.*?)(?=^\S|\Z)", grammar):
+        keywords[rule] = _stems(" ".join(re.findall(r'"([A-Za-z-]+)"i', body)))
+    words: dict[str, set[str]] = {}
+    for form in forms():
+        if form.topic:
+            found = words.setdefault(form.topic, {form.topic[:4]})
+            found |= _stems(form.example) | _stems(form.description)
+            found |= keywords.get(form.rule, set())
+    return words
+
+
+def help_for(text: str) -> str:
+    """``Help <topic>`` for the topic whose forms share most words with ``text``
+    (examples, descriptions and the topic's name; a word counts 1/n when n
+    topics have it, so that "hold" says more than "UATM"), or ``Help`` when
+    none shares a word."""
+    said = _stems(text)
+    topics = _topic_words()
+    spread = Counter(w for words in topics.values() for w in words)
+    scores = {t: sum(1 / spread[w] for w in said & words) for t, words in topics.items()}
+    best = max(scores.items(), key=lambda item: item[1], default=("", 0.0))
+    return f"Help {best[0]}" if best[1] > 0 else "Help"

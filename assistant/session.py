@@ -28,7 +28,9 @@ from .explain import Explainer, Explanation, numbered, tree_lines
 from .facts import InputFact, Origin, fn, order_facts, query_form, session_facts
 from .language import (
     AgentRef,
+    AskCorridor,
     AskCovered,
+    AskCovering,
     AskRoute,
     AskWhere,
     ChangeRoute,
@@ -63,7 +65,7 @@ from .language import (
     WhyRerouted,
 )
 from .match import Table
-from .parse import parse
+from .parse import help_for, parse, statement_of
 from .reason import ENCODINGS, Model, Reasoner
 from .reply import ANSWER, EXPLANATION, ORDER, STEP, Reply, Reroute, Unable, error_reply
 from .routes import Network, plan_route
@@ -230,6 +232,9 @@ TIME_CLAUSES = (NextStep, RunTo, RunUntilLands)
 #: The most steps one sentence may advance time by.
 STEP_LIMIT = 200
 WHY_CLAUSES = (WhyRerouted, WhyCovered, WhyRelayed, WhyReached, WhyDelivered, WhyLast)
+_NO_CLOSURE = "No order has been given, so no corridor is closed: there is nothing to explain."
+#: Clauses that act: said as a question (``Utterance.asked``), they are answered instead.
+ACTING_CLAUSES = (*ORDER_CLAUSES, *TIME_CLAUSES, Identify, Undo, Confirm)
 
 
 #: What ``Why?`` says of a reply: a function of the session that makes its
@@ -300,6 +305,20 @@ def _why_messages(t: int) -> WhyOf:
         if not sent:
             raise InputError(f"No messages were sent at step {t}, so there is nothing to explain.")
         return f"Messages of step {t}:", session.explainer().why(*sorted(sent))
+
+    return why
+
+
+def _why_fact(lead: str, atoms: Sequence[Symbol], holds: bool, instead: str) -> WhyOf:
+    """``Why?`` of an answer about one fact (a corridor, an agent's coverage):
+    the atoms it read, explained as holding or not; with none, ``instead``."""
+    if not atoms:
+        return instead
+    found = tuple(atoms)
+
+    def why(session: Session) -> tuple[str, Explanation]:
+        ex = session.explainer()
+        return lead, ex.why(*found) if holds else ex.why_not(*found)
 
     return why
 
@@ -495,7 +514,7 @@ class Session:
         self._why_next = None
         try:
             try:
-                utterance = parse(text)
+                utterance = self._parse(text)
             finally:
                 if self.pending is not None and not _answers_readback(utterance):
                     not_given = self._give_up()
@@ -541,9 +560,41 @@ class Session:
         self._why_next = None  # the sentence handled next says what it explains
         return f"Order not given: {order!r} was read back and not confirmed."
 
+    def _parse(self, text: str) -> Utterance:
+        """``parse``, whose suggestion the session would take as it is: one that
+        names what the scenario has and that the conversation allows now
+        (``correct`` only while an order waits for its readback, ``Undo`` only
+        after an order); else ``Help`` for the topic of ``text``."""
+        try:
+            return parse(text)
+        except InputError as error:
+            suggestion = error.suggestion
+            if suggestion and not suggestion.startswith("Help") and not self._takes(suggestion):
+                error.suggestion = help_for(f"{text} {suggestion}")
+            raise
+
+    def _takes(self, sentence: str) -> bool:
+        """Whether the session would take ``sentence`` as it is, as far as can be
+        known without acting on it."""
+        try:
+            utterance = parse(sentence)
+            self._check_names(utterance)
+        except InputError:
+            return False
+        first = utterance.clauses[0]
+        if isinstance(first, Confirm):
+            return self.pending is not None
+        if isinstance(first, Undo):
+            return bool(self.orders)
+        # Any other sentence: a readback waiting is dropped by the error that
+        # carries the suggestion, so it is taken as it would be without one.
+        return True
+
     def _dispatch(self, utterance: Utterance) -> Reply:
         clauses = utterance.clauses
         first = clauses[0]
+        if utterance.asked and any(isinstance(c, ACTING_CLAUSES) for c in clauses):
+            return self._asked(utterance)
         if isinstance(first, Confirm):
             return self.commit(utterance.text) if first.yes else self.drop(utterance.text)
         if isinstance(first, SayAgain):
@@ -567,7 +618,10 @@ class Session:
         if isinstance(first, Undo):
             return self.undo(utterance.text)
         if isinstance(first, Help):
-            text = "You can say:\n" + "\n".join(help_lines())
+            if first.topic is None:
+                text = "You can say:\n" + "\n".join(help_lines())
+            else:
+                text = f"You can say, about {first.topic}:\n" + "\n".join(help_lines(first.topic))
             self._why_next = (
                 "The last reply listed the sentence forms: there is nothing to explain."
             )
@@ -588,7 +642,7 @@ class Session:
         if len(clauses) != 1:
             raise InputError("one question or statement at a time, please")
         clause = clauses[0]
-        if isinstance(clause, (AskCovered, AskWhere, AskRoute)):
+        if isinstance(clause, (AskCovered, AskWhere, AskRoute, AskCovering)):
             self._last_question = utterance
         if isinstance(clause, Identify):
             return self._identify(utterance, clause)
@@ -604,6 +658,10 @@ class Session:
             origin = Origin(self.turn, utterance.text, clause.span)
             self._why_next = _why_asked(fn("route", clause.agent), origin, reply.text, _plan)
             return reply
+        if isinstance(clause, AskCorridor):
+            return self._ask_corridor(utterance, clause)
+        if isinstance(clause, AskCovering):
+            return self._ask_covering(utterance, clause)
         if isinstance(clause, WHY_CLAUSES):
             return self._why(utterance, clause)
         raise InputError("I cannot act on that sentence")
@@ -772,6 +830,143 @@ class Session:
         since = f", since step {changed[-1]}" if changed else ""
         text = f"Agent {a}'s route is {en.route(stops)}{since}."
         return Reply(utterance.text, True, ANSWER, text, extra={"route": list(stops)})
+
+    def _corridor_state(self, frm: int, to: int) -> tuple[bool, Symbol | None, str]:
+        """Whether the corridor ``frm -> to`` is closed by the orders in force, the
+        atom that says so (``closed/3`` of the last order kept; None before any
+        order), and a sentence saying it."""
+        said = en.capital(en.corridor(frm, to))
+        if not self.orders:
+            return False, None, f"{said} is open; no order has been given"
+        atom = fn("closed", self.orders[-1].number, frm, to)
+        if atom not in self.state_model():
+            return False, atom, f"{said} is open; no order in force closes it"
+        since = self.orders[-1]
+        for o in reversed(self.orders):
+            if (frm, to) not in o.decision.closed:
+                break
+            since = o
+        return (
+            True,
+            atom,
+            (
+                f"{said} is closed to new routes, since order {since.number} "
+                f'(turn {since.turn}: "{since.text.strip()}")'
+            ),
+        )
+
+    def _ask_corridor(self, utterance: Utterance, clause: AskCorridor) -> Reply:
+        """``Is the corridor from vp2 to vp3 still congested?``: whether an order in
+        force closes it (a report of congestion not cleared since)."""
+        closed, atom, said = self._corridor_state(clause.frm, clause.to)
+        self._commit_turn()
+        answer = "Yes" if closed == clause.closed else "No"
+        reply = Reply(
+            utterance.text,
+            True,
+            ANSWER,
+            f"{answer}: {said[0].lower()}{said[1:]}.",
+            extra={"corridor": [clause.frm, clause.to], "closed": closed},
+        )
+        self._why_next = _why_fact(reply.text, (atom,) if atom is not None else (), closed, _NO_CLOSURE)
+        return reply
+
+    def _ask_covering(self, utterance: Utterance, clause: AskCovering) -> Reply:
+        """``Which UATM covers agent 3?``: the UATMs covering it now (``covers/3``,
+        the atom every coverage answer reads)."""
+        a, t = clause.agent, self.now
+        model = self.state_model()
+        ids = sorted(m for (m, b, u) in model.rows("covers", 3) if b == a and u == t)
+        self._commit_turn()
+        if ids:
+            verb = "covers" if len(ids) == 1 else "cover"
+            text = f"{en.capital(en.uatms(ids))} {verb} agent {a} at step {t}."
+        elif fn("flying", a, t) in model:
+            text = f"No UATM covers agent {a} at step {t}."
+        else:
+            text = f"No UATM covers agent {a}: it is not flying at step {t}."
+        reply = Reply(utterance.text, True, ANSWER, text, extra={"uatms": ids})
+        if ids:
+            atoms = tuple(fn("covers", m, a, t) for m in ids)
+        elif fn("flying", a, t) in model:
+            atoms = (fn("covered", a, t),)
+        else:
+            atoms = (fn("flying", a, t),)
+        self._why_next = _why_fact(reply.text, atoms, bool(ids), "")
+        return reply
+
+    def _asked(self, utterance: Utterance) -> Reply:
+        """An order, a time command or a statement said as a question
+        (``Utterance.asked``): nothing is done; answered where it can be, with the
+        sentence that would do it."""
+        answers: list[str] = []
+        corridors: list[dict[str, object]] = []
+        for c in utterance.clauses:
+            if isinstance(c, CORRIDOR_CLAUSES):
+                closed, _, said = self._corridor_state(c.frm, c.to)
+                answers.append(said)
+                corridors.append({"corridor": [c.frm, c.to], "closed": closed})
+            elif isinstance(c, TIME_CLAUSES):
+                answers.append(f"It is step {self.now}")
+            elif isinstance(c, Identify):
+                who = f"vp{self.speaker}" if self.speaker is not None else None
+                answers.append(
+                    f"You speak as the manager of {who}" if who else "I do not know who is speaking"
+                )
+            elif isinstance(c, Confirm) and self.pending is not None:
+                answers.append(f"Order {self.pending[0].number} waits for your readback")
+            elif isinstance(c, Confirm):
+                answers.append("No order waits for a readback")
+            elif isinstance(c, Undo):
+                answers.append(
+                    f"The last order kept is order {self.orders[-1].number}"
+                    if self.orders
+                    else "No order has been given"
+                )
+        first = utterance.clauses[0]
+        if isinstance(first, CORRIDOR_CLAUSES) and len(utterance.clauses) == 1:
+            verb = "congested" if isinstance(first, ReportCongested) else "clear"
+            how = f"To report it {verb}"
+        elif isinstance(first, ORDER_CLAUSES):
+            how = "To give the order"
+        elif isinstance(first, TIME_CLAUSES):
+            how = "To move time"
+        elif isinstance(first, Identify):
+            how = "To say who you are"
+        elif isinstance(first, Confirm):
+            how = "To answer a readback"
+        else:
+            how = "To take back the last order"
+        said = "".join(f" {en.capital(a)}." for a in dict.fromkeys(answers))
+        statement = statement_of(utterance.text)
+        text = (
+            f"I read that as a question, so nothing was done.{said} "
+            f"{how}, say it as a statement: {statement}"
+        )
+        self._commit_turn()
+        reply = Reply(
+            utterance.text,
+            True,
+            ANSWER,
+            text,
+            extra={
+                "asked": True,
+                "statement": statement,
+                **({"corridors": corridors} if corridors else {}),
+            },
+        )
+        # ``Why?`` then explains the one corridor answered, or says why it cannot.
+        corridor = [c for c in utterance.clauses if isinstance(c, CORRIDOR_CLAUSES)]
+        if len(corridor) == 1 and self.orders:
+            c = corridor[0]
+            atom = fn("closed", self.orders[-1].number, c.frm, c.to)
+            self._why_next = _why_fact(reply.text, (atom,), bool(corridors[0]["closed"]), "")
+        else:
+            instead = (
+                _NO_CLOSURE if corridor else "Nothing was done, so there is nothing to explain."
+            )
+            self._why_next = instead
+        return reply
 
     # ------------------------------------------------------------------- time
 
@@ -1660,7 +1855,9 @@ class Session:
     # ------------------------------------------------------------------ names
 
     def _check_names(self, utterance: Utterance) -> None:
-        """Every agent, vertiport and UATM named must exist in the scenario."""
+        """Every agent, vertiport, UATM and corridor named must exist in the
+        scenario; checked before anything else, so that what is missing is named
+        as missing, not judged by a rule of authority."""
         text = utterance.text
         sc = self.scenario
         if isinstance(utterance.addressee, AgentRef):
@@ -1671,22 +1868,39 @@ class Session:
             for kind, value in names(c):
                 pool = {"agent": sc.agents, "vertiport": sc.vertiports, "UATM": sc.uatms}[kind]
                 self._exists(kind, value, pool, text)
+        for c in utterance.clauses:
+            for frm, to in corridors(c):
+                self._corridor_exists(frm, to)
+
+    def _corridor_exists(self, frm: int, to: int) -> None:
+        """A corridor named (reported, asked about, a leg of a given route) must be
+        one of the scenario's: else it is named as missing, with the corridors
+        that do leave ``frm``, before any rule of authority is consulted."""
+        edges = self.scenario.edges
+        if (frm, to) in edges:
+            return
+        leaving = sorted(v for (u, v) in edges if u == frm)
+        if leaving:
+            known = f"corridors from vp{frm}: {en.join([f'vp{v}' for v in leaving])}"
+        else:
+            known = f"no corridor leaves vp{frm}"
+        if (to, frm) in edges:
+            known += f" ({en.corridor(to, frm)} goes the other way)"
+        raise InputError(f"There is no corridor from vp{frm} to vp{to}; {known}.")
 
     @staticmethod
     def _exists(kind: str, value: int, pool: frozenset[int], text: str) -> None:
+        """An agent, vertiport or UATM named must be the scenario's; else it is named
+        as missing with those there are (no sentence with another one is
+        suggested: a suggestion never changes a name the manager gave)."""
         if value in pool:
             return
         match = re.search(rf"(?<!\d){value}(?!\d)", text)
         plural = {"agent": "agents", "vertiport": "vertiports", "UATM": "UATMs"}[kind]
         known = f" ({plural} here: {en.ranges(pool)})" if pool else ""
-        suggestion = ""
-        if match and pool:
-            nearest = min(pool, key=lambda k: (abs(k - value), k))
-            suggestion = text[: match.start()] + str(nearest) + text[match.end() :]
         raise InputError(
             f"there is no {kind} {value} in this scenario{known}",
             column=match.start() + 1 if match else 0,
-            suggestion=suggestion.strip(),
         )
 
 
@@ -1804,9 +2018,9 @@ def names(clause: Clause) -> list[tuple[str, int]]:
         return [("vertiport", x) for x in clause.route]
     if isinstance(clause, ClearedLanding):
         return [("vertiport", clause.vp)]
-    if isinstance(clause, ReportClear):
+    if isinstance(clause, (ReportClear, AskCorridor)):
         return [("vertiport", clause.frm), ("vertiport", clause.to)]
-    if isinstance(clause, RunUntilLands):
+    if isinstance(clause, (RunUntilLands, AskCovering)):
         return [("agent", clause.agent)]
     if isinstance(clause, FollowUp):
         if clause.agent is not None:
@@ -1815,6 +2029,15 @@ def names(clause: Clause) -> list[tuple[str, int]]:
             return [("UATM", clause.uatm)]
         if clause.vp is not None:
             return [("vertiport", clause.vp)]
+    return []
+
+
+def corridors(clause: Clause) -> list[tuple[int, int]]:
+    """The corridors a clause names: reported, asked about, or legs of a route given."""
+    if isinstance(clause, (ReportCongested, ReportClear, AskCorridor)):
+        return [(clause.frm, clause.to)]
+    if isinstance(clause, (DetourRoute, ChangeRoute)):
+        return list(zip(clause.route, clause.route[1:]))
     return []
 
 

@@ -29,7 +29,9 @@ from assistant.errors import InputError
 from assistant.language import (
     Addressee,
     AgentRef,
+    AskCorridor,
     AskCovered,
+    AskCovering,
     AskRoute,
     AskWhere,
     ChangeRoute,
@@ -75,6 +77,7 @@ from assistant.parse import (
     normalized,
     parse,
     parser,
+    postlex,
     read_forms,
     words_for,
 )
@@ -446,7 +449,9 @@ def test_error(text: str, column: int, expected: set[str], message: str) -> None
         ("", EXAMPLES[0]),
         # the known weaknesses of the first suggestions
         ("flibber", "Help"),
-        ("Wich agents are covered", "Which agents are covered by UATM 1"),
+        # no UATM was named: none is made up
+        ("Wich agents are covered", "Help coverage"),
+        ("Wich agents are covered by UATM 2", "Which agents are covered by UATM 2"),
         ("Where is agent 3.5?", "Where is agent 3?"),
         ("Where is agent three?", "Where is agent 3?"),
         (
@@ -454,7 +459,7 @@ def test_error(text: str, column: int, expected: set[str], message: str) -> None
             "UATM 1, the corridor from vp2 to vp3 is congested.",
         ),
         ("Agent 5, take off.", "Agent 5, cleared for take-off."),
-        ("UATM 1, hold.", "Agent 3, hold."),
+        ("UATM 1, hold.", "Help agents"),  # not "Agent 3, hold.": another name
         ("Run to 8", "Run to step 8"),
     ],
 )
@@ -522,7 +527,7 @@ def test_very_long_lines(text: str) -> None:
 
 def test_expected_words_are_never_terminal_names() -> None:
     for terminal in parser().terminals:
-        if terminal.name in ("WORD", "WS"):
+        if terminal.name in ("WORD", "WS", "CONTRACTION"):
             continue
         (word,) = words_for([terminal.name])
         assert word == "UATM" or word not in TERMINAL_NAMES, terminal.name
@@ -621,6 +626,9 @@ def test_each_example_parses_into_its_rule(form: Form) -> None:
 CLAUSE_RULES: dict[str, tuple[type, ...]] = {
     "identify": (Identify,),
     "ask_covered": (AskCovered,),
+    "ask_covers": (AskCovered,),
+    "ask_covering": (AskCovering,),
+    "ask_corridor": (AskCorridor,),
     "ask_where": (AskWhere,),
     "ask_route": (AskRoute,),
     "why_rerouted": (WhyRerouted,),
@@ -792,6 +800,7 @@ def test_earley_finds_no_ambiguous_sentence() -> None:
         lexer="basic",
         ambiguity="explicit",
         g_regex_flags=re.ASCII,
+        postlex=postlex(),  # "wasn't": "was" and NOT, as the LALR parser reads it
     )
     ambiguous = []
     for sentence in _valid_sentences():
