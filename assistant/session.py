@@ -868,7 +868,9 @@ class Session:
             f"{answer}: {said[0].lower()}{said[1:]}.",
             extra={"corridor": [clause.frm, clause.to], "closed": closed},
         )
-        self._why_next = _why_fact(reply.text, (atom,) if atom is not None else (), closed, _NO_CLOSURE)
+        self._why_next = _why_fact(
+            reply.text, (atom,) if atom is not None else (), closed, _NO_CLOSURE
+        )
         return reply
 
     def _ask_covering(self, utterance: Utterance, clause: AskCovering) -> Reply:

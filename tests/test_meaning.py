@@ -562,11 +562,17 @@ def test_why_after_a_question_shaped_order_explains_it_or_says_why_not() -> None
     assert why.kind == EXPLANATION and "reported the corridor from vp2 to vp3 congested" in why.text
 
 
-def test_while_a_readback_waits_no_suggestion_the_session_would_refuse() -> None:
+def test_a_typo_while_a_readback_waits_drops_it_and_suggests_what_is_taken_then() -> None:
+    """An error while a readback waits does not confirm it: the order is not
+    given, and the suggestion is one the session takes once it is dropped (not
+    ``correct``, which would confirm nothing, but the order's own words)."""
+    order = "UATM 1, the corridor from vp2 to vp3 is congested."
     session = Session(_scenario(0), speaker=3)
-    session.handle("UATM 1, the corridor from vp2 to vp3 is congested.", confirm=True)
-    typo = session.handle("Whre is agent 3?")  # "Where is agent 3?" would wait for the readback
-    assert typo.error is not None and typo.error.suggestion.startswith("Help")
+    session.handle(order, confirm=True)
+    typo = session.handle("Whre is agent 3?")
+    assert session.pending is None and "not_given" in typo.extra
+    assert typo.error is not None and typo.error.suggestion == "Where is agent 3?"
+    session.handle(order, confirm=True)
     confirm = session.handle("corect")
-    assert confirm.error is not None and confirm.error.suggestion == "correct"
-    assert session.pending is not None
+    assert session.pending is None and not session.orders
+    assert confirm.error is not None and confirm.error.suggestion == order
