@@ -424,7 +424,7 @@ class Explainer:
             return doc.text or doc.meaning, doc, ""
         args = atom[1:]
         unknown = {p for p, a in zip(doc.params, args) if a == ANY}
-        template = doc.negative or (f"it is not so that {doc.text}" if doc.text else doc.meaning)
+        template = doc.negative or f"it is not so that {doc.text or doc.meaning}"
         if unknown and set(_FIELD.findall(template)) & unknown:
             fitting = [t for t in doc.none if not set(_FIELD.findall(t)) & unknown]
             fitting.sort(key=lambda t: -len(set(_FIELD.findall(t))))
@@ -806,19 +806,22 @@ class Explainer:
 
     def _failed_premises(self, atom: Atom, rules: Iterable[Rule]) -> list[Key]:
         """For each way ``rules`` could have derived ``atom``, the step that stands
-        for the condition that failed (once per atom while the explainer is kept)."""
+        for the condition that failed (once per atom while the explainer is kept):
+        every rule has one, unless what failed in it is ``atom`` itself (a
+        recursive rule asked the same again) or a comparison."""
         found = self._fails.get(atom)
         if found is None:
             found = self._fails[atom] = []
             for rule in rules:
                 for fail in failures(rule, atom, self.ev):
-                    premise = self._failed(fail)
-                    if premise is not None:
+                    premise = self._failed(fail, atom)
+                    if premise is not None and premise not in found:
                         found.append(premise)
         return found
 
-    def _failed(self, fail: Failure) -> Key | None:
-        """The step that stands for the condition that failed (``None``: none)."""
+    def _failed(self, fail: Failure, asked: Atom) -> Key | None:
+        """The step that stands for the condition that failed (``None``: it is
+        a comparison, or ``asked`` itself)."""
         lit = fail.failed
         if isinstance(lit, Cmp):
             return None
@@ -826,14 +829,8 @@ class Explainer:
             found = self.ev.answers(call_pattern(lit.atom, fail.binding))
             return (min(found, key=text), True) if found else None
         atom = call_pattern(lit.atom, fail.binding)
-        if self.is_leaf(atom) and self.hidden(atom):
-            return None  # bookkeeping of the session (no such order, step): does not apply
-        if ANY in atom[1:] and lit.atom.name == fail.rule.head.name:
-            return None  # a recursive rule tried with less known: says nothing new
-        if ANY in atom[1:] and self.is_leaf(atom):
-            doc = self.program.doc(atom[0], len(atom) - 1)
-            if doc is None or not doc.none:
-                return None  # nothing of that kind was given: this way does not apply
+        if _within(atom, asked):
+            return None  # a recursive rule asked the same again: the atom itself failed
         return (atom, False)
 
     # ------------------------------------------------------------ output
@@ -884,6 +881,16 @@ def _uncollected() -> Iterator[None]:
     finally:
         if was:
             gc.enable()
+
+
+def _within(atom: Atom, pattern: Atom) -> bool:
+    """Whether every atom ``atom`` stands for (``ANY``: any value) is one that
+    ``pattern`` stands for."""
+    return (
+        len(atom) == len(pattern)
+        and atom[0] == pattern[0]
+        and all(p in (ANY, a) for a, p in zip(atom[1:], pattern[1:]))
+    )
 
 
 def _atom(atom: Atom | Symbol) -> Atom:
@@ -1015,12 +1022,14 @@ def numbered(expl: Explanation) -> list[str]:
 
 def tree_lines(expl: Explanation) -> list[str]:
     """The explanation as an indented tree, conclusion first (shared premises are
-    expanded once and cited as "see above" after that)."""
+    expanded once and cited as "see above" after that). A step that does not
+    hold is its negative template, which says so itself: no mark is added (a
+    "not:" before it would say the opposite)."""
     out: list[str] = []
     done: set[int] = set()
 
     def walk(s: Step, depth: int) -> None:
-        mark = "" if s.holds else "not: "
+        mark = ""
         where = (
             f" ({s.source})"
             if s.leaf and s.source

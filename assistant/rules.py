@@ -341,7 +341,15 @@ def read_program(paths: Iterable[Path]) -> Program:
         if name == PART:
             args = tuple(f"X{i}" for i in range(arity))
             docs.setdefault(
-                (name, arity), Doc(name, args, "the program part was grounded", hide=True)
+                (name, arity),
+                Doc(
+                    name,
+                    args,
+                    "the program part was grounded",
+                    text="the program part {X0} was grounded for these arguments",
+                    negative="the program part {X0} was not grounded for these arguments",
+                    hide=True,
+                ),
             )
     by_head: dict[tuple[str, int], list[Rule]] = {}
     for rule in rules:

@@ -37,6 +37,8 @@
 %   text: UATM {M} covers waypoint {P} of the corridor from vp{U} to vp{V}
 %   not: UATM {M} does not cover waypoint {P} of the corridor from vp{U} to vp{V}
 %   range: UATM {M} covers waypoints {P} of it
+%   none: no UATM covers waypoint {P} of the corridor from vp{U} to vp{V}
+%   none: UATM {M} covers no waypoint of the corridor from vp{U} to vp{V}
 #defined covered_wp/4.
 % loc(A, T, U, V, P): at step T, agent A is at waypoint P of the corridor from U to V.
 %   text: at step {T}, agent {A} is at waypoint {P} of the corridor from vp{U} to vp{V}
@@ -63,10 +65,14 @@
 #defined start/1.
 % order(R): the manager gave order R (R = 1, 2, ...).
 %   text: the manager gave order {R}
+%   not: the manager did not give order {R}
 %   hide
 #defined order/1.
 % order_at(R, T): order R was given at step T.
 %   text: order {R} was given at step {T}
+%   not: order {R} was not given at step {T}
+%   none: order {R} was given at no step
+%   none: no order was given at step {T}
 %   hide
 #defined order_at/2.
 
@@ -106,7 +112,11 @@ target(s, A, G) :- version(s, A, O), route_end(O, A, G).
 
 % at(R, A, U, V, P): when order R is given, agent A is at waypoint P of corridor U->V.
 %   text: agent {A} is at waypoint {P} of the corridor from vp{U} to vp{V}
-%   not: agent {A} has no position when order {R} is given
+%   not: order {R} does not consider agent {A} at waypoint {P} of the corridor from vp{U} to vp{V}
+%   none: order {R} does not consider agent {A} on the corridor from vp{U} to vp{V}
+%   none: order {R} does not consider agent {A} on a corridor from vp{U}
+%   none: order {R} does not consider agent {A} on a corridor to vp{V}
+%   none: order {R} considers no position of agent {A}
 %   hide
 at(r, A, U, V, P) :- order_at(r, T), fleet_order(r), pos(A, T, U, V, P).
 at(r, A, U, V, P) :- order_at(r, T), addressed(r, A), pos(A, T, U, V, P).
@@ -130,7 +140,7 @@ addressed(r, A) :- resume(r, A).
 
 % positioned(R, A): agent A has a position when order R is given.
 %   text: agent {A} has a position
-%   not: agent {A} has no position (it is not flying)
+%   not: order {R} considers no position of agent {A} (it is not flying, or the order is not about it)
 %   hide
 positioned(r, A) :- at(r, A, _, _, _).
 

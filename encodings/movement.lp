@@ -16,21 +16,37 @@
 #defined speed/2.
 % ready(A, V, T): agent A waits at vertiport V and asks for take-off from step T.
 %   text: agent {A} waits at vp{V} and asks for take-off from step {T}
+%   not: agent {A} does not wait at vp{V} to ask for take-off from step {T}
+%   none: agent {A} does not wait on the ground for take-off
 #defined ready/3.
 % takeoff(R, A): order R clears agent A for take-off.
 %   text: the manager cleared agent {A} for take-off
+%   not: order {R} does not clear agent {A} for take-off
+%   none: no order cleared agent {A} for take-off
 #defined takeoff/2.
 % land(R, A, V): order R clears agent A to land at vertiport V.
 %   text: the manager cleared agent {A} to land at vp{V}
+%   not: order {R} does not clear agent {A} to land at vp{V}
+%   none: no order cleared agent {A} to land at vp{V}
+%   none: order {R} does not clear agent {A} to land
+%   none: no order cleared agent {A} to land
 #defined land/3.
 % hold(R, A): order R tells agent A to hold where it is.
 %   text: the manager told agent {A} to hold
+%   not: order {R} does not tell agent {A} to hold
+%   none: no order told agent {A} to hold
 #defined hold/2.
 % hold_at(R, A, P): order R tells agent A to hold at waypoint P of its corridor.
 %   text: the manager told agent {A} to hold at waypoint {P}
+%   not: order {R} does not tell agent {A} to hold at waypoint {P}
+%   none: order {R} does not tell agent {A} to hold at a waypoint
+%   none: no order told agent {A} to hold at waypoint {P}
+%   none: no order told agent {A} to hold at a waypoint
 #defined hold_at/3.
 % resume(R, A): order R tells agent A to resume its route.
 %   text: the manager told agent {A} to resume
+%   not: order {R} does not tell agent {A} to resume
+%   none: no order told agent {A} to resume
 #defined resume/2.
 
 % ---------------------------------------------------------------- Define
@@ -65,9 +81,10 @@ has_speed(A) :- speed(A, _).
 has_plan(A) :- leg(0, A, _, _).
 
 % leg(R, A, U, V): the route of order R for agent A (0: its plan at the start) uses corridor U->V.
-%   text: the route agent {A} flies uses the corridor from vp{U} to vp{V}
-%   not: the route agent {A} flies does not use the corridor from vp{U} to vp{V}
-%   none: the route agent {A} flies has no corridor from vp{U}
+%   text: the route of order {R} for agent {A} uses the corridor from vp{U} to vp{V}
+%   not: the route of order {R} for agent {A} does not use the corridor from vp{U} to vp{V}
+%   none: the route of order {R} for agent {A} has no corridor from vp{U}
+%   none: the route of order {R} for agent {A} has no corridor to vp{V}
 %   hide
 leg(0, A, U, V) :- start(T), plan(A, T, U, V).
 
@@ -109,6 +126,8 @@ route_start(r, A, X) :- new_leg(r, A, X, _), not leg_to(r, A, X).
 %   text: at step {T}, agent {A} is at waypoint {P} of the corridor from vp{U} to vp{V}
 %   not: at step {T}, agent {A} is not at waypoint {P} of the corridor from vp{U} to vp{V}
 %   none: at step {T}, agent {A} is not on the corridor from vp{U} to vp{V}
+%   none: at step {T}, agent {A} is not on a corridor from vp{U}
+%   none: at step {T}, agent {A} is not on a corridor to vp{V}
 %   none: at step {T}, agent {A} is not flying
 %   hide
 pos(A, t, U, V, P) :- start(t), loc(A, t, U, V, P).
@@ -121,6 +140,10 @@ pos(A, t, V, W, P) :- departs(A, t, V, W, P).
 % moving(A, T, F, U, V, P): in the move into step T, agent A has flown F
 % waypoints and is at waypoint P of the corridor from U to V.
 %   text: on its way to step {T}, agent {A} passes waypoint {P} of the corridor from vp{U} to vp{V}
+%   not: on its way to step {T}, agent {A} does not pass waypoint {P} of the corridor from vp{U} to vp{V}
+%   none: on its way to step {T}, agent {A} passes no waypoint of the corridor from vp{U} to vp{V}
+%   none: on its way to step {T}, agent {A} passes no waypoint of a corridor to vp{V}
+%   none: on its way to step {T}, agent {A} passes no waypoint
 %   hide
 moving(A, t, 0, U, V, P) :- pos(A, t-1, U, V, P), not halted(A, t-1).
 moving(A, t, F+1, U, V, P+1) :-
@@ -133,6 +156,8 @@ moving(A, t, F+1, V, W, Q) :-
 % departs(A, T, V, W, P): agent A, cleared for take-off at step T - 1, leaves vertiport V
 % and is at the first waypoint P of the corridor from V to W at step T.
 %   text: agent {A} takes off from vp{V} into the corridor from vp{V} to vp{W} at step {T}
+%   not: agent {A} does not take off from vp{V} into the corridor from vp{V} to vp{W} at step {T}
+%   none: agent {A} does not take off at step {T}
 departs(A, t, V, W, P) :-
     waiting(A, t-1, V), takes_off(A, t-1), flies(A, t-1, R), leg(R, A, V, W), first_wp(V, W, P).
 
@@ -240,6 +265,7 @@ halted(A, t) :- stop_at(A, t-1, U, V, P), pos(A, t, U, V, P), not resumed(A, t).
 % stop_at(A, T, U, V, P): after the orders of step T, agent A is to hold when it
 % reaches waypoint P of the corridor from U to V.
 %   text: after step {T}, agent {A} is to hold at waypoint {P} of the corridor from vp{U} to vp{V}
+%   none: after step {T}, agent {A} is to hold at no waypoint
 %   hide
 stop_at(A, t, U, V, P) :- hold_at(R, A, P), order_at(R, t), pos(A, t, U, V, Q), Q < P.
 stop_at(A, t, U, V, P) :- stop_at(A, t-1, U, V, P), not pos(A, t, U, V, P), not resumed(A, t).

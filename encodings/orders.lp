@@ -11,28 +11,48 @@
 #defined order_by/2.
 % congested(R, K, U, V): clause K of order R reports the corridor U->V congested.
 %   text: the manager reported the corridor from vp{U} to vp{V} congested
-%   not: no report closes the corridor from vp{U} to vp{V}
+%   not: clause {K} of order {R} does not report the corridor from vp{U} to vp{V} congested
+%   none: order {R} does not report the corridor from vp{U} to vp{V} congested
+%   none: order {R} reports no corridor congested
 #defined congested/4.
 % detour_via(R, K, G, W): clause K of order R: detour all agents heading to G via W.
 %   text: the manager ordered all agents heading to vp{G} detoured via vp{W}
+%   not: clause {K} of order {R} does not detour the agents heading to vp{G} via vp{W}
+%   none: order {R} does not detour the agents heading to vp{G} via vp{W}
+%   none: order {R} detours no agents heading to vp{G} via a vertiport
+%   none: order {R} orders no detour via a vertiport
 #defined detour_via/4.
 % detour_route(R, K, G): clause K of order R: detour all agents heading to G along the route of the clause.
 %   text: the manager ordered all agents heading to vp{G} detoured along a given route
+%   not: clause {K} of order {R} does not detour the agents heading to vp{G} along a given route
+%   none: order {R} does not detour the agents heading to vp{G} along a given route
+%   none: order {R} orders no detour along a given route
 #defined detour_route/3.
 % reroute_agent(R, K, A): clause K of order R: agent A, change your route to the route of the clause.
 %   text: the manager ordered agent {A} to change its route
+%   not: clause {K} of order {R} does not order agent {A} to change its route
+%   none: order {R} does not order agent {A} to change its route
+%   none: order {R} orders no agent to change its route
 #defined reroute_agent/3.
 % route(R, K, I, X): the I-th vertiport of the route given in clause K of order R is X.
 %   text: stop {I} of the route given in order {R} is vp{X}
+%   not: stop {I} of the route given in clause {K} of order {R} is not vp{X}
+%   none: order {R} gives no route
 #defined route/4.
 % proposal(R, A, X, Y): the route planner's new route for agent A in order R goes from X to Y.
 %   text: the route planner's shortest route for agent {A} goes from vp{X} to vp{Y}
+%   not: the route planner's route for agent {A} in order {R} does not go from vp{X} to vp{Y}
+%   none: the route planner proposed no route for agent {A} in order {R}
 #defined proposal/4.
 % reopen(R, K, U, V): clause K of order R reports the corridor U->V clear again.
 %   text: the manager reported the corridor from vp{U} to vp{V} clear
+%   not: clause {K} of order {R} does not report the corridor from vp{U} to vp{V} clear
+%   none: order {R} does not report the corridor from vp{U} to vp{V} clear
+%   none: order {R} reports no corridor clear
 #defined reopen/4.
 % no_proposal(R, A): the route planner found no route for agent A in order R.
 %   text: the route planner found no route for agent {A} that avoids the closed corridors
+%   not: the route planner did not report that it found no route for agent {A} in order {R}
 #defined no_proposal/2.
 
 % ---------------------------------------------------------------- Define
@@ -82,6 +102,7 @@ earlier(r, K, A) :- concerns(r, K, A), report_clause(r, K), concerns(r, K0, A), 
 
 % rules(R, K, A): clause K of order R decides agent A's new route.
 %   text: clause {K} of order {R} decides agent {A}'s new route
+%   none: no clause of order {R} decides agent {A}'s new route
 %   hide
 rules(r, K, A) :- concerns(r, K, A), detour_clause(r, K), not earlier(r, K, A).
 rules(r, K, A) :- concerns(r, K, A), report_clause(r, K), not by_detour(r, A), not earlier(r, K, A).
@@ -136,23 +157,29 @@ follows(r, A, K, U) :- rules(r, K, A), route_clause(r, K), at(r, A, U, _, _).
 % Grounded with order(r) for the step it is given at, and again at every later
 % step for the agents it still awaits (see awaits/3).
 
-% due(R, A, T): at step T, order R's new route is to be sent to agent A.
-%   text: at step {T}, order {R}'s new route is to be sent to agent {A}
+% due(R, A, T): at step T, order R is to reach agent A (the agents it concerns
+% when it is given, later those it holds a route for).
+%   text: at step {T}, order {R} has to reach agent {A}
+%   not: at step {T}, order {R} does not have to reach agent {A}
 %   hide
 due(r, A, t) :- concerned(r, A), order_at(r, t).
 due(r, A, t) :- awaits(r, A, t).
 
-% direct_at(R, A, T): at step T, the speaker's UATM covers agent A and sends it order R's route itself.
-%   text: the speaker's UATM covers agent {A} and sends it the new route directly at step {T}
-%   not: the speaker's UATM does not cover agent {A} at step {T}
+% direct_at(R, A, T): at step T, order R is to reach agent A, and the speaker's
+% UATM covers it: it reaches it directly (with the new route, if there is one).
+%   text: at step {T}, order {R} reaches agent {A} directly from the speaker's UATM, which covers it
+%   not: at step {T}, order {R} does not reach agent {A} directly from the speaker's UATM
+%   none: order {R} reaches agent {A} directly from the speaker's UATM at no step
 direct_at(r, A, t) :- due(r, A, t), speaks_through(r, M), covers(M, A, t).
 
-% relay_at(R, A, T, M): at step T, UATM M relays order R's route to agent A: the
+% relay_at(R, A, T, M): at step T, order R reaches agent A through UATM M: the
 % speaker's UATM does not cover the agent, M does, the speaker's UATM can reach M
 % over the links, and no smaller such UATM does.
-%   text: UATM {M} covers agent {A} at step {T} and relays the new route to it
-%   not: UATM {M} does not relay the new route to agent {A} at step {T}
-%   none: no UATM the speaker's UATM can reach covers agent {A} at step {T}
+%   text: at step {T}, order {R} reaches agent {A} through UATM {M}, which covers it
+%   not: at step {T}, order {R} does not reach agent {A} through UATM {M}
+%   none: at step {T}, order {R} reaches agent {A} through no relaying UATM
+%   none: order {R} reaches agent {A} through UATM {M} at no step
+%   none: order {R} reaches agent {A} through a relaying UATM at no step
 %   hide
 relay_at(r, A, t, M) :-
     due(r, A, t), not direct_at(r, A, t), covers(M, A, t), speaks_through(r, M0),
@@ -162,27 +189,16 @@ relay_at(r, A, t, M) :-
 smaller_relay_at(r, A, t, M) :-
     due(r, A, t), covers(M, A, t), speaks_through(r, M0), covers(M1, A, t), hops(M0, M1, _), M1 < M.
 
-% direct(R, A): the speaker's UATM covers agent A and sends it order R's new route directly.
-%   text: the speaker's UATM covers agent {A} and sends it the new route directly
-%   not: the new route does not go to agent {A} directly
+% reached(R, A): when order R is given, a UATM the speaker's UATM can reach covers agent A.
+%   text: when order {R} is given, a UATM that the speaker's UATM can reach covers agent {A}
+%   not: when order {R} is given, order {R} does not reach agent {A}
 %   hide
-direct(r, A) :- direct_at(r, A, t), order_at(r, t).
-
-% relay(R, A, M): UATM M relays order R's new route to agent A when the order is given.
-%   text: UATM {M} covers agent {A} and relays the new route to it
-%   not: UATM {M} does not relay the new route to agent {A}
-%   none: no UATM relays the new route to agent {A}
-relay(r, A, M) :- relay_at(r, A, t, M), order_at(r, t).
-
-% delivered(R, A): order R's new route reaches agent A when the order is given, directly or relayed.
-%   text: the new route reaches agent {A}
-%   not: the new route does not reach agent {A} when the order is given
-%   hide
-delivered(r, A) :- direct(r, A).
-delivered(r, A) :- relay(r, A, _).
+reached(r, A) :- direct_at(r, A, t), order_at(r, t).
+reached(r, A) :- relay_at(r, A, t, _), order_at(r, t).
 
 % sends(R, A, T, M): at step T, UATM M can send order R's new route to agent A.
 %   text: at step {T}, UATM {M} can send the new route to agent {A}
+%   none: at step {T}, no UATM can send order {R}'s new route to agent {A}
 %   hide
 sends(r, A, t, M) :- direct_at(r, A, t), speaks_through(r, M).
 sends(r, A, t, M) :- relay_at(r, A, t, M).
@@ -272,8 +288,8 @@ new_leaves(r, A, X) :- new_leg(r, A, X, _).
 new_end(r, A, Y) :- new_leg(r, A, _, Y), not new_leaves(r, A, Y).
 
 % unreachable(R, A): order R concerns agent A, but no UATM the speaker's UATM can reach covers it.
-%   text: no UATM that can be reached covers agent {A}, so the new route cannot reach it yet
-unreachable(r, A) :- concerned(r, A), not delivered(r, A), not blocked(r, A).
+%   text: order {R} concerns agent {A}, but no UATM that the speaker's UATM can reach covers it
+unreachable(r, A) :- concerned(r, A), not reached(r, A), not blocked(r, A).
 % ------------------------------------------------------------------ Test
 
 
@@ -310,16 +326,36 @@ refused(r, not_closed(U, V)) :- reopen(r, _, U, V), congested(r, _, U, V).
 %   hide
 void(r) :- refused(r, _).
 
-% rerouted(R, A): order R reroutes agent A: its new route reaches it and is valid.
+% direct(R, A): when order R is given, its new route goes to agent A directly
+% from the speaker's UATM (the route is valid and the order not refused).
+%   text: order {R}'s new route goes to agent {A} directly from the speaker's UATM
+%   not: order {R}'s new route does not go to agent {A} directly from the speaker's UATM
+direct(r, A) :- direct_at(r, A, T), order_at(r, T), has_new_route(r, A), not blocked(r, A), not void(r).
+
+% relay(R, A, M): when order R is given, UATM M relays its new route to agent A
+% (the route is valid and the order not refused).
+%   text: UATM {M} relays order {R}'s new route to agent {A}
+%   not: UATM {M} does not relay order {R}'s new route to agent {A}
+%   none: no UATM relays order {R}'s new route to agent {A}
+relay(r, A, M) :- relay_at(r, A, T, M), order_at(r, T), has_new_route(r, A), not blocked(r, A), not void(r).
+
+% delivered(R, A): order R's new route reaches agent A when the order is given, directly or relayed.
+%   text: order {R}'s new route reaches agent {A} when the order is given
+%   not: order {R}'s new route does not reach agent {A} when the order is given
+%   hide
+delivered(r, A) :- direct(r, A).
+delivered(r, A) :- relay(r, A, _).
+
+% rerouted(R, A): order R reroutes agent A: its new route, valid, reaches it.
 %   text: order {R} reroutes agent {A}
 %   not: order {R} does not reroute agent {A}
-rerouted(r, A) :- delivered(r, A), has_new_route(r, A), not blocked(r, A), not void(r).
+rerouted(r, A) :- delivered(r, A).
 
 % pending(R, A): order R gives agent A a new route, but no UATM can reach it yet:
 % the route is held and sent the step the agent comes into reach.
 %   text: order {R}'s new route is held for agent {A} until a UATM can reach it
 %   not: order {R} holds no route for agent {A}
-pending(r, A) :- concerned(r, A), has_new_route(r, A), not delivered(r, A), not blocked(r, A), not void(r).
+pending(r, A) :- concerned(r, A), has_new_route(r, A), not reached(r, A), not blocked(r, A), not void(r).
 
 % assigned(R, A): order R gives agent A a new route (sent now or held).
 %   text: order {R} gives agent {A} a new route
