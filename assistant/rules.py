@@ -13,7 +13,13 @@ and when it does not; ``none`` (optional, several allowed) when it does not hold
 for any value of the arguments a why-not leaves open (the template that names
 the most of the known arguments, and no unknown one, is used); ``range`` (optional) names the values of the
 last argument for which a given fact does hold, compressed (``1-15``); ``hide`` marks a step of bookkeeping that an
-explanation passes through without showing.  Explanations only support the
+explanation passes through without showing.  A ``not`` or ``none`` template
+states the negation of the atom, which is weaker than the opposite claim of
+something else ("order 1 does not route agent 3 directly", not "UATM 1 does
+not cover agent 3"), and a ``none`` one must be true for every value of the
+arguments it leaves out: ``tests/test_templates.py`` reads every negative
+sentence of generated explanations back and checks it against the answer
+set (a template it has no reading for fails).  Explanations only support the
 subset of ASP the encodings use: normal rules whose bodies hold atoms, negated
 atoms and comparisons, with arithmetic in terms.  Anything else is refused when
 the program is read, so the encodings cannot drift out of what can be explained.

@@ -465,3 +465,49 @@ def test_given_facts_are_clingos_on_generated_scenarios(seed: int, tmp_path: Pat
     if session.orders and session.orders[-1].at == session.now:
         assert session.handle("Undo.").ok
     assert_facts_as_clingo(session, "after an undo")
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_relays_deliveries_and_acks_only_for_a_route(seed: int, tmp_path: Path) -> None:
+    """A relay, a direct delivery, a route sent or acknowledged exists only for an
+    agent the order gives a valid route (none for an agent the reply calls unable,
+    nor for a refused order); after a few steps too."""
+    session = generated_session(seed, tmp_path)
+    for _ in range(2):
+        session.handle("Next step.")
+    model = session.state_model()
+    routed = {(a.arguments[0], a.arguments[1]) for a in model.of("assigned", 2)}
+    unable = {(a.arguments[0], a.arguments[1]) for a in model.of("unable", 3)}
+    void = {a.arguments[0] for a in model.of("void", 1)}
+    said = [
+        *((a.arguments[0], a.arguments[1]) for a in model.of("direct", 2)),
+        *((a.arguments[0], a.arguments[1]) for a in model.of("relay", 3)),
+        *((a.arguments[0], a.arguments[1]) for a in model.of("delivered", 2)),
+        *((a.arguments[0], a.arguments[1]) for a in model.of("transmit", 4)),
+        *((a.arguments[2], a.arguments[0]) for a in model.of("acks", 3)),
+    ]
+    for order, agent in said:
+        assert (order, agent) in routed and (order, agent) not in unable, (seed, order, agent)
+        assert order not in void, (seed, order)
+
+
+def test_no_relay_of_a_route_that_does_not_exist(tmp_path: Path) -> None:
+    """An agent the order cannot reroute (no route avoids the closed corridors)
+    that another UATM covers: no UATM relays it a route, and the why-not says
+    the planner found none."""
+    for seed in range(40):
+        session = generated_session(seed, tmp_path)
+        model = session.state_model()
+        speaker = session.uatm_of(session.speaker) if session.speaker is not None else None
+        for atom in model.of("unable", 3):
+            r, a = atom.arguments[0], atom.arguments[1]
+            covering = [c.arguments[0] for c in model.of("covers", 3) if c.arguments[1] == a]
+            others = [m for m in covering if m.number != speaker]
+            if atom.arguments[2].name != "no_route" or not others:
+                continue
+            assert not any(x.arguments[:2] == [r, a] for x in model.of("relay", 3))
+            reply = session.handle(f"Why did UATM {others[0]} relay the new route to agent {a}?")
+            assert reply.ok and "did not relay" in reply.text.splitlines()[0], reply.text
+            assert "the route planner proposed no route" in reply.text, reply.text
+            return
+    pytest.skip("no generated scenario has an unable agent another UATM covers")
