@@ -196,8 +196,9 @@ smaller_relay_at(r, A, t, M) :-
 reached(r, A) :- direct_at(r, A, t), order_at(r, t).
 reached(r, A) :- relay_at(r, A, t, _), order_at(r, t).
 
-% sends(R, A, T, M): at step T, UATM M can send order R's new route to agent A.
-%   text: at step {T}, UATM {M} can send the new route to agent {A}
+% sends(R, A, T, M): at step T, UATM M can reach agent A for order R (and send
+% it the order's new route, when it has one).
+%   text: at step {T}, UATM {M} can reach agent {A} for order {R}
 %   none: at step {T}, no UATM can send order {R}'s new route to agent {A}
 %   hide
 sends(r, A, t, M) :- direct_at(r, A, t), speaks_through(r, M).
