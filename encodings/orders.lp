@@ -355,7 +355,7 @@ rerouted(r, A) :- delivered(r, A).
 % pending(R, A): order R gives agent A a new route, but no UATM can reach it yet:
 % the route is held and sent the step the agent comes into reach.
 %   text: order {R}'s new route is held for agent {A} until a UATM can reach it
-%   not: order {R} holds no route for agent {A}
+%   not: order {R}'s new route is not held for agent {A} until a UATM can reach it
 pending(r, A) :- concerned(r, A), has_new_route(r, A), not reached(r, A), not blocked(r, A), not void(r).
 
 % assigned(R, A): order R gives agent A a new route (sent now or held).

@@ -259,7 +259,6 @@ MEANINGS: dict[str, str] = {
     "agent {A} has no new route": "new_leg({R}, {A}, _, _)",
     "no UATM relays order {R}'s new route to agent {A}": "relay({R}, {A}, _)",
     "the program part {X0} was not grounded for these arguments": "part({X0}, {X1}) | part({X0}, {X1}, {X2})",
-    "order {R} holds no route for agent {A}": "pending({R}, {A})",
 }
 
 
