@@ -410,3 +410,71 @@ def test_a_negation_that_says_the_opposite_claim_is_caught(monkeypatch: Any) -> 
     assert any(
         template == wrong for _, template in false_claims(session.state_model().atoms, found)
     )
+
+
+#: Positive templates that say more than their atom ("..., which covers it"):
+#: what their words claim, each part an ASP body that must hold.
+CLAIMS: dict[str, tuple[str, ...]] = {
+    "order {R} goes through UATM {M}, which covers the speaker's vertiport": (
+        "speaks_through({R}, {M})",
+        "order_by({R}, S), cover({M}, S)",
+    ),
+    "at step {T}, order {R} reaches agent {A} directly from the speaker's UATM, which covers it": (
+        "direct_at({R}, {A}, {T})",
+        "speaks_through({R}, M), covers(M, {A}, {T})",
+    ),
+    "at step {T}, order {R} reaches agent {A} through UATM {M}, which covers it": (
+        "relay_at({R}, {A}, {T}, {M})",
+        "covers({M}, {A}, {T})",
+    ),
+    "order {R} concerns agent {A}, but no UATM that the speaker's UATM can reach covers it": (
+        "concerned({R}, {A})",
+        "order_at({R}, T), speaks_through({R}, M0),"
+        " #count { M: hops(M0, M, _), covers(M, {A}, T) } = 0",
+    ),
+    "at step {T}, agent {A} has reached vp{G} and waits to land": (
+        "arrived({A}, {T}, {G})",
+        "pos({A}, {T}, _, {G}, _)",
+    ),
+}
+
+
+def test_every_compound_positive_sentence_is_true(tmp_path: Path) -> None:
+    """A positive template that says more than its atom ("which covers it",
+    "but no UATM ... covers it") is checked part by part on every step said
+    with it; every such template has its parts here."""
+    compound = re.compile(r", which |, but | and ")
+    for doc in PROGRAM.docs.values():
+        if doc.text and compound.search(doc.text) and doc.name not in ("uatm_link", "ready"):
+            assert doc.text in CLAIMS, ("a compound template with no parts", doc.name, doc.text)
+    checked = 0
+    for session in sessions(tmp_path)[:6]:
+        bodies: list[tuple[str, str]] = []
+        for q in questions(session):
+            reply = session.handle(q).to_json()
+            if not (reply["ok"] and reply["kind"] == "explanation"):
+                continue
+            for s in reply["steps"]:
+                atom = step_atom(s["atom"])
+                doc = PROGRAM.doc(atom.name, len(atom.arguments))
+                if not s["holds"] or doc is None or doc.text not in CLAIMS:
+                    continue
+                if not _pattern(doc.text).fullmatch(s["text"]):
+                    continue  # worded by the session (a hook), not the template
+                values = {p: _value(a) for p, a in zip(doc.params, atom.arguments)}
+                bodies += [(s["text"], _filled(b, values)) for b in CLAIMS[doc.text]]
+        checked += len(bodies)
+        unique = sorted({b for _, b in bodies})
+        ctl = clingo.Control(["--warn=none"])
+        with ctl.backend() as backend:
+            for a in session.state_model().atoms:
+                backend.add_rule([backend.add_atom(a)])
+        ctl.add("base", [], "\n".join(f"claim({i}) :- {b}." for i, b in enumerate(unique)))
+        ctl.ground([("base", [])])
+        true = {
+            unique[a.symbol.arguments[0].number]
+            for a in ctl.symbolic_atoms.by_signature("claim", 1)
+        }
+        assert not [(text, b) for text, b in bodies if b not in true][:5]
+    print(f"compound positive claims checked: {checked}")
+    assert checked >= 100
