@@ -456,13 +456,13 @@ def test_every_compound_positive_sentence_is_true(tmp_path: Path) -> None:
                 continue
             for s in reply["steps"]:
                 atom = step_atom(s["atom"])
-                doc = PROGRAM.doc(atom.name, len(atom.arguments))
-                if not s["holds"] or doc is None or doc.text not in CLAIMS:
+                said = PROGRAM.doc(atom.name, len(atom.arguments))
+                if not s["holds"] or said is None or said.text not in CLAIMS:
                     continue
-                if not _pattern(doc.text).fullmatch(s["text"]):
+                if not _pattern(said.text).fullmatch(s["text"]):
                     continue  # worded by the session (a hook), not the template
-                values = {p: _value(a) for p, a in zip(doc.params, atom.arguments)}
-                bodies += [(s["text"], _filled(b, values)) for b in CLAIMS[doc.text]]
+                values = {p: _value(a) for p, a in zip(said.params, atom.arguments)}
+                bodies += [(s["text"], _filled(b, values)) for b in CLAIMS[said.text]]
         checked += len(bodies)
         unique = sorted({b for _, b in bodies})
         ctl = clingo.Control(["--warn=none"])
