@@ -826,12 +826,6 @@ def test_consistency_matrix_paper() -> None:
     assert len(matrix.kept) >= 2 and matrix.checked >= 300
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="the 'not:' English of direct_at/relay_at (encodings/orders.lp) says the speaker's "
-    "UATM does not cover an agent it covers when the order does not concern the agent; "
-    "drop this mark when the templates say what the atoms mean",
-)
 def test_explanations_agree_with_coverage() -> None:
     """What the explanations' sentences say of coverage now (``UATM 1 covers agent
     3's waypoint at step 1``, ``the speaker's UATM does not cover agent 1 at step
