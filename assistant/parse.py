@@ -1388,14 +1388,11 @@ def _entity_number(token: Token, kind: str | None) -> int | None:
     if said in _NUMBER_WORDS:
         value = _NUMBER_WORDS[said]
     elif said.isdigit():
-        digits = said.lstrip("0")
-        if len(digits) > len(str(MAX_ID)) or (digits and int(digits) > MAX_ID):
-            return None
-        value = int(digits or "0")
+        # Kept even where it names nothing ("agent 0", a number past any id):
+        # a suggestion must not put another number in its place.
+        value = int(said.lstrip("0") or "0")
     else:
         return None
-    if value == 0 and kind in ("agent", "uatm", "vp"):
-        return None  # ids start at 1: "agent 0" names nothing
     return value
 
 

@@ -476,7 +476,7 @@ def test_too_large_a_number_expects_no_number() -> None:
     assert caught.value.expected == ()
     assert caught.value.one_line() == (
         "column 16: the number 99999999999999999999 is too large: ids go up to "
-        "2147483647; try: Where is agent 3?"
+        "2147483647; try: Help position"
     )
 
 

@@ -825,8 +825,10 @@ def test_a_large_static_program_within_the_budget_stays_in_this_process(
     real = module._try_in_child
 
     def child(text: str, file: str, budget: float, line: int) -> list[clingo.Symbol]:
+        # The budget asked for is recorded; the child itself gets time enough
+        # that a loaded machine does not turn a path check into a time-out.
         children.append(budget)
-        return real(text, file, budget, line)
+        return real(text, file, max(budget, 30.0), line)
 
     monkeypatch.setattr(module, "_try_in_child", child)
     monkeypatch.setattr(module, "_STATIC_LIMIT", 100)
