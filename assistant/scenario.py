@@ -46,6 +46,7 @@ import subprocess
 import sys
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import cache
 from itertools import groupby, permutations, product
 from operator import itemgetter
 from pathlib import Path
@@ -56,7 +57,7 @@ import clingo.ast as cast
 from clingo import Symbol, SymbolType
 
 from assistant.errors import ScenarioError
-from assistant.resources import encoding_path
+from assistant.resources import data_dir, encoding_path
 from assistant.values import Atom, Value, atom_of, native, to_symbol
 from assistant.values import text as written
 
@@ -910,6 +911,28 @@ _DIRECTIVES = {
 }
 
 
+@cache
+def _encoding_parameters() -> frozenset[str]:
+    """The parameters of the encodings' program parts (``r`` of ``#program order(r).``)."""
+    found: set[str] = set()
+    for path in sorted(data_dir("encodings").glob("*.lp")):
+        text = path.read_text(encoding="utf-8")
+        for m in re.finditer(r"^#program\s+\w+\s*\(([^)]*)\)\s*\.", text, re.M):
+            found.update(p.strip() for p in m.group(1).split(",") if p.strip())
+    return frozenset(found)
+
+
+def _const_problem(name: str) -> str:
+    """Why ``#const name=...`` is refused: a scenario is data, it may not change
+    a constant of the encodings (a part parameter above all: ``#const r=99.``
+    would make every order the 99th, and the authority rules look elsewhere)."""
+    if name in _encoding_parameters():
+        why = f"{name} is a parameter of the encodings' program parts"
+    else:
+        why = "a scenario is data and may not set the encodings' constants"
+    return f"#const {name} is not allowed ({why}): {_ONLY}"
+
+
 class _Reader:
     """The callback of ``clingo.ast.parse_string``: statements and problems."""
 
@@ -929,7 +952,8 @@ class _Reader:
             if node.name != "base" or len(node.parameters) > 0:
                 self.problems.append((begin, f"#program {node.name} is not allowed: {_ONLY}"))
             return
-        if kind == cast.ASTType.Definition:  # #const: harmless
+        if kind == cast.ASTType.Definition:  # #const: it would rewrite the encodings
+            self.problems.append((begin, _const_problem(str(node.name))))
             return
         if kind != cast.ASTType.Rule:
             what = _DIRECTIVES.get(kind, str(kind).rsplit(".", 1)[-1])

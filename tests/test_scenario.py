@@ -372,10 +372,18 @@ def test_directives_are_refused(tmp_path: Path, statement: str, what: str) -> No
     assert "only facts and rules" in error.message
 
 
-def test_program_base_and_const_are_fine(tmp_path: Path) -> None:
+def test_program_base_is_fine(tmp_path: Path) -> None:
     path = tmp_path / "base.lp"
-    path.write_text("#program base.\n#const n = 3.\nvp(1..n).\n")
+    path.write_text("#program base.\nvp(1..3).\n")
     assert load_scenario(path).vertiports == {1, 2, 3}
+
+
+def test_const_is_refused(tmp_path: Path) -> None:
+    """A scenario is data: a ``#const`` could rewrite the encodings (issue 17)."""
+    path = tmp_path / "const.lp"
+    path.write_text("#program base.\n#const n = 3.\nvp(1..n).\n")
+    error = refused(path)
+    assert error.line == 2 and "#const n is not allowed" in error.message
 
 
 def test_unbounded_grounding_comes_back_within_the_budget() -> None:
