@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import re
 import sys
@@ -19,7 +20,7 @@ from typing import Any, NoReturn
 
 from . import __version__
 from .errors import InputError, ScenarioError
-from .render import console, show_echo, show_exchange, show_reply
+from .render import console, safe, show_echo, show_exchange, show_reply
 from .repl import readable, run_chat, safe_handle
 from .resources import default_scenario
 from .scenario import load_scenario
@@ -38,13 +39,24 @@ class Parser(argparse.ArgumentParser):
         raise UsageError(f"{self.prog}: {message} (see {self.prog} --help)")
 
 
+#: The largest ``--time-limit`` (a day): larger ones overflow the timers below.
+MAX_TIME_LIMIT = 86400.0
+
+
 def time_limit(value: str) -> float:
     """A positive number of seconds."""
     try:
         seconds = float(value)
     except ValueError:
         raise argparse.ArgumentTypeError(f'"{value}" is not a number of seconds') from None
-    if not seconds > 0 or seconds == float("inf"):
+    if math.isnan(seconds):
+        raise argparse.ArgumentTypeError(f'"{value}" is not a number of seconds')
+    if seconds > MAX_TIME_LIMIT:  # "inf" too: no "no limit", a sentence must come back
+        raise argparse.ArgumentTypeError(
+            f'"{value}": the time limit must be a finite number of seconds, '
+            f"at most {MAX_TIME_LIMIT:g} (10 by default)"
+        )
+    if not seconds > 0:
         raise argparse.ArgumentTypeError(f'"{value}": the time limit must be above 0 seconds')
     return seconds
 
@@ -123,7 +135,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def describe(error: BaseException) -> str:
-    """An error the command reports, on one line and without Python's spelling."""
+    """An error the command reports, on one line and without Python's spelling
+    (nor control characters: ``render.safe``)."""
+    return safe(_describe(error))
+
+
+def _describe(error: BaseException) -> str:
     if isinstance(error, InputError):
         return error.one_line()
     if isinstance(error, ScenarioError):
@@ -152,9 +169,11 @@ def open_session(
             vp = parse_speaker(speaker)
         except InputError as error:
             raise InputError(f"--as: {error.message}", suggestion="--as vp3") from None
-    loaded = load_scenario(scenario or default_scenario())
+    loaded = load_scenario(
+        scenario or default_scenario(), time_budget=time_limit, memory_limit=memory_limit
+    )
     for warning in loaded.warnings:
-        print(f"warning: {warning}", file=sys.stderr)
+        print(f"warning: {safe(warning)}", file=sys.stderr)
     return Session(loaded, speaker=vp, time_limit=time_limit, memory_limit=memory_limit)
 
 

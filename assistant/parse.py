@@ -508,7 +508,10 @@ class _Build(Transformer[Token, Utterance]):
         self, meta: Meta, agent: int, step: Token | None, detail: bool | None
     ) -> WhyDelivered:
         return WhyDelivered(
-            agent, int(step) if step is not None else None, bool(detail), _span(meta)
+            agent,
+            _number(step, "step", least=0) if step is not None else None,
+            bool(detail),
+            _span(meta),
         )
 
     def why_last(self, meta: Meta, detail: bool | None) -> WhyLast:

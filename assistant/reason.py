@@ -17,7 +17,9 @@ controls stay, read-only, for the answers and explanations about the past
 
 from __future__ import annotations
 
-import os
+import contextlib
+import ctypes
+import gc
 import re
 import resource
 import time
@@ -31,6 +33,8 @@ from clingo import Number, Symbol, SymbolType
 
 from .errors import InputError
 from .facts import InputFact
+from .limits import MEMORY_SLACK, size_text
+from .limits import resident_bytes as resident_bytes
 from .resources import encoding_path
 from .rules import PART, Const, Lit, Op, Rule, Var, load_program
 from .scenario import Scenario
@@ -350,13 +354,11 @@ class _Fresh(clingo.Observer):
             self.atoms.append(symbol)
 
 
-def resident_bytes() -> int:
-    """The resident set size of this process now (0 where /proc is missing)."""
-    try:
-        with open("/proc/self/statm", encoding="ascii") as statm:
-            return int(statm.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
-    except (OSError, ValueError, IndexError):
-        return 0
+def _release_memory() -> None:
+    """Give the memory freed back to the system where the C library can (glibc)."""
+    gc.collect()
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
 
 
 def ints(symbol: Symbol) -> int | None:
@@ -405,6 +407,9 @@ class Reasoner:
         self.window = self.WINDOW if window is None else window
         #: ``time.monotonic()`` by which the current sentence must be answered.
         self.deadline: float | None = None
+        #: The resident memory left after the last sentence refused for memory
+        #: (0 before any): see ``_check_limits``.
+        self._floor = 0
         #: The session's controls, oldest first: the last one is grounded on.
         self._ctls: list[clingo.Control] = []
         #: What each control was opened with (``None``: the first, by ``reset``).
@@ -648,11 +653,29 @@ class Reasoner:
         if self.deadline is not None and time.monotonic() > self.deadline:
             raise InputError(f"Unable: reasoning took longer than {self.time_limit:g} s")
         # The peak so far is cheap to read; only past the limit is the size now read.
+        # What a refused sentence grounded is dropped (``forget``), but clingo keeps
+        # every symbol it made for the life of the process: so after a refusal, a
+        # sentence is refused only when it grows the memory further
+        # (``MEMORY_SLACK`` over what the refused one left), not for what it left.
         peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-        if peak > self.memory_limit and resident_bytes() > self.memory_limit:
-            raise InputError(
-                f"Unable: grounding needs more than {self.memory_limit / (1 << 30):g} GB of memory"
-            )
+        if peak > self.memory_limit:
+            now = resident_bytes()
+            if now > self.memory_limit and now > self._floor + MEMORY_SLACK:
+                self.forget()
+                raise InputError(
+                    f"Unable: grounding needs more than {size_text(self.memory_limit)} of memory"
+                )
+
+    def forget(self) -> None:
+        """Drop every control (and what was grounded on them): the next sentence
+        finds the reasoner not ``ready`` and grounds the session again."""
+        self._ctls = []
+        self._seeds = []
+        self._watched = False
+        self._fresh = _Fresh()
+        self.now = None
+        _release_memory()
+        self._floor = resident_bytes()
 
     def _ground(
         self,

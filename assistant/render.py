@@ -2,6 +2,10 @@
 
 Nothing a person typed or a reply says is read as rich markup: every piece is
 printed as ``Text``, so ``[bold]`` or ``:smile:`` in a sentence stay as typed.
+Nor does it reach the terminal as control characters: ESC, NUL, the other C0
+and C1 controls and the bidirectional overrides are printed escaped, as ``\x1b``
+or ``\u202e`` (``safe``), so a sentence cannot move the cursor, clear or
+recolour the screen, or reorder what is shown.
 
 In the interactive chat an error is shown as the sentence with a caret under the
 first word not understood, then what was expected and a sentence to try
@@ -25,6 +29,7 @@ from .transcript import Outcome
 
 __all__ = [
     "Console",
+    "safe",
     "colour_off",
     "caret_line",
     "console",
@@ -36,6 +41,34 @@ __all__ = [
     "show_note",
     "show_reply",
 ]
+
+
+#: Characters that are not control characters but reorder or hide text on a terminal.
+_INVISIBLE = frozenset("\u200e\u200f\u202a\u202b\u202c\u202d\u202e\u2066\u2067\u2068\u2069")
+
+
+def _escaped(c: str) -> str:
+    code = ord(c)
+    return f"\\x{code:02x}" if code < 0x100 else f"\\u{code:04x}"
+
+
+def safe(text: str) -> str:
+    """``text`` as it may reach a terminal: every control character but the line
+    break (C0, DEL, C1) and every bidirectional control written as an escape
+    (``\x1b``, ``\x00``, ``\u202e``); the rest as it is."""
+    if text.isprintable() and not _INVISIBLE.intersection(text):
+        return text
+    return "".join(
+        _escaped(c)
+        if c != "\n" and ((not c.isprintable() and _control(c)) or c in _INVISIBLE)
+        else c
+        for c in text
+    )
+
+
+def _control(c: str) -> bool:
+    code = ord(c)
+    return code < 0x20 or 0x7F <= code < 0xA0
 
 
 def colour_off() -> bool:
@@ -63,11 +96,11 @@ def reply_text(reply: Reply) -> Text:
     """A reply as styled text: errors in red, refusals and unable lines in yellow;
     in an explanation the lead line is bold and the numbered steps plain."""
     if reply.kind == ERROR:
-        return Text(reply.text, style="bold red")
+        return Text(safe(reply.text), style="bold red")
     if reply.extra.get("pending"):
-        return Text(reply.text, style="cyan")
+        return Text(safe(reply.text), style="cyan")
     if reply.kind == EXPLANATION and reply.ok:
-        lead, newline, steps = reply.text.partition("\n")
+        lead, newline, steps = safe(reply.text).partition("\n")
         text = Text()
         text.append(lead, style="bold")
         if newline:
@@ -75,12 +108,12 @@ def reply_text(reply: Reply) -> Text:
         return text
     if reply.kind == STEP and reply.ok:
         text = Text()
-        for i, line in enumerate(reply.text.splitlines()):
+        for i, line in enumerate(safe(reply.text).splitlines()):
             text.append(
                 ("\n" if i else "") + line, style="bold" if line.startswith("Step ") else ""
             )
         return text
-    return Text(reply.text, style="" if reply.ok else "yellow")
+    return Text(safe(reply.text), style="" if reply.ok else "yellow")
 
 
 def show_reply(out: Console, reply: Reply) -> None:
@@ -119,14 +152,14 @@ def error_text(sentence: str, error: InputError) -> Text:
     if error.column and sentence.strip():
         text.append(indent + _shown(sentence) + "\n")
         text.append(indent + caret_line(sentence, error.column), style="bold red")
-        text.append(" " + error.message, style="bold red")
+        text.append(" " + safe(error.message), style="bold red")
     else:
-        text.append(error.message, style="bold red")
+        text.append(safe(error.message), style="bold red")
     if error.expected:
-        text.append("\n" + indent + "expected " + _listed(error.expected), style="yellow")
+        text.append("\n" + indent + "expected " + safe(_listed(error.expected)), style="yellow")
     if error.suggestion:
         text.append("\n" + indent + "did you mean: ")
-        text.append(error.suggestion, style="bold")
+        text.append(safe(error.suggestion), style="bold")
     return text
 
 
@@ -140,12 +173,12 @@ def show_error(out: Console, sentence: str, reply: Reply) -> None:
 
 def show_echo(out: Console, sentence: str) -> None:
     """Print the manager's sentence, as a chat from a pipe shows it: ``> sentence``."""
-    out.print(Text("> " + sentence, style="bold cyan"))
+    out.print(Text("> " + safe(sentence), style="bold cyan"))
 
 
 def show_note(out: Console, note: str) -> None:
     """Print a remark of the program itself (a greeting, a hint), dimmed."""
-    out.print(Text(note, style="dim"))
+    out.print(Text(safe(note), style="dim"))
 
 
 def show_exchange(out: Console, outcome: Outcome, check: bool, path: object = None) -> None:
@@ -153,5 +186,5 @@ def show_exchange(out: Console, outcome: Outcome, check: bool, path: object = No
     show_echo(out, outcome.exchange.sentence)
     show_reply(out, outcome.reply)
     if check and not outcome.matches:
-        out.print(Text(outcome.diff(None if path is None else str(path)), style="magenta"))
+        out.print(Text(safe(outcome.diff(None if path is None else str(path))), style="magenta"))
     out.print()

@@ -44,6 +44,7 @@ import os
 import re
 import subprocess
 import sys
+import time
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cache
@@ -57,6 +58,13 @@ import clingo.ast as cast
 from clingo import Symbol, SymbolType
 
 from assistant.errors import ScenarioError
+from assistant.limits import (
+    MEMORY_SLACK,
+    SCENARIO_LIMIT,
+    read_text_bounded,
+    resident_bytes,
+    size_text,
+)
 from assistant.resources import data_dir, encoding_path
 from assistant.values import Atom, Value, atom_of, native, to_symbol
 from assistant.values import text as written
@@ -429,15 +437,21 @@ class _Members:
         )
 
 
-def load_scenario(path: str | Path, *, time_budget: float = DEFAULT_BUDGET) -> Scenario:
-    """Load, check and return the scenario at ``path``; raise ``ScenarioError``."""
+def load_scenario(
+    path: str | Path, *, time_budget: float = DEFAULT_BUDGET, memory_limit: int | None = None
+) -> Scenario:
+    """Load, check and return the scenario at ``path``; raise ``ScenarioError``.
+
+    The file must be a regular file of at most ``SCENARIO_LIMIT`` bytes; loading
+    takes at most ``time_budget`` seconds and, when ``memory_limit`` is given,
+    the grounding at most that much memory (``--time-limit``, ``--memory-limit``)."""
     file = str(path)
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        text = read_text_bounded(path, SCENARIO_LIMIT, "scenario")
     except (OSError, UnicodeDecodeError) as exc:
         reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
         raise ScenarioError(f"cannot read the scenario: {reason}", file, 0) from None
-    return _load_text(text, file, Path(path), time_budget)
+    return _load_text(text, file, Path(path), time_budget, memory_limit)
 
 
 # ------------------------------------------------------------ term patterns
@@ -1229,6 +1243,48 @@ def _spans_blanked(spans: Sequence[tuple[int, int]], text: str, rest: str) -> bo
     )
 
 
+#: How many of the errors (and of the warnings) the check derived are read, looked
+#: up in the file and turned into messages (issue 17: a check deriving 600,000
+#: errors spent half a minute there); the others are only counted, by clingo.
+_LOOKED_UP = 20
+#: Added to ``check.lp``: how many errors and warnings it derived.
+_COUNTS = """
+check_count(err, N) :- N = #count { K, X : err(K, X) }.
+check_count(warn, N) :- N = #count { K, X : warn(K, X) }.
+"""
+
+
+@dataclass(frozen=True)
+class _Checked:
+    """What ``check.lp`` derived: the first ``_LOOKED_UP`` ``err/2`` and ``warn/2``
+    atoms (in clingo's order) and how many of each there are."""
+
+    errors: list[Symbol]
+    error_count: int
+    warnings: list[Symbol]
+    warning_count: int
+
+
+def _read_check(ctl: clingo.Control, model: clingo.Model) -> _Checked:
+    """The ``_Checked`` of the model found (while the solve handle is open)."""
+
+    def first(name: str) -> list[Symbol]:
+        out: list[Symbol] = []
+        for atom in ctl.symbolic_atoms.by_signature(name, 2):
+            if atom.is_fact or model.contains(atom.symbol):
+                out.append(atom.symbol)
+                if len(out) >= _LOOKED_UP:
+                    break
+        return out
+
+    counts: dict[str, int] = {}
+    for atom in ctl.symbolic_atoms.by_signature("check_count", 2):
+        if atom.is_fact or model.contains(atom.symbol):
+            kind, number = atom.symbol.arguments
+            counts[kind.name] = number.number
+    return _Checked(first("err"), counts.get("err", 0), first("warn"), counts.get("warn", 0))
+
+
 def _more(count: int) -> str:
     if count <= 0:
         return ""
@@ -1356,25 +1412,41 @@ try:
     with ctl.solve(yield_=True) as handle:
         for _ in handle:
             models += 1
-    shown = []
+    found = {"err": [], "warn": []}
+    counts = {}
     if models == 1:
         with open(sys.argv[2], encoding="utf-8") as check:
-            ctl.add("check", [], check.read())
+            ctl.add("check", [], check.read() + sys.argv[3])
         ctl.ground([("check", [])])
         with ctl.solve(yield_=True) as handle:
             for model in handle:
-                shown = [str(sym) for sym in model.symbols(shown=True)]
+                for name, out in found.items():
+                    for atom in ctl.symbolic_atoms.by_signature(name, 2):
+                        if atom.is_fact or model.contains(atom.symbol):
+                            out.append(str(atom.symbol))
+                            if len(out) >= int(sys.argv[4]):
+                                break
+                for atom in ctl.symbolic_atoms.by_signature("check_count", 2):
+                    if atom.is_fact or model.contains(atom.symbol):
+                        kind, number = atom.symbol.arguments
+                        counts[kind.name] = number.number
                 break
-    print(json.dumps({"models": models, "shown": shown}))
+    print(json.dumps({"models": models, "found": found, "counts": counts}))
 except (RuntimeError, MemoryError) as exc:
     print(json.dumps({"error": messages or [str(exc) or "out of memory"]}))
 """
 
 
-def _try_in_child(text: str, file: str, budget: float, line: int) -> list[Symbol]:
+def _too_much_memory(memory: int) -> str:
+    return f"grounding and solving the scenario needs more than {size_text(memory)} of memory"
+
+
+def _try_in_child(
+    text: str, file: str, budget: float, line: int, memory: int | None = None
+) -> _Checked:
     """Ground, solve and check in a child process within ``budget`` seconds, or raise.
 
-    Returns the err/warn atoms the check derived.
+    Returns what the check derived (``_Checked``).
     """
     too_long = (
         f"grounding and solving the scenario takes more than {budget:g} s; "
@@ -1385,23 +1457,52 @@ def _try_in_child(text: str, file: str, budget: float, line: int) -> list[Symbol
     clingo_dir = str(Path(clingo.__file__).resolve().parent.parent)
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (clingo_dir, env.get("PYTHONPATH")) if p)
+    command = [
+        sys.executable,
+        "-c",
+        _CHILD,
+        str(_CHILD_MEMORY),
+        str(encoding_path("check.lp")),
+        _COUNTS,
+        str(_LOOKED_UP),
+    ]
     try:
-        done = subprocess.run(
-            [sys.executable, "-c", _CHILD, str(_CHILD_MEMORY), str(encoding_path("check.lp"))],
-            input=text,
-            capture_output=True,
+        child = subprocess.Popen(
+            command,
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
             text=True,
             encoding="utf-8",
-            timeout=budget,
             env=env,
-            check=False,
         )
-    except subprocess.TimeoutExpired:
-        raise ScenarioError(too_long, file, line) from None
     except OSError as exc:
         raise ScenarioError(f"cannot ground the scenario: {exc}", file, line) from None
+    # Wait for the child in slices, reading its resident size between them: it
+    # is killed past the time budget, or past ``memory`` (the address-space cap
+    # of the child counts the libraries too, so it cannot be the memory limit).
+    deadline = time.monotonic() + budget
+    given: str | None = text
+    stdout = ""
+    with child:
+        while True:
+            left = deadline - time.monotonic()
+            try:
+                stdout, _ = child.communicate(given, timeout=max(0.0, min(0.05, left)))
+                break
+            except subprocess.TimeoutExpired:
+                given = None
+            problem = None
+            if time.monotonic() >= deadline:
+                problem = too_long
+            elif memory is not None and resident_bytes(child.pid) > memory:
+                problem = _too_much_memory(memory)
+            if problem is not None:
+                child.kill()
+                child.communicate()
+                raise ScenarioError(problem, file, line)
     try:
-        report = json.loads(done.stdout.strip().splitlines()[-1])
+        report = json.loads(stdout.strip().splitlines()[-1])
     except (ValueError, IndexError):
         raise ScenarioError(
             "grounding the scenario failed (out of memory?); is a rule unbounded?", file, line
@@ -1410,7 +1511,13 @@ def _try_in_child(text: str, file: str, budget: float, line: int) -> list[Symbol
         at, message = _clingo_problem(report["error"], str(report["error"][0]).strip(), text)
         raise ScenarioError(message, file, at or line)
     _check_models(int(report["models"]), file, line)
-    return [clingo.parse_term(atom) for atom in report["shown"]]
+    found, counts = report["found"], report["counts"]
+    return _Checked(
+        [clingo.parse_term(atom) for atom in found["err"]],
+        int(counts.get("err", 0)),
+        [clingo.parse_term(atom) for atom in found["warn"]],
+        int(counts.get("warn", 0)),
+    )
 
 
 def _check_models(models: int, file: str, line: int) -> None:
@@ -1702,15 +1809,21 @@ _CORE: tuple[Signature, ...] = (
 )
 
 
-def _load_text(text: str, file: str, path: Path, budget: float) -> Scenario:
+def _load_text(
+    text: str, file: str, path: Path, budget: float, memory: int | None = None
+) -> Scenario:
     parsed = _parse(text, file)
-    size, blame = _static_size(parsed, _in_process_limit(budget))
-    checked = None if size is not None else _try_in_child(text, file, budget, blame)
+    in_process = _in_process_limit(budget)
+    if memory is not None:  # about a kilobyte an atom: a larger program goes to the child
+        in_process = min(in_process, max(memory // 1024, 1000))
+    size, blame = _static_size(parsed, in_process)
+    checked = None if size is not None else _try_in_child(text, file, budget, blame, memory)
+    began = resident_bytes() if memory is not None else 0
     lines = parsed.lines
     # Only fact lines: the check is stratified over the scenario, so grounded
     # together they have as many models as the scenario alone.
     together = lines.whole and checked is None
-    check = encoding_path("check.lp").read_text(encoding="utf-8")
+    check = encoding_path("check.lp").read_text(encoding="utf-8") + _COUNTS
 
     messages, logger = _messages()
     ctl = clingo.Control(["--warn=none", "--models=2"], logger=logger)
@@ -1731,7 +1844,7 @@ def _load_text(text: str, file: str, path: Path, budget: float) -> Scenario:
             if models > 1:
                 break
             if together:
-                checked = list(found.symbols(shown=True))
+                checked = _read_check(ctl, found)
             if not lines.whole:
                 symbols = found.symbols(atoms=True)
             for name, arity in _CORE:
@@ -1742,6 +1855,10 @@ def _load_text(text: str, file: str, path: Path, budget: float) -> Scenario:
                         if a.is_fact or found.contains(a.symbol)
                     ]
     _check_models(models, file, _first_line(parsed))
+    if memory is not None:
+        now = resident_bytes()
+        if now > memory and now > began + MEMORY_SLACK:
+            raise ScenarioError(_too_much_memory(memory), file, _first_line(parsed))
     model = _Model(symbols, lines)
     sources = _SourceIndex(file, text, parsed)
     derived = (
@@ -1752,31 +1869,35 @@ def _load_text(text: str, file: str, path: Path, budget: float) -> Scenario:
     members = _Members(lines.given, derived)
 
     if checked is None:  # the check has not run in a child process: run it here
-        checked = []
+        checked = _Checked([], 0, [], 0)
         ctl.add("check", [], check)
         ctl.ground([("check", [])])
         with ctl.solve(yield_=True) as handle:
             for found in handle:
-                checked = list(found.symbols(shown=True))
+                checked = _read_check(ctl, found)
                 break
     del ctl
     said = _Views(groups, lines)
-    errors: list[tuple[int, int, Symbol]] = []  # (line, rank of the kind, atom)
-    warnings: list[tuple[int, str]] = []
-    for sym in checked:
-        kind, atom = sym.arguments
-        where = sources.lookup(atom, members)
-        line = where.line if where is not None else 0
-        if sym.name == "err":
-            errors.append((line, _ERRORS.index(kind.name), atom))
-        else:
-            warnings.append((line, _describe(kind.name, atom, said)))
-    if errors:
-        # Raise on the first by line; only its message is written (a message may
-        # look through all atoms of a predicate).
+    # Finding the line of an atom costs a lookup, so only the first
+    # ``_LOOKED_UP`` errors (by kind, then atom) are looked up, and as many
+    # warnings: a hostile check deriving 600,000 errors loads in a second.
+    if checked.errors:
+        # Raise on the first by line of those looked up; only its message is
+        # written (a message may look through all atoms of a predicate).
+        errors: list[tuple[int, int, Symbol]] = []  # (line, rank of the kind, atom)
+        for sym in checked.errors:
+            kind, atom = sym.arguments
+            where = sources.lookup(atom, members)
+            errors.append((where.line if where is not None else 0, _ERRORS.index(kind.name), atom))
         first = min(errors, key=lambda e: (e[0], e[1], str(e[2])))
         message = _describe(_ERRORS[first[1]], first[2], said)
-        raise ScenarioError(message + _more(len(errors) - 1), file, first[0])
+        count = max(checked.error_count, len(errors))
+        raise ScenarioError(message + _more(count - 1), file, first[0])
+    warnings: list[tuple[int, str]] = []
+    for sym in checked.warnings:
+        kind, atom = sym.arguments
+        where = sources.lookup(atom, members)
+        warnings.append((where.line if where is not None else 0, _describe(kind.name, atom, said)))
 
     def ints(sig: Signature) -> frozenset[int]:
         return frozenset(lines.ints(sig)) if sig in lines.sole else _ints(groups[sig])
@@ -1801,6 +1922,9 @@ def _load_text(text: str, file: str, path: Path, budget: float) -> Scenario:
         if message not in told:  # one warning per agent without a loc
             told.add(message)
             shown.append(f"{file}:{line}: {message}")
+    if checked.warning_count > len(checked.warnings):
+        more = checked.warning_count - len(checked.warnings)
+        shown.append(f"{file}: ... and {more} more warning{'s' if more > 1 else ''}")
     scenario = Scenario(
         path=path,
         program=text,

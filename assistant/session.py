@@ -330,6 +330,12 @@ class Session:
         ``affirm`` / ``yes`` (``commit``) or ``negative`` / ``cancel`` (``drop``);
         otherwise it is committed at once and the readback is part of the reply.
         """
+        # What a refused sentence may have touched before it was refused: put back.
+        asked, last_question, last_query = (
+            len(self._query_facts),
+            self._last_question,
+            self._last_query,
+        )
         try:
             utterance = parse(text)
             self._check_names(utterance)
@@ -337,6 +343,8 @@ class Session:
             self.reasoner.begin()
             reply = self._dispatch(utterance)
         except InputError as error:
+            del self._query_facts[asked:]
+            self._last_question, self._last_query = last_question, last_query
             reply = error_reply(text, error)
             for observe in self.observers:
                 observe(self, reply, None)
@@ -939,6 +947,11 @@ class Session:
     ) -> Reply:
         """Why a route held for an agent reached it when it did (or not at that step)."""
         a = clause.agent
+        if clause.step is not None and clause.step > self.now:
+            raise InputError(
+                f"step {clause.step} has not come yet: this is step {self.now}",
+                suggestion=f"Why was the route of agent {a} delivered?",
+            )
         late = [
             (t, r)
             for (r, b, t) in model.rows("delivered_late", 3)

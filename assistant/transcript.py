@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .errors import InputError
+from .limits import TRANSCRIPT_LIMIT, read_text_bounded
 from .reply import Reply
 
 
@@ -123,7 +124,7 @@ def read_transcript(path: Path) -> Transcript:
     ``InputError``.
     """
     try:
-        text = path.read_text(encoding="utf-8")
+        text = read_text_bounded(path, TRANSCRIPT_LIMIT, "transcript")
     except UnicodeDecodeError as error:
         raise InputError(f"{path}: not UTF-8 text (byte {error.start + 1})") from None
     scenario: Path | None = None
@@ -192,7 +193,7 @@ def rewrite(path: Path, outcomes: Iterable[Outcome]) -> str:
     """The transcript's text with every expected reply replaced by the reply
     given now (inserted after its sentence where there was none): what
     ``uatm replay --update`` writes. Comments, directives and spacing stay."""
-    lines = path.read_text(encoding="utf-8").splitlines()
+    lines = read_text_bounded(path, TRANSCRIPT_LIMIT, "transcript").splitlines()
     new: dict[int, list[str]] = {}  # first line of a reply (or the sentence's line) -> lines
     drop: set[int] = set()
     after: dict[int, list[str]] = {}

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import Any
 
 import clingo
 import pytest
@@ -832,9 +833,9 @@ def test_a_large_static_program_within_the_budget_stays_in_this_process(
     children: list[float] = []
     real = module._try_in_child
 
-    def child(text: str, file: str, budget: float, line: int) -> list[clingo.Symbol]:
+    def child(text: str, file: str, budget: float, line: int, memory: int | None = None) -> Any:
         children.append(budget)
-        return real(text, file, budget, line)
+        return real(text, file, budget, line, memory)
 
     monkeypatch.setattr(module, "_try_in_child", child)
     monkeypatch.setattr(module, "_STATIC_LIMIT", 100)

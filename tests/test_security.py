@@ -13,7 +13,6 @@ from pathlib import Path
 import pytest
 
 from assistant.errors import ScenarioError
-from assistant.reply import ERROR
 from assistant.resources import default_scenario
 from assistant.scenario import load_scenario
 from assistant.session import Session
