@@ -10,14 +10,29 @@ messages sent, and the step.  A ``resume`` line marks where ``uatm chat
 --resume`` went on with the session.
 
 Every line is one JSON object written as ``{"seq": N, "prev": H, ...,
-"sha": S}``: ``seq`` counts the lines from 0, ``prev`` is the SHA-256 of the
-previous line's bytes (``null`` for the header), and ``sha`` the SHA-256 of the
-line itself up to ``,"sha"`` (closed by ``}``).  So a changed line no longer
-matches its own hash or the next line's ``prev``, a removed line leaves a gap in
-``seq``, and a moved line comes out of order: ``read_journal`` names the first
-such line.  The chain guards against accidents and naive edits; it is not a
-signature (whoever can write the file can write a new chain).
+"sha": S, "mac": M}``: ``seq`` counts the lines from 0, ``prev`` is the SHA-256
+of the previous line's bytes (``null`` for the header), ``sha`` the SHA-256 of
+the line itself up to ``,"sha"`` (closed by ``}``), and ``mac`` the
+HMAC-SHA256, under the journal key, of the line up to ``,"mac"`` (closed by
+``}``).  So a changed line no longer matches its own hash or the next line's
+``prev``, a removed line leaves a gap in ``seq``, and a moved line comes out of
+order: ``read_journal`` names the first such line.  The plain chain guards
+against accidents and naive edits; the keyed one against a forger who
+recomputes the hashes: without the key (``key_path``:
+``$XDG_STATE_HOME/uatm-assistant/journal.key``, made ``0600`` when first
+needed; the header names it by ``key_id``) no line can be made that verifies.
 
+The last line is the seal (``type`` ``seal``): a keyed line whose ``seq`` and
+``lines`` count the lines before it and whose ``prev`` is the hash of the last
+of them.  Each write puts the new line where the seal was and a new seal after
+it, in one write, then ``fsync``: so a journal whose session was killed between
+turns ends with its seal (it verifies, and resumes), one killed inside a write
+ends with a line cut short (named as such; ``--resume`` drops it), and one whose
+last lines were removed has no seal, or a seal older than its last line
+(``verify``: "truncated after line N").
+
+One process writes a journal: the writer holds an advisory lock
+(``fcntl.flock``) on it for the whole session, and a second writer is refused.
 A turn is written, flushed and ``fsync``-ed by the session's observer, before
 its reply is shown.  ``attach`` is what the command line calls after it opened
 the session; ``rebuild`` replays a journal into a session (for ``--resume``).
@@ -26,7 +41,9 @@ the session; ``rebuild`` replays a journal into a session (for ``--resume``).
 from __future__ import annotations
 
 import argparse
+import errno
 import hashlib
+import hmac
 import inspect
 import json
 import os
@@ -43,6 +60,7 @@ from .errors import InputError, ScenarioError
 from .explain import Explanation
 from .facts import fn
 from .language import Span, Utterance
+from .limits import JOURNAL_LIMIT, KEY_LIMIT, SCENARIO_LIMIT, read_bounded
 from .reply import ERROR, ORDER, STEP, Reply
 from .scenario import Scenario, load_scenario
 from .session import CommittedOrder, Session, chain
@@ -54,9 +72,19 @@ PROGRAM = f"uatm-assistant {__version__}"
 HEADER = "header"
 TURN = "turn"
 RESUME = "resume"
+SEAL = "seal"
+#: The keyed hash of the lines (the header's ``key`` says which key).
+MAC = "HMAC-SHA256"
 
 _SHA_TAIL = re.compile(rb',"sha":"([0-9a-f]{64})"\}$')
 _SHA_TAIL_LENGTH = len(',"sha":"') + 64 + len('"}')
+_MAC_TAIL = re.compile(rb',"mac":"([0-9a-f]{64})"\}$')
+_MAC_TAIL_LENGTH = len(',"mac":"') + 64 + len('"}')
+
+try:
+    import fcntl
+except ImportError:  # not on Windows: no lock there
+    fcntl = None  # type: ignore[assignment]
 
 
 # ------------------------------------------------------------------ places
@@ -89,12 +117,53 @@ def now_iso() -> str:
 
 
 def file_sha256(path: Path) -> str:
-    """The SHA-256 of a file's bytes, in hex."""
-    digest = hashlib.sha256()
-    with path.open("rb") as handle:
-        for block in iter(lambda: handle.read(1 << 16), b""):
-            digest.update(block)
-    return digest.hexdigest()
+    """The SHA-256 of a scenario file's bytes, in hex (a regular file of bounded size)."""
+    return hashlib.sha256(read_bounded(path, SCENARIO_LIMIT, "scenario")).hexdigest()
+
+
+# ------------------------------------------------------------------ the key
+
+
+def key_path() -> Path:
+    """Where the journal key is kept: ``$XDG_STATE_HOME/uatm-assistant/journal.key``."""
+    return state_dir() / "journal.key"
+
+
+def load_key(create: bool = False) -> bytes | None:
+    """The journal key (32 random bytes, kept in hex), or None when there is none
+    (or it cannot be read).  ``create`` makes one, readable by its owner only
+    (``0600``), when the file is missing."""
+    path = key_path()
+    if create and not path.exists():
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True, mode=0o700)
+            fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+        except FileExistsError:
+            pass  # another process made it first: read it
+        except OSError:
+            return None
+        else:
+            try:
+                os.write(fd, os.urandom(32).hex().encode("ascii") + b"\n")
+                os.fsync(fd)
+            finally:
+                os.close(fd)
+    try:
+        text = read_bounded(path, KEY_LIMIT, "key").decode("ascii").strip()
+        key = bytes.fromhex(text)
+    except (OSError, ValueError):
+        return None
+    return key if len(key) >= 16 else None
+
+
+def key_id(key: bytes) -> str:
+    """The key's name in a journal header: the start of its SHA-256 (not the key)."""
+    return hashlib.sha256(b"uatm-journal-key:" + key).hexdigest()[:16]
+
+
+def line_mac(key: bytes, body: bytes) -> str:
+    """The keyed hash of a line's bytes up to ``,"mac"`` (closed by ``}``)."""
+    return hmac.new(key, body, hashlib.sha256).hexdigest()
 
 
 def line_sha256(raw: bytes) -> str:
@@ -105,12 +174,23 @@ def line_sha256(raw: bytes) -> str:
 # ------------------------------------------------------------------ writing
 
 
-def encode_line(seq: int, prev: str | None, record: dict[str, Any]) -> bytes:
-    """One journal line (without the line break): ``seq``, ``prev``, the record, ``sha``."""
+def encode_line(
+    seq: int, prev: str | None, record: dict[str, Any], key: bytes | None = None
+) -> bytes:
+    """One journal line (without the line break): ``seq``, ``prev``, the record,
+    ``sha``, and with a ``key`` its ``mac``."""
     body = {"seq": seq, "prev": prev, **record}
     text = json.dumps(body, ensure_ascii=True, separators=(",", ":"), default=_plain)
     sha = line_sha256(text.encode("ascii"))
-    return (text[:-1] + f',"sha":"{sha}"' + "}").encode("ascii")
+    line = (text[:-1] + f',"sha":"{sha}"' + "}").encode("ascii")
+    if key is None:
+        return line
+    return line[:-1] + f',"mac":"{line_mac(key, line)}"'.encode("ascii") + b"}"
+
+
+def seal_record(lines: int) -> dict[str, Any]:
+    """The last line of a journal: how many lines come before it."""
+    return {"type": SEAL, "lines": lines, "time": now_iso()}
 
 
 def _plain(value: object) -> object:
@@ -121,46 +201,98 @@ def _plain(value: object) -> object:
 
 
 class Writer:
-    """Appends chained lines to one journal file; each line is fsync-ed."""
+    """Writes one journal file: chained lines, each followed by the seal.
 
-    def __init__(self, path: Path, seq: int, prev: str | None) -> None:
+    It holds the file open and locked (``fcntl.flock``, exclusive) until the
+    process ends or ``close``: a second writer is refused (``lock``)."""
+
+    def __init__(
+        self,
+        path: Path,
+        seq: int,
+        prev: str | None,
+        key: bytes | None = None,
+        fd: int | None = None,
+        end: int | None = None,
+    ) -> None:
         self.path = path
         self.seq = seq
         self.prev = prev
+        self.key = key
+        self.fd = fd if fd is not None else lock(path)
+        #: Where the seal begins (the size of the file without it).
+        self.end = end if end is not None else os.fstat(self.fd).st_size
 
     @classmethod
-    def create(cls, path: Path, header: dict[str, Any]) -> Writer:
+    def create(cls, path: Path, header: dict[str, Any], key: bytes | None = None) -> Writer:
         """A new journal at ``path`` (which must not hold one yet), its header written."""
         if path.is_dir():
             raise InputError(f"{path}: is a folder, not a journal file")
         if path.exists() and path.stat().st_size > 0:
-            raise InputError(
-                f"{path}: already holds a journal; give another file, or go on with it: "
-                f"uatm chat --resume {path}"
-            )
+            raise InputError(_already(path))
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
-        os.close(fd)
+        fd = lock(path, create=True)
+        if os.fstat(fd).st_size > 0:  # another writer began it since
+            os.close(fd)
+            raise InputError(_already(path))
         _sync_dir(path.parent)
-        writer = cls(path, 0, None)
+        writer = cls(path, 0, None, key, fd, 0)
         writer.write(header)
         return writer
 
     def write(self, record: dict[str, Any]) -> None:
-        """Append one record as a line, flushed to the disk before returning."""
-        line = encode_line(self.seq, self.prev, record)
-        data = line + b"\n"
-        fd = os.open(self.path, os.O_WRONLY | os.O_APPEND)
-        try:
-            view = memoryview(data)
-            while view:
-                written = os.write(fd, view)
-                view = view[written:]
-            os.fsync(fd)
-        finally:
-            os.close(fd)
+        """Write one record as a line where the seal was, and the seal after it,
+        flushed to the disk before returning."""
+        line = encode_line(self.seq, self.prev, record, self.key)
+        sha = line_sha256(line)
+        seal = encode_line(self.seq + 1, sha, seal_record(self.seq + 1), self.key)
+        data = line + b"\n" + seal + b"\n"
+        view = memoryview(data)
+        at = self.end
+        while view:
+            written = os.pwrite(self.fd, view, at)
+            view = view[written:]
+            at += written
+        os.ftruncate(self.fd, at)
+        os.fsync(self.fd)
+        self.end += len(line) + 1
         self.seq += 1
-        self.prev = line_sha256(line)
+        self.prev = sha
+
+    def close(self) -> None:
+        """Let go of the file (and of its lock)."""
+        if self.fd >= 0:
+            os.close(self.fd)
+            self.fd = -1
+
+    def __del__(self) -> None:
+        self.close()
+
+
+def _already(path: Path) -> str:
+    return (
+        f"{path}: already holds a journal; give another file, or go on with it: "
+        f"uatm chat --resume {path}"
+    )
+
+
+def lock(path: Path, create: bool = False) -> int:
+    """Open ``path`` for writing and take its lock; raise ``InputError`` when
+    another process holds it (one journal, one writer)."""
+    flags = os.O_RDWR | (os.O_CREAT if create else 0) | getattr(os, "O_BINARY", 0)
+    fd = os.open(path, flags, 0o644)
+    if fcntl is not None:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as error:
+            os.close(fd)
+            if error.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
+                raise InputError(
+                    f"{path}: another uatm is writing this journal; one journal has one "
+                    "writer: wait for that session to end, or give another file"
+                ) from None
+            raise
+    return fd
 
 
 def _sync_dir(folder: Path) -> None:
@@ -199,6 +331,13 @@ def header_record(session: Session, command: str | None = None, **more: Any) -> 
         "time_limit": session.time_limit,
         "network": network_of(session.scenario),
     }
+
+
+def keyed_header(header: dict[str, Any], key: bytes | None) -> dict[str, Any]:
+    """The header with what ``verify`` needs to know how it was written: the key
+    (``key``: its algorithm and ``key_id``, or null when there was no key) and
+    that the journal is sealed."""
+    return {**header, "key": {"mac": MAC, "id": key_id(key)} if key else None, "sealed": True}
 
 
 def network_of(scenario: Scenario) -> dict[str, Any]:
@@ -555,6 +694,15 @@ class JournalFile:
     path: Path
     lines: list[Line]
     problems: list[Problem] = field(default_factory=list)
+    #: The seal, the last line of the file (not among ``lines``), if there is one.
+    seal: Line | None = None
+    #: The checks made, as ``verify`` lists them ("keyed chain (HMAC-SHA256, key ...)").
+    checked: list[str] = field(default_factory=list)
+    #: What could not be checked, and why ("the key ... is not available here").
+    unchecked: list[str] = field(default_factory=list)
+    #: Whether the journal cannot be trusted even when no line is marked: it
+    #: has no keyed chain or no seal (an older uatm, or a forger who took them out).
+    unverifiable: bool = False
 
     @property
     def header(self) -> dict[str, Any]:
@@ -575,17 +723,19 @@ class JournalFile:
         return [ln for ln in self.lines if ln.record is not None and ln.record.get("type") == TURN]
 
 
-def read_journal(path: Path) -> JournalFile:
+def read_journal(path: Path, key: bytes | None | bool = True) -> JournalFile:
     """Read and check a journal; raise ``JournalError`` when it is not one at all
-    (missing, empty, no header, an unknown version).  Lines that cannot be read
-    and breaks in the chain are ``problems``, in line order."""
+    (missing, empty, no header, an unknown version, larger than ``JOURNAL_LIMIT``,
+    not a regular file).  Lines that cannot be read, breaks in the chain, keyed
+    hashes that do not match and a missing or older seal are ``problems``, in
+    line order.  ``key``: the journal key (``True``: the user's, ``load_key``)."""
     try:
-        data = path.read_bytes()
+        data = read_bounded(path, JOURNAL_LIMIT, "journal")
     except FileNotFoundError:
         raise JournalError(f"{path}: no such journal") from None
-    except IsADirectoryError:
-        raise JournalError(f"{path}: is a folder, not a journal") from None
     except OSError as error:
+        if error.errno == errno.EISDIR:
+            raise JournalError(f"{path}: is a folder, not a journal") from None
         raise JournalError(f"{path}: cannot be read ({error.strerror or error})") from None
     if not data:
         raise JournalError(f"{path}: the file is empty, not a journal")
@@ -610,7 +760,7 @@ def read_journal(path: Path) -> JournalFile:
     if first is None:
         raise JournalError(f"{path}:1: not a journal: {problems[0].message}", 1)
     if first.get("type") != HEADER or first.get("format") != FORMAT:
-        if first.get("type") in (TURN, RESUME) and "seq" in first:
+        if first.get("type") in (TURN, RESUME, SEAL) and "seq" in first:
             raise JournalError(
                 f"{path}:1: the header is missing: line 1 is entry {first.get('seq')} "
                 "(the first line was removed or moved)",
@@ -624,8 +774,104 @@ def read_journal(path: Path) -> JournalFile:
             1,
         )
     problems.extend(_chain_problems(lines))
+    jf = JournalFile(path, lines, problems)
+    jf.checked.append("plain chain (SHA-256)")
+    seal = lines[-1] if len(lines) > 1 and _is_seal(lines[-1]) else None
+    if seal is not None:
+        jf.seal = seal
+        jf.lines = lines[:-1]
+    _keyed_problems(jf, lines, load_key() if key is True else (key or None))
+    _seal_problems(jf)
     problems.sort(key=lambda p: (p.line, p.syntax is False))
-    return JournalFile(path, lines, problems)
+    return jf
+
+
+def _is_seal(line: Line) -> bool:
+    return line.complete and line.record is not None and line.record.get("type") == SEAL
+
+
+def _keyed_problems(jf: JournalFile, lines: list[Line], key: bytes | None) -> None:
+    """Check every line's ``mac`` when the journal was written with ``key``."""
+    info = jf.header.get("key")
+    if "key" not in jf.header or not isinstance(info, dict):
+        jf.unverifiable = True
+        why = "written without a key" if "key" in jf.header else "written by an older uatm"
+        jf.unchecked.append(
+            f"keyed chain: the journal has none ({why}), so an edit with the hashes "
+            "recomputed cannot be told"
+        )
+        return
+    wanted = info.get("id")
+    if key is None or key_id(key) != wanted:
+        where = "is not available here" if key is None else "is not this user's key"
+        jf.unchecked.append(f"keyed chain: the key {wanted} {where} ({key_path()})")
+        return
+    jf.checked.append(f"keyed chain ({MAC}, key {wanted})")
+    for line in lines:
+        if line.record is None:
+            continue
+        n = line.number
+        found = _MAC_TAIL.search(line.raw)
+        if found is None:
+            message = f"line {n} was changed: it has no keyed hash (it was written without the key)"
+        elif line_mac(key, line.raw[:-_MAC_TAIL_LENGTH] + b"}") != found.group(1).decode():
+            message = f"line {n} was changed: its keyed hash does not match (key {wanted})"
+        else:
+            continue
+        if not jf.marked(n):
+            jf.problems.append(Problem(n, "changed", message))
+
+
+def _seal_problems(jf: JournalFile) -> None:
+    """The seal must be the last line and count the lines before it."""
+    for line in jf.lines[1:]:
+        if (
+            line.record is not None
+            and line.record.get("type") == SEAL
+            and not jf.marked(line.number)
+        ):
+            jf.problems.append(
+                Problem(
+                    line.number,
+                    "changed",
+                    f"line {line.number} is a seal older than the last line "
+                    "(lines were added after it, or moved)",
+                )
+            )
+    if not jf.header.get("sealed"):
+        jf.unverifiable = True
+        jf.unchecked.append(
+            "seal: the journal has none (written by an older uatm), so removed last lines "
+            "cannot be told"
+        )
+        return
+    last = jf.lines[-1]
+    n = last.number
+    if jf.seal is None:
+        if last.complete and last.record is not None:  # cut short inside a write: named so
+            jf.problems.append(
+                Problem(
+                    n,
+                    "truncated",
+                    f"truncated after line {n}: the journal's seal is missing "
+                    "(its last lines were removed)",
+                )
+            )
+        return
+    record = jf.seal.record
+    assert record is not None
+    count = record.get("lines")
+    if count != len(jf.lines) or record.get("seq") != len(jf.lines):
+        jf.problems.append(
+            Problem(
+                jf.seal.number,
+                "truncated",
+                f"truncated after line {n}: the seal counts {count!r} lines before it, "
+                f"the journal has {len(jf.lines)}",
+            )
+        )
+        return
+    jf.checked.append(f"seal ({count} lines)")
 
 
 def _parse_line(raw: bytes) -> tuple[dict[str, Any] | None, str]:
@@ -643,6 +889,8 @@ def _parse_line(raw: bytes) -> tuple[dict[str, Any] | None, str]:
 
 
 def _self_hash_ok(raw: bytes) -> bool:
+    if _MAC_TAIL.search(raw) is not None:
+        raw = raw[:-_MAC_TAIL_LENGTH] + b"}"
     match = _SHA_TAIL.search(raw)
     if match is None:
         return False
@@ -722,21 +970,34 @@ class Verdict:
 
 
 def verify(path: Path) -> Verdict:
-    """Check a journal's chain: 0 and a summary, 1 naming the first line changed,
-    removed or reordered, 2 for a file that cannot be read as a journal."""
+    """Check a journal: 0 and a summary, 1 naming the first line changed,
+    removed or reordered, or the line after which it was truncated (or when it
+    has no keyed chain or no seal to check), 2 for a file that cannot be read as
+    a journal.  Each message says which checks were made (``checks``)."""
     try:
         jf = read_journal(path)
     except JournalError as error:
         return Verdict(2, error.message)
     syntax = [p for p in jf.problems if p.syntax]
     if syntax:
-        return Verdict(2, f"{path}:{syntax[0].line}: {syntax[0].message}")
+        return Verdict(2, f"{path}:{syntax[0].line}: {syntax[0].message}; {checks(jf)}")
     if jf.problems:
         first = jf.problems[0]
         more = len(jf.problems) - 1
         also = f" ({more} more line{'s' if more > 1 else ''} marked)" if more else ""
-        return Verdict(1, f"{path}:{first.line}: chain broken: {first.message}{also}")
-    return Verdict(0, f"{path}: {summary(jf)}")
+        what = "chain broken: " if first.kind != "truncated" else ""
+        return Verdict(1, f"{path}:{first.line}: {what}{first.message}{also}; {checks(jf)}")
+    if jf.unverifiable:
+        return Verdict(1, f"{path}: cannot be verified: {summary(jf)}; {checks(jf)}")
+    return Verdict(0, f"{path}: {summary(jf)}; {checks(jf)}")
+
+
+def checks(jf: JournalFile) -> str:
+    """Which checks were made, and which could not be: ``checked: ...; not checked: ...``."""
+    out = "checked: " + ", ".join(jf.checked)
+    if jf.unchecked:
+        out += "; not checked: " + "; ".join(jf.unchecked)
+    return out
 
 
 def summary(jf: JournalFile) -> str:
@@ -862,7 +1123,11 @@ def _journal_scenario(session: Session, header: dict[str, Any]) -> Scenario:
     if session.scenario.path.resolve() == path.resolve():
         return session.scenario
     try:
-        loaded = load_scenario(path)
+        loaded = load_scenario(
+            path,
+            time_budget=session.time_limit,
+            memory_limit=getattr(session, "memory_limit", None),
+        )
     except ScenarioError as error:
         raise InputError(f"cannot resume: {error}") from None
     for warning in loaded.warnings:
@@ -870,18 +1135,36 @@ def _journal_scenario(session: Session, header: dict[str, Any]) -> Scenario:
     return loaded
 
 
-def _appender(jf: JournalFile) -> Writer:
-    """A writer that goes on with the chain of ``jf`` (a cut-short last line dropped)."""
+def _appender(jf: JournalFile, fd: int) -> Writer:
+    """A writer that goes on with the chain of ``jf`` on ``fd`` (its lock held):
+    the seal and a cut-short last line are dropped, the next write seals again,
+    with the key the journal was written with (refused when it is not this user's)."""
+    info = jf.header.get("key")
+    key: bytes | None = None
+    if isinstance(info, dict):
+        key = load_key()
+        if key is None or key_id(key) != info.get("id"):
+            raise InputError(
+                f"cannot resume {jf.path}: it was written with the journal key {info.get('id')}, "
+                f"which is not {'available here' if key is None else 'this user key'} "
+                f"({key_path()}): its new lines could not be keyed"
+            )
     lines = [ln for ln in jf.lines if ln.complete]
     size = sum(len(ln.raw) + 1 for ln in lines)
-    if len(lines) != len(jf.lines):
-        os.truncate(jf.path, size)
+    os.ftruncate(fd, size)
     last = lines[-1]
     assert last.record is not None
-    return Writer(jf.path, int(last.record["seq"]) + 1, line_sha256(last.raw))
+    return Writer(jf.path, int(last.record["seq"]) + 1, line_sha256(last.raw), key, fd, size)
 
 
 # ------------------------------------------------------------------ the CLI
+
+
+def release(session: Session) -> None:
+    """Close the journals ``session`` writes (and let go of their locks)."""
+    for observer in session.observers:
+        if isinstance(observer, Recorder):
+            observer.writer.close()
 
 
 def attach(session: Session, args: argparse.Namespace) -> None:
@@ -905,8 +1188,21 @@ def attach(session: Session, args: argparse.Namespace) -> None:
                 "uatm: warning: --resume takes the scenario and speaker from the journal",
                 file=sys.stderr,
             )
-        jf = rebuild(session, resume, lambda w: print(f"uatm: warning: {w}", file=sys.stderr))
-        writer = _appender(jf)
+
+        def warn(w: str) -> None:
+            print(f"uatm: warning: {w}", file=sys.stderr)
+
+        try:
+            fd = lock(resume)  # before reading it: no other writer from here on
+        except OSError:
+            rebuild(session, resume, warn)  # says why it cannot be resumed
+            raise
+        try:
+            jf = rebuild(session, resume, warn)
+            writer = _appender(jf, fd)
+        except BaseException:
+            os.close(fd)
+            raise
         writer.write(
             {
                 "type": RESUME,
@@ -924,12 +1220,20 @@ def attach(session: Session, args: argparse.Namespace) -> None:
     transcript = getattr(args, "file", None)
     if command == "replay" and transcript is not None:
         more["transcript"] = str(transcript)
+    key = load_key(create=True)
+    if key is None:
+        print(
+            f"uatm: warning: no journal key ({key_path()} cannot be made or read): "
+            "the journal is not keyed",
+            file=sys.stderr,
+        )
+    header = keyed_header(header_record(session, command, **more), key)
     if journal is not None:
-        writer = Writer.create(journal, header_record(session, command, **more))
+        writer = Writer.create(journal, header, key)
     else:
         place = default_path()
         try:
-            writer = Writer.create(place, header_record(session, command, **more))
+            writer = Writer.create(place, header, key)
         except (OSError, InputError) as error:
             reason = error.strerror if isinstance(error, OSError) else str(error)
             print(f"uatm: warning: no journal ({place}: {reason})", file=sys.stderr)

@@ -56,6 +56,20 @@ def paper(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return path
 
 
+@pytest.fixture(autouse=True)
+def _same_key(request: pytest.FixtureRequest, tmp_path: Path) -> None:
+    """The test's ``uatm`` runs hold the key the paper journal was written with
+    (each run's state folder is under its test's ``tmp_path``)."""
+    if "paper" not in request.fixturenames:
+        return
+    paper: Path = request.getfixturevalue("paper")
+    key = paper.parent / "state" / "uatm-assistant" / "journal.key"
+    mine = tmp_path / "state" / "uatm-assistant" / "journal.key"
+    if key.exists() and not mine.exists():
+        mine.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy(key, mine)
+
+
 @pytest.fixture
 def copy(paper: Path, tmp_path: Path) -> Callable[[], Path]:
     def make() -> Path:
@@ -166,7 +180,9 @@ def test_verify_missing_empty_and_cut_short(copy: Callable[[], Path], tmp_path: 
     run = uatm_run(tmp_path, "audit", "verify", str(empty))
     assert run.code == 2 and "empty" in run.err
     path = copy()
-    path.write_bytes(path.read_bytes()[:-40])
+    data = path.read_bytes()
+    unsealed = data[: data.rstrip(b"\n").rfind(b"\n") + 1]  # a write cut short
+    path.write_bytes(unsealed[:-40])
     run = uatm_run(tmp_path, "audit", "verify", str(path))
     assert run.code == 2 and ":10: line 10 is incomplete" in run.err
 

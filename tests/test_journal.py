@@ -50,7 +50,16 @@ KILL_AFTER = 5
 
 
 def records(path: Path) -> list[dict[str, Any]]:
-    return [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines()]
+    """The records of a journal but its seal (the last line)."""
+    out = [json.loads(line) for line in path.read_text(encoding="utf-8").splitlines()]
+    assert out[-1]["type"] == "seal"
+    return out[:-1]
+
+
+def unsealed(path: Path) -> bytes:
+    """The journal's bytes without its seal (as a write cut short leaves them)."""
+    data = path.read_bytes()
+    return data[: data.rstrip(b"\n").rfind(b"\n") + 1]
 
 
 def session(speaker: int | None = None) -> Session:
@@ -66,7 +75,7 @@ def journaled(path: Path, speaker: int | None = None, command: str = "chat") -> 
 def stable(record: dict[str, Any]) -> dict[str, Any]:
     """A turn without what may differ from run to run: the time, the place in the
     file, and the steps an explanation passes through (see ``journal.comparable``)."""
-    out = {k: v for k, v in record.items() if k not in {"time", "seq", "prev", "sha"}}
+    out = {k: v for k, v in record.items() if k not in {"time", "seq", "prev", "sha", "mac"}}
     out["reply"] = comparable(record["reply"])
     if record.get("decision"):
         d = dict(record["decision"])
@@ -75,13 +84,14 @@ def stable(record: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def rewrite(path: Path, lines: list[dict[str, Any]]) -> None:
-    """Write records as a journal with a valid chain (a clever forger)."""
+def rewrite(path: Path, lines: list[dict[str, Any]], key: bytes | None = None) -> None:
+    """Write records as a journal with a valid plain chain (a clever forger; with
+    ``key``, one who holds the journal key)."""
     out: list[bytes] = []
     prev: str | None = None
     for k, rec in enumerate(lines):
-        body = {key: v for key, v in rec.items() if key not in {"seq", "prev", "sha"}}
-        line = encode_line(k, prev, body)
+        body = {n: v for n, v in rec.items() if n not in {"seq", "prev", "sha", "mac"}}
+        line = encode_line(k, prev, body, key)
         out.append(line)
         prev = line_sha256(line)
     path.write_bytes(b"".join(x + b"\n" for x in out))
@@ -172,7 +182,7 @@ def test_turn_is_on_disk_before_its_reply_is_shown(tmp_path: Path) -> None:
     s.observers.append(look)  # after the journal's observer
     s.handle("Where is agent 3?")
     s.handle(CONGESTED)
-    assert seen == [2, 3]
+    assert seen == [3, 4]  # the header, the turns, the seal
 
 
 def test_default_place(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -244,7 +254,7 @@ def test_kill_and_resume(tmp_path: Path) -> None:
         proc.stdin.flush()
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline:
-            if killed.exists() and killed.read_bytes().count(b"\n") >= 1 + KILL_AFTER:
+            if killed.exists() and killed.read_bytes().count(b"\n") >= 2 + KILL_AFTER:
                 break
             time.sleep(0.05)
         else:
@@ -346,6 +356,7 @@ def test_resume_continues_the_same_file(tmp_path: Path) -> None:
     path = tmp_path / "j.jsonl"
     s = journaled(path, 3)
     s.handle(CONGESTED)
+    journal.release(s)
     again = session()
     journal.attach(again, argparse.Namespace(journal=None, resume=path, command="chat"))
     again.handle("Why was agent 3 rerouted?")
@@ -402,10 +413,17 @@ def test_resume_refuses_a_reply_that_differs(tmp_path: Path) -> None:
     path = tmp_path / "j.jsonl"
     s = journaled(path, 3)
     s.handle("Which agents are covered by UATM 1?")
-    recs = records(path)
+    recs = [json.loads(line) for line in path.read_bytes().splitlines()]
     recs[1]["reply"]["text"] = "UATM 1 covers agent 9."
+    # a forger without the key: the plain chain recomputed, seal included
     rewrite(path, recs)
-    assert verify(path).code == 0  # the forger kept the chain; the replay still sees it
+    verdict = verify(path)
+    assert verdict.code == 1 and "line 1 was changed: it has no keyed hash" in verdict.message
+    with pytest.raises(InputError, match=r"cannot resume .* line 1: .* keyed hash"):
+        rebuild(session(), path)
+    # one with the key (SECURITY.md: not defended): the replay still sees it
+    rewrite(path, recs, journal.load_key())
+    assert verify(path).code == 0
     with pytest.raises(InputError, match=r"line 2: .* different reply"):
         rebuild(session(), path)
 
@@ -416,9 +434,10 @@ def test_resume_drops_a_last_line_cut_short(
     path = tmp_path / "j.jsonl"
     s = journaled(path, 3)
     s.handle(CONGESTED)
-    whole = path.read_bytes()
-    with path.open("ab") as f:
-        f.write(b'{"seq":2,"prev":"ab')  # the process died inside a write
+    journal.release(s)
+    whole = unsealed(path)
+    # the process died inside a write: the next line begun where the seal was
+    path.write_bytes(whole + b'{"seq":2,"prev":"ab')
     assert verify(path).code == 2
     assert "incomplete" in verify(path).message
     again = session()
@@ -431,9 +450,10 @@ def test_resume_drops_a_last_line_cut_short(
 
 def test_read_journal_keeps_a_cut_short_line_as_a_problem(tmp_path: Path) -> None:
     path = tmp_path / "j.jsonl"
-    journaled(path, 3).handle(CONGESTED)
-    with path.open("ab") as f:
-        f.write(b'{"seq":2')
+    s = journaled(path, 3)
+    s.handle(CONGESTED)
+    journal.release(s)
+    path.write_bytes(unsealed(path) + b'{"seq":2')
     jf = read_journal(path)
     assert [(p.line, p.kind) for p in jf.problems] == [(3, "incomplete")]
     assert not jf.lines[-1].complete

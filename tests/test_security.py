@@ -8,16 +8,26 @@ control characters meant for the terminal.
 
 from __future__ import annotations
 
+import argparse
+import json
+import os
+import stat
+import subprocess
+import time
 from pathlib import Path
+from typing import Any
 
 import pytest
+from conftest import ROOT, clean_env, uatm_command
 
-from assistant.errors import ScenarioError
+from assistant import journal
+from assistant.errors import InputError, ScenarioError
 from assistant.resources import default_scenario
 from assistant.scenario import load_scenario
 from assistant.session import Session
 
 VP1_CLOSES = "UATM 1, the corridor from vp2 to vp3 is congested."
+VP3_CLOSES = VP1_CLOSES  # the same order, from the manager of vp3: allowed
 
 
 def _paper_with(tmp_path: Path, extra: str) -> Path:
@@ -61,3 +71,198 @@ def test_the_constant_attack_as_a_session_would_meet_it(tmp_path: Path) -> None:
     path = _paper_with(tmp_path, "#const r=99.\n")
     with pytest.raises(ScenarioError, match="parameter of the encodings"):
         Session(load_scenario(path), speaker=1).handle(VP1_CLOSES)
+
+
+# ------------------------------------------------------------------ the journal
+
+
+def _journal(path: Path) -> Path:
+    """A journal of five lines: the header, three turns (one an order), the seal."""
+    s = Session(load_scenario(default_scenario()), speaker=3)
+    journal.attach(s, argparse.Namespace(journal=path, command="chat"))
+    for sentence in ("Where is agent 3?", VP3_CLOSES, "Why was agent 3 rerouted?"):
+        assert s.handle(sentence).ok
+    journal.release(s)
+    return path
+
+
+def _lines(path: Path) -> list[bytes]:
+    return path.read_bytes().splitlines()
+
+
+def _write(path: Path, lines: list[bytes]) -> None:
+    path.write_bytes(b"".join(x + b"\n" for x in lines))
+
+
+def _forge(path: Path, records: list[dict[str, Any]], key: bytes | None = None) -> None:
+    """Write ``records`` again with their plain chain recomputed (their seq and
+    prev renumbered), as a forger without the key (or with it) would."""
+    out: list[bytes] = []
+    prev: str | None = None
+    for k, rec in enumerate(records):
+        body = {n: v for n, v in rec.items() if n not in {"seq", "prev", "sha", "mac"}}
+        line = journal.encode_line(k, prev, body, key)
+        out.append(line)
+        prev = journal.line_sha256(line)
+    _write(path, out)
+
+
+def test_an_intact_journal_says_what_was_checked(tmp_path: Path) -> None:
+    path = _journal(tmp_path / "j.jsonl")
+    verdict = journal.verify(path)
+    assert verdict.code == 0, verdict.message
+    assert "keyed chain (HMAC-SHA256, key " in verdict.message
+    assert "seal (4 lines)" in verdict.message and "not checked" not in verdict.message
+
+
+@pytest.mark.parametrize("cut", [1, 2, 3, 4])
+def test_truncation_is_named(tmp_path: Path, cut: int) -> None:
+    path = _journal(tmp_path / "j.jsonl")
+    lines = _lines(path)
+    _write(path, lines[:-cut])
+    left = len(lines) - cut
+    verdict = journal.verify(path)
+    assert verdict.code == 1
+    assert f"{path}:{left}: truncated after line {left}" in verdict.message
+    with pytest.raises(InputError, match=f"truncated after line {left}"):
+        journal.rebuild(Session(load_scenario(default_scenario())), path)
+
+
+def test_truncation_with_the_seal_put_back_is_named(tmp_path: Path) -> None:
+    """The last three lines removed and the seal kept: it counts more lines."""
+    path = _journal(tmp_path / "j.jsonl")
+    lines = _lines(path)
+    _write(path, lines[:-4] + lines[-1:])
+    verdict = journal.verify(path)
+    assert verdict.code == 1 and "chain broken" in verdict.message
+
+
+def test_an_edit_with_the_plain_chain_recomputed_is_named(tmp_path: Path) -> None:
+    path = _journal(tmp_path / "j.jsonl")
+    records = [json.loads(x) for x in _lines(path)]
+    records[1]["reply"]["text"] = "Agent 3 is at vp9."
+    _forge(path, records)
+    verdict = journal.verify(path)
+    assert verdict.code == 1 and "line 1 was changed: it has no keyed hash" in verdict.message
+    # nor does it help to write the header as unkeyed and unsealed
+    for name in ("key", "sealed"):
+        records[0].pop(name)
+    _forge(path, records[:-1])
+    verdict = journal.verify(path)
+    assert verdict.code == 1 and "cannot be verified" in verdict.message
+    assert "keyed chain: the journal has none" in verdict.message
+
+
+def test_a_mac_from_another_key_is_named(tmp_path: Path) -> None:
+    path = _journal(tmp_path / "j.jsonl")
+    records = [json.loads(x) for x in _lines(path)]
+    records[2]["input"] = "UATM 1, the corridor from vp1 to vp2 is congested."
+    _forge(path, records, key=b"\x01" * 32)
+    verdict = journal.verify(path)
+    assert verdict.code == 1 and "its keyed hash does not match" in verdict.message
+
+
+def test_reordered_lines_are_named(tmp_path: Path) -> None:
+    path = _journal(tmp_path / "j.jsonl")
+    lines = _lines(path)
+    lines[1], lines[2] = lines[2], lines[1]
+    _write(path, lines)
+    verdict = journal.verify(path)
+    assert verdict.code == 1 and ":2: chain broken: line 2 is out of order" in verdict.message
+
+
+def test_without_the_key_verify_says_so(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    path = _journal(tmp_path / "j.jsonl")
+    monkeypatch.setenv("XDG_STATE_HOME", str(tmp_path / "elsewhere"))
+    verdict = journal.verify(path)
+    assert verdict.code == 0
+    assert "not checked: keyed chain: the key " in verdict.message
+    assert "is not available here" in verdict.message
+
+
+def test_the_key_is_the_owners_alone(tmp_path: Path) -> None:
+    _journal(tmp_path / "j.jsonl")
+    key = journal.key_path()
+    assert key.exists() and stat.S_IMODE(key.stat().st_mode) == 0o600
+    assert journal.key_id(key.read_bytes()) not in key.read_text()  # the id is no key
+
+
+def test_a_session_killed_between_turns_verifies_and_resumes(tmp_path: Path) -> None:
+    """What a kill leaves (the writes are fsync-ed; the process just stops)."""
+    path = tmp_path / "j.jsonl"
+    s = Session(load_scenario(default_scenario()), speaker=3)
+    journal.attach(s, argparse.Namespace(journal=path, command="chat"))
+    s.handle(VP3_CLOSES)
+    journal.release(s)
+    assert journal.verify(path).code == 0
+    again = Session(load_scenario(default_scenario()))
+    journal.attach(again, argparse.Namespace(journal=None, resume=path, command="chat"))
+    assert len(again.orders) == 1 and again.handle("Why was agent 3 rerouted?").ok
+    journal.release(again)
+    assert journal.verify(path).code == 0
+
+
+# ------------------------------------------------------------------ two writers
+
+
+def _holding(path: Path, tmp_path: Path, *args: str) -> subprocess.Popen[str]:
+    """A ``uatm chat`` writing ``path``, waiting for its input (holding the journal)."""
+    proc = subprocess.Popen(
+        [*uatm_command(), "chat", *args],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        cwd=ROOT,
+        env=clean_env(tmp_path),
+        text=True,
+    )
+    deadline = time.monotonic() + 120
+    while not (path.exists() and path.read_bytes().count(b"\n") >= 2):
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline
+        time.sleep(0.05)
+    return proc
+
+
+@pytest.mark.parametrize("second", [["--resume"], ["--journal"]])
+def test_a_second_writer_is_refused(tmp_path: Path, second: list[str]) -> None:
+    path = tmp_path / "j.jsonl"
+    first = _holding(path, tmp_path, "--journal", str(path))
+    try:
+        done = subprocess.run(
+            [*uatm_command(), "chat", *second, str(path)],
+            input="Where is agent 3?\n",
+            capture_output=True,
+            text=True,
+            cwd=ROOT,
+            env=clean_env(tmp_path),
+            timeout=120,
+        )
+        assert done.returncode == 2
+        [line] = [x for x in done.stderr.splitlines() if not x.startswith("warning:")]
+        expected = "another uatm is writing" if second == ["--resume"] else "already holds"
+        assert expected in line, done.stderr
+        assert first.poll() is None
+        first.communicate("Where is agent 5?\n", timeout=120)
+    finally:
+        if first.poll() is None:
+            first.kill()
+            first.communicate()
+    assert first.returncode == 0
+    assert journal.verify(path).code == 0
+    [turn] = [r for r in map(json.loads, _lines(path)) if r["type"] == "turn"]
+    assert turn["input"] == "Where is agent 5?"
+
+
+def test_two_writers_of_a_new_file_in_one_process(tmp_path: Path) -> None:
+    """The lock is taken before the file is read: the second is refused whoever wins."""
+    path = tmp_path / "j.jsonl"
+    fd = journal.lock(path, create=True)
+    try:
+        s = Session(load_scenario(default_scenario()))
+        with pytest.raises(InputError, match="another uatm is writing this journal"):
+            journal.attach(s, argparse.Namespace(journal=None, resume=path, command="chat"))
+        with pytest.raises(InputError, match="another uatm is writing this journal"):
+            journal.Writer.create(path, {"type": "header"})
+    finally:
+        os.close(fd)
