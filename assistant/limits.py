@@ -32,7 +32,7 @@ def size_text(size: int) -> str:
         return f"{size / (1 << 30):g} GB"
     if size >= 1 << 20:
         return f"{size / (1 << 20):g} MB"
-    return f"{size} bytes"
+    return f"{size} byte{'' if size == 1 else 's'}"
 
 
 def _kind(mode: int) -> str:

@@ -3,13 +3,19 @@ Unable, the session goes on, and its state is as before the sentence."""
 
 from __future__ import annotations
 
+import time
+from pathlib import Path
+from typing import Any
+
 import pytest
 
+from assistant.errors import ScenarioError
 from assistant.resources import encoding_path
 from assistant.scenario import load_scenario
 from assistant.session import Session
 
 TRIP = encoding_path("scenarios/trip.lp")
+BAD = Path(__file__).resolve().parent / "scenarios" / "bad"
 
 
 def snapshot(s: Session) -> tuple[object, ...]:
@@ -95,3 +101,121 @@ def test_a_dropped_session_frees_its_controls(sentences: list[str]) -> None:
     assert alive() > before
     del session
     assert alive() == before
+
+
+# --- issue 17: limits at load, many errors, a refusal for memory that sticks, inf
+
+
+def test_a_check_deriving_many_errors_reads_only_the_first(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import assistant.scenario as module
+
+    looked: list[object] = []
+    real = module._SourceIndex.lookup
+
+    def lookup(self: Any, atom: Any, holds: Any) -> Any:
+        looked.append(atom)
+        return real(self, atom, holds)
+
+    monkeypatch.setattr(module._SourceIndex, "lookup", lookup)
+    path = tmp_path / "many.lp"
+    path.write_text(
+        "vp(1..2).\nedge(1, 2).\nuatm(1).\nagent(1).\nedge_range(1, 2, 1..5).\nstep(1).\n"
+        "loc(2..50001, 1, 1, 2, 1).\n",
+        encoding="utf-8",
+    )
+    began = time.monotonic()
+    with pytest.raises(ScenarioError) as caught:
+        load_scenario(path)
+    assert time.monotonic() - began < 20
+    assert caught.value.line == 7 and "is unknown" in caught.value.message
+    assert caught.value.message.endswith("... and 49999 more problems")
+    assert 0 < len(looked) <= module._LOOKED_UP
+
+
+def test_many_warnings_are_counted(tmp_path: Path) -> None:
+    path = tmp_path / "warn.lp"
+    path.write_text(
+        "vp(1..2).\nuatm(1).\nagent(1).\nstep(1).\nedge(1, 2).\n"
+        + "".join(f"edge(1, {v}).\nvp({v}).\n" for v in range(3, 60)),
+        encoding="utf-8",
+    )
+    warnings = load_scenario(path).warnings
+    assert len(warnings) == 20 + 1
+    assert warnings[-1] == f"{path}: ... and {58 - 20} more warnings"
+
+
+def test_the_time_limit_holds_at_load(uatm: Any) -> None:
+    began = time.monotonic()
+    run = uatm("ask", "--time-limit", "1.5", "--scenario", str(BAD / "unbounded.lp"), "x")
+    assert run.code == 2 and "takes more than 1.5 s" in run.err
+    assert time.monotonic() - began < 10
+
+
+def test_the_memory_limit_holds_at_load(uatm: Any, tmp_path: Path) -> None:
+    path = tmp_path / "big.lp"
+    path.write_text("vp(1..2).\nedge(1, 2).\nstep(X) :- X = 1..5000000.\n", encoding="utf-8")
+    run = uatm("ask", "--memory-limit", "100M", "--scenario", str(path), "x")
+    assert run.code == 2, run.err
+    assert f"{path}:3: grounding and solving the scenario needs more than 100 MB" in run.err
+
+
+def test_after_a_refusal_for_memory_the_session_goes_on(monkeypatch: pytest.MonkeyPatch) -> None:
+    """What the refused sentence grounded is dropped; what clingo keeps for the
+    life of the process is not held against the next sentences."""
+    import assistant.reason as reason
+
+    s = Session(load_scenario(TRIP), speaker=3)
+    assert s.handle("Next step.").ok
+    before = snapshot(s)
+    s.reasoner.memory_limit = 1
+    reply = s.handle("UATM 1, the corridor from vp2 to vp3 is congested.")
+    assert reply.text == "Unable: grounding needs more than 1 byte of memory"
+    assert snapshot(s) == before
+    # the limit still 1 byte: a sentence that adds little is answered
+    for sentence in ("Where is agent 3?", "Which agents are covered by UATM 1?"):
+        reply = s.handle(sentence)
+        assert reply.ok, reply.text
+    # one that grows the memory again is refused again
+    floor = s.reasoner._floor
+    monkeypatch.setattr(reason, "resident_bytes", lambda: floor + 2 * reason.MEMORY_SLACK)
+    assert not s.handle("Where is agent 2?").ok
+    monkeypatch.undo()
+    s.reasoner.memory_limit = 2 << 30
+    assert s.handle("UATM 1, the corridor from vp2 to vp3 is congested.").ok
+
+
+def test_the_message_names_the_memory_limit() -> None:
+    s = Session(load_scenario(TRIP), speaker=3, memory_limit=64 << 20)
+    s.reasoner.memory_limit = 64 << 20
+    s.reasoner._floor = 0
+    import assistant.reason as reason
+
+    real = reason.resident_bytes
+    try:
+        reason.resident_bytes = lambda: 65 << 20  # type: ignore[assignment]
+        reply = s.handle("Where is agent 3?")
+    finally:
+        reason.resident_bytes = real
+    assert reply.text == "Unable: grounding needs more than 64 MB of memory"
+
+
+@pytest.mark.parametrize(
+    "value, message",
+    [
+        ("inf", "must be a finite number of seconds"),
+        ("1e400", "must be a finite number of seconds"),
+        ("nan", "is not a number of seconds"),
+        ("0", "must be above 0"),
+        ("-1", "must be above 0"),
+    ],
+)
+def test_time_limit_option(value: str, message: str) -> None:
+    import argparse
+
+    from assistant.cli import time_limit
+
+    with pytest.raises(argparse.ArgumentTypeError, match=message):
+        time_limit(value)
+    assert time_limit("0.5") == 0.5 and time_limit("86400") == 86400

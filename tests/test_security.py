@@ -20,14 +20,16 @@ from typing import Any
 import pytest
 from conftest import ROOT, clean_env, uatm_command
 
-from assistant import journal
+from assistant import journal, render
 from assistant.errors import InputError, ScenarioError
-from assistant.resources import default_scenario
+from assistant.reply import ERROR
+from assistant.resources import default_scenario, encoding_path
 from assistant.scenario import load_scenario
 from assistant.session import Session
 
 VP1_CLOSES = "UATM 1, the corridor from vp2 to vp3 is congested."
 VP3_CLOSES = VP1_CLOSES  # the same order, from the manager of vp3: allowed
+TRIP = encoding_path("scenarios/trip.lp")
 
 
 def _paper_with(tmp_path: Path, extra: str) -> Path:
@@ -266,3 +268,97 @@ def test_two_writers_of_a_new_file_in_one_process(tmp_path: Path) -> None:
             journal.Writer.create(path, {"type": "header"})
     finally:
         os.close(fd)
+
+
+# ------------------------------------------------------------------ unbounded reads
+
+
+@pytest.mark.parametrize("hostile", ["/dev/zero", "/dev/urandom", "folder", "fifo"])
+def test_a_scenario_that_is_no_file_is_refused_unread(
+    uatm: Any, tmp_path: Path, hostile: str
+) -> None:
+    path = Path(hostile) if hostile.startswith("/") else tmp_path / hostile
+    if hostile == "folder":
+        path.mkdir()
+    elif hostile == "fifo":
+        os.mkfifo(path)
+    began = time.monotonic()
+    run = uatm("ask", "--scenario", str(path), "Where is agent 3?")
+    assert run.code == 2 and time.monotonic() - began < 30
+    [line] = run.err.splitlines()
+    assert f"{path}: cannot read the scenario: is " in line and "not a scenario file" in line
+    transcript = tmp_path / "t.txt"
+    transcript.write_text(f"@scenario {path}\n> Where is agent 3?\n", encoding="utf-8")
+    run = uatm("replay", str(transcript))
+    assert run.code == 2 and "not a scenario file" in run.err
+    for args in (["replay", str(path)], ["audit", "verify", str(path)]):
+        run = uatm(*args)
+        assert run.code == 2 and "not a" in run.err, (args, run.err)
+
+
+def test_a_scenario_too_large_is_refused_unread(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import assistant.scenario as module
+
+    path = tmp_path / "big.lp"
+    path.write_text("vp(1).\n" * 1000, encoding="utf-8")
+    monkeypatch.setattr(module, "SCENARIO_LIMIT", 6999)
+    with pytest.raises(ScenarioError, match="the scenario is 7000 bytes, more than the 6999"):
+        load_scenario(path)
+    monkeypatch.setattr(module, "SCENARIO_LIMIT", 7000)
+    assert load_scenario(path).vertiports == {1}
+
+
+def test_a_journal_too_large_is_refused(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    import assistant.journal as module
+
+    path = _journal(tmp_path / "j.jsonl")
+    monkeypatch.setattr(module, "JOURNAL_LIMIT", path.stat().st_size - 1)
+    verdict = journal.verify(path)
+    assert verdict.code == 2 and "more than the" in verdict.message
+
+
+# ------------------------------------------------------------------ numbers
+
+
+@pytest.mark.parametrize("step", ["2147483648", "9" * 40, "99999999999"])
+def test_a_step_beyond_clingo_is_a_clear_error(step: str) -> None:
+    session = Session(load_scenario(TRIP), speaker=3)
+    for sentence in (VP3_CLOSES, "Run to step 4."):
+        assert session.handle(sentence).ok
+    reply = session.handle(f"Why was the route of agent 4 delivered only at step {step}?")
+    assert reply.kind == ERROR and "too large" in reply.text and "2147483647" in reply.text
+
+
+def test_a_step_to_come_is_a_clear_error() -> None:
+    session = Session(load_scenario(TRIP), speaker=3)
+    for sentence in (VP3_CLOSES, "Run to step 4."):
+        assert session.handle(sentence).ok
+    reply = session.handle("Why was the route of agent 4 delivered only at step 2147483647?")
+    assert reply.kind == ERROR and "step 2147483647 has not come yet" in reply.text
+    assert session.handle("Why was the route of agent 4 delivered only at step 4?").ok
+
+
+# ------------------------------------------------------------------ the terminal
+
+
+@pytest.mark.parametrize(
+    "control", ["\x1b[2J", "\x00", "\x07", "\x9b31m", "\u202e", "\x1b]0;x\x07"]
+)
+def test_control_characters_reach_the_terminal_escaped(uatm: Any, control: str) -> None:
+    sentence = f"Where is agent {control}3?"
+    runs = [uatm("chat", input=sentence + "\n")]
+    if "\x00" not in control:  # no NUL in a command line
+        runs.append(uatm("ask", sentence))
+    for run in runs:
+        shown = run.out + run.err
+        assert control not in shown
+        assert all(c == "\n" or c.isprintable() for c in shown), repr(shown)
+        assert render.safe(control) in shown
+
+
+def test_safe_keeps_what_prints() -> None:
+    text = "Agent 3 is at vp1 -> vp2.\n[bold]é 日本"
+    assert render.safe(text) == text
+    assert render.safe("a\x1bb\x00c\u202ed") == "a\\x1bb\\x00c\\u202ed"
