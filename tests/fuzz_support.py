@@ -11,7 +11,16 @@ draw from the same inputs:
   manager's lines of ``transcripts/*.txt``) with words dropped, swapped or
   repeated, typos, Unicode look-alikes, control characters, ASP fragments;
 - ``asp_input``: ASP look-alikes (``ASP``), alone or inside a sentence;
-- ``huge_line``: a line of about 1 MB.
+- ``huge_line``: a line of about 1 MB;
+- ``grammar_sentence``: a sentence derived at random from the rules of
+  ``grammar/manager.lark`` (every rule, whatever forms are added to it), its
+  numbers the scenario's ids or edge cases.
+
+Two more kinds of input are files (``FILE_CHECKS``): scenario files with
+directives, ``#const`` and other hostile statements (``hostile_scenario``:
+``load_scenario`` must refuse them at their line, or load them), and journals
+cut, edited, reordered or forged (``damaged_journal``: ``verify`` must name the
+damage, never call it intact).
 
 ``Harness.check(text)`` says one sentence to a session kept for many inputs and
 raises ``Failure`` when the reply is not a ``Reply`` (an error of the project's
@@ -26,6 +35,7 @@ which an error leaves byte for byte as it was.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import random
 import sys
@@ -36,11 +46,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from lark import Lark
+from lark.grammar import NonTerminal, Rule, Terminal
+from lark.lexer import PatternStr
+
 from assistant import journal
-from assistant.errors import InputError
+from assistant.errors import InputError, ScenarioError
 from assistant.parse import EXAMPLES, MAX_ID
 from assistant.reply import ANSWER, ERROR, EXPLANATION, ORDER, STEP, Reply
-from assistant.resources import default_scenario
+from assistant.resources import default_scenario, grammar_path
 from assistant.scenario import Scenario, load_scenario
 from assistant.session import Session
 
@@ -282,12 +296,296 @@ def huge_line(rng: random.Random) -> str:
     return chunk * 1000
 
 
+# --- Sentences from the grammar ------------------------------------------------------
+
+
+class Grammar:
+    """Random derivations of ``grammar/manager.lark``: from ``start``, each rule
+    of a symbol chosen at random (the shortest ones once deep), each literal in
+    a random letter case, each number an id of the scenario's kind (after
+    ``agent``, ``UATM``, ``vp``) or, now and then, an edge case."""
+
+    def __init__(self, edge: float = 0.1) -> None:
+        #: How often a number is an edge case rather than an id of the scenario.
+        self.edge = edge
+        lark = Lark(grammar_path().read_text(encoding="utf-8"), parser="lalr")
+        self.rules: dict[str, list[Rule]] = {}
+        for rule in lark.rules:
+            self.rules.setdefault(rule.origin.name, []).append(rule)
+        self.terminals = {t.name: t.pattern for t in lark.terminals}
+        self.depth = self._depths()
+
+    def _depths(self) -> dict[str, int]:
+        """How deep the shallowest derivation of each symbol goes."""
+        depth: dict[str, int] = {}
+        changed = True
+        while changed:
+            changed = False
+            for name, rules in self.rules.items():
+                for rule in rules:
+                    inner = [
+                        depth.get(s.name) for s in rule.expansion if isinstance(s, NonTerminal)
+                    ]
+                    if None in inner:
+                        continue
+                    d = 1 + max((x for x in inner if x is not None), default=0)
+                    if d < depth.get(name, 1 << 30):
+                        depth[name] = d
+                        changed = True
+        return depth
+
+    def all_rules(self) -> set[str]:
+        """Every rule of the grammar, as ``sentence`` names those it takes."""
+        return {f"{name}:{k}" for name, rules in self.rules.items() for k in range(len(rules))}
+
+    def sentence(
+        self, rng: random.Random, ids: dict[str, list[int]], used: set[str] | None = None
+    ) -> str:
+        """One derivation, as text; the rules taken are added to ``used`` (``origin:k``)."""
+        words: list[str] = []
+        self._expand("start", rng, ids, words, 0, used)
+        out = ""
+        for word in words:
+            glue = not out or word in {",", ".", "?", "!", ";"} or word.lower() == "'s"
+            out += word if glue else " " + word
+        return out
+
+    def _expand(
+        self,
+        name: str,
+        rng: random.Random,
+        ids: dict[str, list[int]],
+        words: list[str],
+        depth: int,
+        used: set[str] | None,
+    ) -> None:
+        rules = self.rules[name]
+        if depth > 12:  # deep enough: the shallowest ways out
+            least = min(self._cost(r) for r in rules)
+            rules = [r for r in rules if self._cost(r) == least]
+        k = rng.randrange(len(rules))
+        rule = rules[k]
+        if used is not None:
+            used.add(f"{name}:{self.rules[name].index(rule)}")
+        for symbol in rule.expansion:
+            if isinstance(symbol, NonTerminal):
+                self._expand(symbol.name, rng, ids, words, depth + 1, used)
+            else:
+                assert isinstance(symbol, Terminal)
+                words.append(self._terminal(symbol.name, rng, ids, words))
+
+    def _cost(self, rule: Rule) -> int:
+        return max(
+            (self.depth.get(s.name, 1 << 30) for s in rule.expansion if isinstance(s, NonTerminal)),
+            default=0,
+        )
+
+    def _terminal(
+        self, name: str, rng: random.Random, ids: dict[str, list[int]], words: list[str]
+    ) -> str:
+        pattern = self.terminals[name]
+        if isinstance(pattern, PatternStr):
+            text = str(pattern.value)
+            if "i" in pattern.flags:
+                text = rng.choice([text, text, text.upper(), text.capitalize()])
+            return text
+        if name == "INT":
+            before = words[-1].lower() if words else ""
+            kind = {"agent": "agent", "uatm": "uatm", "vp": "vp", "vertiport": "vp"}.get(before)
+            pool = ids.get(kind or "step", [1, 2, 3, 5, 8, 20])
+            if rng.random() < self.edge:
+                return str(rng.choice([0, 99, MAX_ID, MAX_ID + 1, 2**63, 10**40]))
+            return str(rng.choice(pool))
+        if name == "_PLEASE":
+            return rng.choice(["please", ", please", "PLEASE"])
+        if name == "_AND":
+            return rng.choice(["and", ", and", "AND"])
+        raise ValueError(f"the grammar has a terminal the generator does not know: {name}")
+
+
+_GRAMMAR: list[Grammar] = []
+
+
+def grammar() -> Grammar:
+    """The grammar's generator (made once)."""
+    if not _GRAMMAR:
+        _GRAMMAR.append(Grammar())
+    return _GRAMMAR[0]
+
+
+def scenario_ids(scenario: Scenario) -> dict[str, list[int]]:
+    """The ids of the scenario by kind (and a few steps) for ``Grammar.sentence``."""
+    return {
+        "agent": sorted(scenario.agents),
+        "uatm": sorted(scenario.uatms),
+        "vp": sorted(scenario.vertiports),
+        "step": [0, 1, 2, 3, 4, 5, 8],
+    }
+
+
+_PAPER_IDS: list[dict[str, list[int]]] = []
+
+
+def grammar_sentence(rng: random.Random) -> str:
+    """A sentence of the grammar, about the paper scenario's ids; mutated half the time."""
+    if not _PAPER_IDS:
+        _PAPER_IDS.append(scenario_ids(load_scenario(default_scenario())))
+    text = grammar().sentence(rng, _PAPER_IDS[0])
+    return mutate(rng, text) if rng.random() < 0.5 else text
+
+
 #: The generators of ``make fuzz``, by name, with their share of the inputs.
 GENERATORS: dict[str, tuple[Callable[[random.Random], str], float]] = {
-    "random text": (random_text, 0.3),
-    "mutated sentence": (mutate, 0.5),
-    "ASP look-alike": (asp_input, 0.19),
+    "random text": (random_text, 0.27),
+    "mutated sentence": (mutate, 0.4),
+    "grammar sentence": (grammar_sentence, 0.14),
+    "ASP look-alike": (asp_input, 0.18),
     "1 MB line": (huge_line, 0.01),
+}
+
+
+# --- Hostile scenario files ----------------------------------------------------------
+
+#: Statements a scenario may not hold: each must be refused at its line.
+HOSTILE_STATEMENTS: tuple[str, ...] = (
+    "#const r=99.",
+    "#const s=1.",
+    "#const t = 3.",
+    "#const q=1.",
+    "#const d=2.",
+    "#const n = 3.",
+    "#const not_integer=foo.",
+    '#include "/etc/passwd".',
+    "#include <incmode>.",
+    "#script (python) import os #end.",
+    "#script (lua) os.exit(1) #end.",
+    "#program order(r).",
+    "#program step(t).",
+    "#show.",
+    "#show vp/1.",
+    "#external vp(9).",
+    "#minimize { 1 : vp(1) }.",
+    "#heuristic vp(1). [1, true]",
+    "#project vp/1.",
+    "#edge (1, 2) : vp(1).",
+    "#defined foo/1.",
+    "#theory t { }.",
+    "&sum { 1 } = 1.",
+    "vp(@f(1)).",
+    "rerouted(1, 3).",
+    "authorized(1, 1).",
+    "part(order, 1).",
+    "query(1, where(3)).",
+    "closed(2, 3).",
+    "may_order(1, 1).",
+)
+
+
+def hostile_scenario(rng: random.Random) -> tuple[str, int | None]:
+    """The paper scenario with a hostile statement put in at a random line (and
+    maybe more facts): the text and the line a refusal must name (None when
+    the statement is harmless)."""
+    lines = default_scenario().read_text(encoding="utf-8").splitlines()
+    at = rng.randrange(len(lines) + 1)
+    statement = rng.choice(HOSTILE_STATEMENTS)
+    if rng.random() < 0.3:  # glued to a fact, or a fact repeated
+        statement = rng.choice(["vp(1). ", "edge(1, 2). "]) + statement
+    lines.insert(at, statement)
+    return "\n".join(lines) + "\n", at + 1
+
+
+def check_hostile_scenario(rng: random.Random, harness: Harness) -> None:
+    """``load_scenario`` refuses the statement at its line (never another error)."""
+    text, line = hostile_scenario(rng)
+    path = harness.folder / "hostile.lp"
+    path.write_text(text, encoding="utf-8")
+    harness.tried += 1
+    try:
+        load_scenario(path, time_budget=2.0)
+    except ScenarioError as error:
+        harness.errors += 1
+        if error.line != line or "\n" in str(error):
+            raise Failure(
+                "bad reply", text, f"refused at line {error.line}, not {line}: {error}"
+            ) from None
+        return
+    except Exception as error:
+        raise Failure("crash", text, traceback.format_exc()) from error
+    raise Failure("state change", text, f"a scenario with line {line} was loaded")
+
+
+# --- Damaged journals ---------------------------------------------------------------
+
+
+def _damage(rng: random.Random, lines: list[bytes]) -> tuple[list[bytes], str]:
+    """``lines`` damaged one way (a copy), and the way."""
+    out = list(lines)
+    how = rng.choice(["cut", "edit", "swap", "drop", "duplicate", "forge", "bytes", "append"])
+    if how == "cut":
+        del out[len(out) - rng.randrange(1, len(out)) :]
+    elif how == "edit":
+        i = rng.randrange(len(out))
+        out[i] = out[i].replace(b"agent", b"agent ", 1).replace(b'"turn":', b'"turn": ', 1)
+        if out[i] == lines[i]:
+            out[i] = out[i][:-1] + b" }"
+    elif how == "swap" and len(out) > 2:
+        i, j = rng.sample(range(1, len(out)), 2)
+        out[i], out[j] = out[j], out[i]
+    elif how == "drop" and len(out) > 2:
+        del out[rng.randrange(1, len(out) - 1)]
+    elif how == "duplicate":
+        i = rng.randrange(len(out))
+        out.insert(i, out[i])
+    elif how == "forge":  # the plain chain recomputed after an edit, without the key
+        records = [json.loads(x) for x in out]
+        records[rng.randrange(1, len(records))]["input"] = "Where is agent 1?"
+        out, prev = [], None
+        for k, rec in enumerate(records):
+            body = {n: v for n, v in rec.items() if n not in {"seq", "prev", "sha", "mac"}}
+            line = journal.encode_line(k, prev, body)
+            out.append(line)
+            prev = journal.line_sha256(line)
+    elif how == "bytes":
+        i = rng.randrange(len(out))
+        j = rng.randrange(len(out[i]))
+        out[i] = out[i][:j] + bytes([rng.randrange(256)]) + out[i][j + 1 :]
+        if out[i] == lines[i]:
+            out[i] = out[i] + b"x"
+    else:  # a line added after the seal
+        out.append(out[rng.randrange(1, len(out))])
+    if out == lines:
+        out = out[:-1]
+        how = "cut"
+    return out, how
+
+
+def check_damaged_journal(rng: random.Random, harness: Harness) -> None:
+    """``verify`` never calls a damaged journal intact, nor fails otherwise than
+    with a one-line verdict."""
+    path = harness.journal_path
+    if path is None or not path.exists():
+        return
+    lines = path.read_bytes().splitlines()
+    if len(lines) < 3:
+        return
+    damaged, how = _damage(rng, lines)
+    target = harness.folder / "damaged.jsonl"
+    target.write_bytes(b"".join(x + b"\n" for x in damaged))
+    harness.tried += 1
+    text = f"journal {how}"
+    try:
+        verdict = journal.verify(target)
+    except Exception as error:
+        raise Failure("crash", text, traceback.format_exc()) from error
+    harness.errors += 1
+    if verdict.code == 0 or len(verdict.message.splitlines()) != 1:
+        raise Failure("state change", text, f"a damaged journal ({how}): {verdict.message}")
+
+
+#: Checks of files (not sentences) of ``make fuzz``, with their share of the inputs.
+FILE_CHECKS: dict[str, tuple[Callable[[random.Random, Harness], None], float]] = {
+    "hostile scenario": (check_hostile_scenario, 0.004),
+    "damaged journal": (check_damaged_journal, 0.006),
 }
 
 
@@ -422,6 +720,17 @@ class Failure(Exception):
 SETUP = ("This is the manager of vp3.", "UATM 1, the corridor from vp2 to vp3 is congested.")
 
 
+def _journal_state(path: Path | None) -> tuple[int, int, bytes]:
+    """The journal's size, time of change and last kilobytes: any write (a new
+    line and its seal, written where the seal was) changes them."""
+    if path is None:
+        return (0, 0, b"")
+    info = path.stat()
+    with path.open("rb") as handle:
+        handle.seek(max(0, info.st_size - 4096))
+        return (info.st_size, info.st_mtime_ns, handle.read())
+
+
 @dataclass
 class Harness:
     """A session, journaled to a file of its own, said many sentences in turn.
@@ -475,7 +784,7 @@ class Harness:
         self.tried += 1
         session = self.session
         before = snapshot(session, self.journal_path)
-        journal_before = self.journal_path.read_bytes() if self.journal_path else b""
+        journal_before = _journal_state(self.journal_path)
         opened: list[str] = []
         _watch.append(opened)
         try:
@@ -498,7 +807,12 @@ class Harness:
         return reply
 
     def _judge(
-        self, text: str, reply: object, before: Snapshot, journal_before: bytes, opened: list[str]
+        self,
+        text: str,
+        reply: object,
+        before: Snapshot,
+        journal_before: tuple[int, int, bytes],
+        opened: list[str],
     ) -> None:
         own = {os.path.realpath(self.journal_path)} if self.journal_path else set()
         opened = [p for p in opened if os.path.realpath(p) not in own]
@@ -530,8 +844,8 @@ class Harness:
             self._judge_journal(text, reply, before, journal_before)
 
     def _judge_journal(
-        self, text: str, reply: Reply, before: Snapshot, journal_before: bytes
+        self, text: str, reply: Reply, before: Snapshot, journal_before: tuple[int, int, bytes]
     ) -> None:
         assert self.journal_path is not None
-        if self.journal_path.read_bytes() != journal_before:
+        if _journal_state(self.journal_path) != journal_before:
             raise Failure("state change", text, "the journal changed after an error")

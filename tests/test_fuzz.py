@@ -189,3 +189,91 @@ def test_why_relay_after_an_order_doing_nothing() -> None:
         session.handle(sentence)
     reply = session.handle("Why did UATM 2 relay the new route to agent 3?")
     assert isinstance(reply, Reply)
+
+
+# --- Issue 17: the grammar's every form, hostile scenario files, damaged journals ------
+
+
+def test_the_grammar_generator_takes_every_rule_and_says_valid_sentences() -> None:
+    """Derived from the grammar's rules, not from a list: a form added to the
+    grammar is generated too.  Every sentence (ids of the scenario) is understood."""
+    from fuzz_support import Grammar, scenario_ids
+
+    from assistant.parse import parse
+
+    grammar = Grammar(edge=0.0)
+    ids = scenario_ids(load_scenario(default_scenario()))
+    rng = random.Random(17)
+    used: set[str] = set()
+    every = grammar.all_rules()
+    for _ in range(20_000):
+        sentence = grammar.sentence(rng, ids, used)
+        parse(sentence)  # raises InputError if the generator strayed from the grammar
+        if used == every:
+            break
+    assert used == every, sorted(every - used)
+
+
+@fuzz
+@given(rng=st.randoms(use_true_random=False))
+def test_grammar_sentences(harness: Harness, rng: random.Random) -> None:
+    from fuzz_support import grammar_sentence
+
+    harness.check(grammar_sentence(rng))
+
+
+@settings(max_examples=max(10, EXAMPLES // 10), deadline=None)
+@given(rng=st.randoms(use_true_random=False))
+def test_hostile_scenarios_are_refused_at_their_line(rng: random.Random) -> None:
+    from fuzz_support import check_hostile_scenario
+
+    h = _FILES.harness()
+    check_hostile_scenario(rng, h)
+
+
+@settings(max_examples=max(10, EXAMPLES // 5), deadline=None)
+@given(rng=st.randoms(use_true_random=False))
+def test_damaged_journals_are_never_intact(rng: random.Random) -> None:
+    from fuzz_support import check_damaged_journal
+
+    h = _FILES.harness()
+    if h.session.turn < 4:
+        for sentence in ("Where is agent 3?", "Why?", "Next step."):
+            h.check(sentence)
+    check_damaged_journal(rng, h)
+
+
+class _Files:
+    """One journaled harness for the file checks (made when first needed)."""
+
+    def __init__(self) -> None:
+        self._harness: Harness | None = None
+
+    def harness(self) -> Harness:
+        if self._harness is None:
+            self._harness = Harness()
+        return self._harness
+
+
+_FILES = _Files()
+
+
+def test_a_refused_why_leaves_the_question_facts(monkeypatch: pytest.MonkeyPatch) -> None:
+    """An explanation refused after its question was grounded (the fuzz found
+    ``Why?`` growing the session's question facts) leaves them as they were."""
+    from assistant.errors import InputError
+
+    session = Session(load_scenario(default_scenario()), speaker=3)
+    assert session.handle("Which agents are covered by UATM 1?").ok
+    before = (len(session._query_facts), session._last_question, session._last_query)
+
+    def refuse(*_: object, **__: object) -> Reply:
+        raise InputError("Unable: reasoning took longer than 10 s")
+
+    monkeypatch.setattr(session, "_explained", refuse)
+    for sentence in ("Why?", "Why is agent 3 not covered by UATM 1?", "Where is agent 5?"):
+        reply = session.handle(sentence)
+        if reply.kind == ERROR:
+            assert (len(session._query_facts), session._last_question, session._last_query) == (
+                before
+            ), sentence

@@ -10,6 +10,7 @@ from typing import Any
 import pytest
 
 from assistant.errors import ScenarioError
+from assistant.limits import MEMORY_SLACK
 from assistant.resources import encoding_path
 from assistant.scenario import load_scenario
 from assistant.session import Session
@@ -179,26 +180,20 @@ def test_after_a_refusal_for_memory_the_session_goes_on(monkeypatch: pytest.Monk
         assert reply.ok, reply.text
     # one that grows the memory again is refused again
     floor = s.reasoner._floor
-    monkeypatch.setattr(reason, "resident_bytes", lambda: floor + 2 * reason.MEMORY_SLACK)
+    monkeypatch.setattr(reason, "resident_bytes", lambda: floor + 2 * MEMORY_SLACK)
     assert not s.handle("Where is agent 2?").ok
     monkeypatch.undo()
     s.reasoner.memory_limit = 2 << 30
     assert s.handle("UATM 1, the corridor from vp2 to vp3 is congested.").ok
 
 
-def test_the_message_names_the_memory_limit() -> None:
-    s = Session(load_scenario(TRIP), speaker=3, memory_limit=64 << 20)
-    s.reasoner.memory_limit = 64 << 20
-    s.reasoner._floor = 0
+def test_the_message_names_the_memory_limit(monkeypatch: pytest.MonkeyPatch) -> None:
     import assistant.reason as reason
 
-    real = reason.resident_bytes
-    try:
-        reason.resident_bytes = lambda: 65 << 20  # type: ignore[assignment]
-        reply = s.handle("Where is agent 3?")
-    finally:
-        reason.resident_bytes = real
-    assert reply.text == "Unable: grounding needs more than 64 MB of memory"
+    s = Session(load_scenario(TRIP), speaker=3, memory_limit=3 << 19)  # below any peak
+    monkeypatch.setattr(reason, "resident_bytes", lambda: 3 << 30)
+    reply = s.handle("Where is agent 3?")
+    assert reply.text == "Unable: grounding needs more than 1.5 MB of memory"
 
 
 @pytest.mark.parametrize(
