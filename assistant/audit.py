@@ -43,6 +43,7 @@ from .journal import (
     read_journal,
     verify,
 )
+from .render import safe
 
 AUDIT_FORMAT = "uatm-audit"
 AUDIT_VERSION = 1
@@ -587,7 +588,7 @@ def _read(path: Path) -> JournalFile | None:
     try:
         return read_journal(path)
     except JournalError as error:
-        print(f"uatm: {error.message}", file=sys.stderr)
+        print(safe(f"uatm: {error.message}"), file=sys.stderr)
         return None
 
 
@@ -604,7 +605,7 @@ def _warn_broken(jf: JournalFile) -> None:
 def run_verify(args: argparse.Namespace) -> int:
     """``uatm audit verify JOURNAL``."""
     verdict = verify(args.journal)
-    print(verdict.message, file=sys.stdout if verdict.code == 0 else sys.stderr)
+    print(safe(verdict.message), file=sys.stdout if verdict.code == 0 else sys.stderr)
     return verdict.code
 
 
@@ -660,7 +661,7 @@ def run_why(args: argparse.Namespace) -> int:
     stream = sys.stdout if code != 2 else sys.stderr
     if code == 2:
         lines = [f"uatm: {lines[0]}", *lines[1:]]
-    print("\n".join(lines), file=stream)
+    print(safe("\n".join(lines)), file=stream)  # a journal's words, control characters escaped
     return code
 
 

@@ -250,7 +250,7 @@ class Writer:
         view = memoryview(data)
         at = self.end
         while view:
-            written = os.pwrite(self.fd, view, at)
+            written = _write_at(self.fd, view, at)
             view = view[written:]
             at += written
         os.ftruncate(self.fd, at)
@@ -267,6 +267,14 @@ class Writer:
 
     def __del__(self) -> None:
         self.close()
+
+
+def _write_at(fd: int, data: memoryview, offset: int) -> int:
+    """``os.pwrite`` where there is one (not on Windows: a seek, then a write)."""
+    if hasattr(os, "pwrite"):
+        return os.pwrite(fd, data, offset)
+    os.lseek(fd, offset, os.SEEK_SET)
+    return os.write(fd, data)
 
 
 def _already(path: Path) -> str:

@@ -57,7 +57,8 @@ def read_bounded(path: Path | str, limit: int, what: str) -> bytes:
     is larger than ``limit`` (the ``what`` names the kind of file: "scenario")."""
     try:
         # O_NONBLOCK: opening a FIFO must not wait for a writer.
-        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_BINARY", 0))
+        flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_BINARY", 0)
+        fd = os.open(path, flags)
     except IsADirectoryError:
         raise OSError(errno.EISDIR, f"is a folder, not a {what} file", str(path)) from None
     try:
