@@ -21,7 +21,9 @@ import argparse
 import multiprocessing
 import os
 import random
+import shutil
 import sys
+import tempfile
 import time
 from collections import Counter
 from dataclasses import dataclass, field
@@ -58,6 +60,9 @@ class Tally:
 
 def fuzz(seconds: float, seed: int) -> Tally:
     """Fuzz for ``seconds`` from ``seed``, in this process."""
+    # The journal key and journals of the harness go to a folder of its own.
+    state = tempfile.mkdtemp(prefix="uatm-fuzz-state-")
+    os.environ["XDG_STATE_HOME"] = state
     rng = random.Random(seed)
     names = list(GENERATORS) + list(FILE_CHECKS)
     weights = [GENERATORS[n][1] for n in GENERATORS] + [FILE_CHECKS[n][1] for n in FILE_CHECKS]
@@ -78,9 +83,8 @@ def fuzz(seconds: float, seed: int) -> Tally:
                 if len(tally.shown) < SHOWN:
                     tally.shown.append((failure.kind, failure.text[:300], failure.detail))
     finally:
-        for path in harness.folder.glob("*"):
-            path.unlink()
-        harness.folder.rmdir()
+        shutil.rmtree(harness.folder, ignore_errors=True)
+        shutil.rmtree(state, ignore_errors=True)
     tally.tried, tally.errors, tally.answers = harness.tried, harness.errors, harness.answers
     tally.known.update(harness.known)
     return tally
