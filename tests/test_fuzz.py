@@ -14,8 +14,11 @@ property test N examples (``make fuzz`` runs the same generators much longer).
 
 from __future__ import annotations
 
+import atexit
 import os
 import random
+import shutil
+import tempfile
 import time
 from collections.abc import Iterator
 
@@ -222,21 +225,35 @@ def test_grammar_sentences(harness: Harness, rng: random.Random) -> None:
     harness.check(grammar_sentence(rng))
 
 
-@settings(max_examples=max(10, EXAMPLES // 10), deadline=None)
+@settings(
+    max_examples=max(10, EXAMPLES // 10),
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
 @given(rng=st.randoms(use_true_random=False))
-def test_hostile_scenarios_are_refused_at_their_line(rng: random.Random) -> None:
+def test_hostile_scenarios_are_refused_at_their_line(
+    rng: random.Random, monkeypatch: pytest.MonkeyPatch
+) -> None:
     from fuzz_support import check_hostile_scenario
 
-    h = _FILES.harness()
+    h = _FILES.harness(monkeypatch)
     check_hostile_scenario(rng, h)
 
 
-@settings(max_examples=max(10, EXAMPLES // 5), deadline=None)
+@settings(
+    max_examples=max(10, EXAMPLES // 5),
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
 @given(rng=st.randoms(use_true_random=False))
-def test_damaged_journals_are_never_intact(rng: random.Random) -> None:
+def test_damaged_journals_are_never_intact(
+    rng: random.Random, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """With the key the journal was written with (without it, a changed keyed
+    hash of the seal cannot be told, and ``verify`` says it did not check it)."""
     from fuzz_support import check_damaged_journal
 
-    h = _FILES.harness()
+    h = _FILES.harness(monkeypatch)
     if h.session.turn < 4:
         for sentence in ("Where is agent 3?", "Why?", "Next step."):
             h.check(sentence)
@@ -244,12 +261,18 @@ def test_damaged_journals_are_never_intact(rng: random.Random) -> None:
 
 
 class _Files:
-    """One journaled harness for the file checks (made when first needed)."""
+    """One journaled harness for the file checks (made when first needed), and
+    the state folder of its journal key."""
 
     def __init__(self) -> None:
         self._harness: Harness | None = None
+        self._state: str | None = None
 
-    def harness(self) -> Harness:
+    def harness(self, monkeypatch: pytest.MonkeyPatch) -> Harness:
+        if self._state is None:
+            self._state = tempfile.mkdtemp(prefix="uatm-fuzz-state-")
+            atexit.register(shutil.rmtree, self._state, True)
+        monkeypatch.setenv("XDG_STATE_HOME", self._state)
         if self._harness is None:
             self._harness = Harness()
         return self._harness
