@@ -763,6 +763,10 @@ def read_journal(path: Path, key: bytes | None | bool = True) -> JournalFile:
                 )
             else:
                 problems.append(Problem(i, "broken", f"line {i} is not a JSON object: {why}"))
+        elif not complete and record.get("type") != SEAL:  # no line break: cut short
+            problems.append(
+                Problem(i, "incomplete", f"line {i} is incomplete (its write was cut short)")
+            )
         lines.append(Line(i, raw, record, complete))
     first = lines[0].record
     if first is None:
@@ -795,7 +799,7 @@ def read_journal(path: Path, key: bytes | None | bool = True) -> JournalFile:
 
 
 def _is_seal(line: Line) -> bool:
-    return line.complete and line.record is not None and line.record.get("type") == SEAL
+    return line.record is not None and line.record.get("type") == SEAL
 
 
 def _keyed_problems(jf: JournalFile, lines: list[Line], key: bytes | None) -> None:
@@ -856,7 +860,7 @@ def _seal_problems(jf: JournalFile) -> None:
     last = jf.lines[-1]
     n = last.number
     if jf.seal is None:
-        if last.complete and last.record is not None:  # cut short inside a write: named so
+        if last.complete and last.record is not None:  # (one cut short is named so)
             jf.problems.append(
                 Problem(
                     n,

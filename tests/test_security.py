@@ -362,3 +362,15 @@ def test_safe_keeps_what_prints() -> None:
     text = "Agent 3 is at vp1 -> vp2.\n[bold]é 日本"
     assert render.safe(text) == text
     assert render.safe("a\x1bb\x00c\u202ed") == "a\\x1bb\\x00c\\u202ed"
+
+
+def test_a_cut_inside_a_line_is_never_intact(tmp_path: Path) -> None:
+    """A last line without its line break is a write cut short (SECURITY.md: not
+    told from a cut made there on purpose), never intact."""
+    path = _journal(tmp_path / "j.jsonl")
+    lines = _lines(path)
+    path.write_bytes(b"".join(x + b"\n" for x in lines[:-2]) + lines[-2])  # no seal, no "\n"
+    verdict = journal.verify(path)
+    assert verdict.code == 2 and f"line {len(lines) - 1} is incomplete" in verdict.message
+    path.write_bytes(b"".join(x + b"\n" for x in lines[:-1]) + lines[-1])  # the seal's "\n" only
+    assert journal.verify(path).code == 0
