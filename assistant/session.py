@@ -513,11 +513,7 @@ class Session:
         not_given: str | None = None
         self._why_next = None
         # What a refused sentence may have touched before it was refused: put back.
-        asked, last_question, last_query = (
-            len(self._query_facts),
-            self._last_question,
-            self._last_query,
-        )
+        asked, last_question = len(self._query_facts), self._last_question
         try:
             try:
                 utterance = self._parse(text)
@@ -530,7 +526,7 @@ class Session:
             reply = self._dispatch(utterance)
         except InputError as error:
             del self._query_facts[asked:]
-            self._last_question, self._last_query = last_question, last_query
+            self._last_question = last_question
             if not_given is not None and _confirms(error.suggestion):
                 # Not "correct" now: the order is not waiting any more; say it again.
                 error = replace(error, suggestion=self._not_given_text)
