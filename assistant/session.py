@@ -512,6 +512,8 @@ class Session:
         utterance: Utterance | None = None
         not_given: str | None = None
         self._why_next = None
+        # What a refused sentence may have touched before it was refused: put back.
+        asked, last_question = len(self._query_facts), self._last_question
         try:
             try:
                 utterance = self._parse(text)
@@ -523,6 +525,8 @@ class Session:
             self.reasoner.begin()
             reply = self._dispatch(utterance)
         except InputError as error:
+            del self._query_facts[asked:]
+            self._last_question = last_question
             if not_given is not None and _confirms(error.suggestion):
                 # Not "correct" now: the order is not waiting any more; say it again.
                 error = replace(error, suggestion=self._not_given_text)
@@ -1454,6 +1458,11 @@ class Session:
     ) -> Reply:
         """Why a route held for an agent reached it when it did (or not at that step)."""
         a = clause.agent
+        if clause.step is not None and clause.step > self.now:
+            raise InputError(
+                f"step {clause.step} has not come yet: this is step {self.now}",
+                suggestion=f"Why was the route of agent {a} delivered?",
+            )
         late = [
             (t, r)
             for (r, b, t) in model.rows("delivered_late", 3)
