@@ -26,7 +26,7 @@ from .reply import Reply
 from .resources import default_scenario
 from .scenario import load_scenario
 from .session import Session
-from .transcript import Transcript, parse_speaker, read_transcript, replay, rewrite
+from .transcript import Outcome, Transcript, parse_speaker, read_transcript, replay, rewrite
 
 
 class UsageError(Exception):
@@ -296,13 +296,25 @@ def run_ask(
     return 0 if ok else 1
 
 
+def _replayed(session: Session, transcript: Transcript) -> Iterator[Outcome]:
+    """The transcript said to the session; an ``@interrupt at step N`` stops the
+    next run of time after step N, as Ctrl-C there would."""
+
+    def interrupt(step: int) -> None:
+        session.stop_after = (step, "interrupt", "interrupted")
+
+    return replay(
+        transcript, lambda text: safe_handle(session, text, transcript.confirm), interrupt
+    )
+
+
 def run_replay(session: Session, transcript: Transcript, check: bool, as_json: bool) -> int:
     """Replay a transcript: the dialogue, or with ``check`` only the replies that
     differ (as diffs) and a summary on standard error."""
     out = console()
     differ: list[int] = []
     checked = 0
-    for outcome in replay(transcript, lambda text: safe_handle(session, text, transcript.confirm)):
+    for outcome in _replayed(session, transcript):
         checked += outcome.checked
         if not outcome.matches:
             differ.append(outcome.exchange.line)
@@ -331,7 +343,7 @@ def run_replay(session: Session, transcript: Transcript, check: bool, as_json: b
 
 def run_update(session: Session, transcript: Transcript) -> int:
     """Replay a transcript and write the replies given now into it."""
-    outcomes = list(replay(transcript, lambda text: safe_handle(session, text, transcript.confirm)))
+    outcomes = list(_replayed(session, transcript))
     changed = sum(not o.matches or not o.checked for o in outcomes)
     transcript.path.write_text(rewrite(transcript.path, outcomes), encoding="utf-8")
     print(f"{transcript.path}: {changed} of {len(outcomes)} replies written", file=sys.stderr)

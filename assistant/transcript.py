@@ -46,6 +46,10 @@ class Exchange:
     sentence: str
     expected: str | None
     reply_lines: tuple[int, ...] = ()
+    #: ``@interrupt at step N`` before the sentence: its run of time is
+    #: interrupted once step N is done, as Ctrl-C would (replayed the same way
+    #: every time, which a real Ctrl-C is not).
+    interrupt: int | None = None
 
 
 @dataclass(frozen=True)
@@ -142,13 +146,15 @@ def read_transcript(path: Path) -> Transcript:
     current: tuple[int, str] | None = None
     reply: list[str] = []
     reply_lines: list[int] = []
+    interrupt: int | None = None  # for the next sentence
+    interrupted: int | None = None  # of the sentence being read
 
     def close() -> None:
         nonlocal current, reply, reply_lines
         if current is not None:
             line, sentence = current
             expected = "\n".join(reply) if reply else None
-            exchanges.append(Exchange(line, sentence, expected, tuple(reply_lines)))
+            exchanges.append(Exchange(line, sentence, expected, tuple(reply_lines), interrupted))
         current, reply, reply_lines = None, [], []
 
     for number, raw in enumerate(text.splitlines(), start=1):
@@ -156,6 +162,16 @@ def read_transcript(path: Path) -> Transcript:
         if line.startswith(">"):
             close()
             current = (number, line[1:].strip())
+            interrupted, interrupt = interrupt, None
+        elif line.startswith("@interrupt") and (current is None or not reply):
+            close()
+            step = re.fullmatch(r"@interrupt\s+at\s+step\s+(\d{1,9})\s*", line)
+            if step is None:
+                raise InputError(
+                    f"{path}:{number}: @interrupt needs the step it comes after",
+                    suggestion="@interrupt at step 4",
+                )
+            interrupt = int(step.group(1))
         elif not line.strip() or line.lstrip().startswith("#"):
             if current is not None and reply:
                 close()
@@ -191,7 +207,7 @@ def read_transcript(path: Path) -> Transcript:
             else:
                 raise InputError(
                     f"{path}:{number}: unknown directive @{key}",
-                    suggestion="@scenario FILE, @as vp3 or @readback",
+                    suggestion="@scenario FILE, @as vp3, @readback or @interrupt at step N",
                 )
         elif current is not None:
             reply.append(line.strip())
@@ -202,6 +218,8 @@ def read_transcript(path: Path) -> Transcript:
                 suggestion="start the sentence with '> '",
             )
     close()
+    if interrupt is not None:
+        raise InputError(f"{path}: @interrupt at the end, with no sentence after it")
     return Transcript(path, scenario, speaker, tuple(exchanges), confirm)
 
 
@@ -233,7 +251,14 @@ def rewrite(path: Path, outcomes: Iterable[Outcome]) -> str:
     return "\n".join(out) + "\n"
 
 
-def replay(transcript: Transcript, handle: Callable[[str], Reply]) -> Iterator[Outcome]:
-    """Say each sentence in order and yield what came back."""
+def replay(
+    transcript: Transcript,
+    handle: Callable[[str], Reply],
+    interrupt: Callable[[int], None] | None = None,
+) -> Iterator[Outcome]:
+    """Say each sentence in order and yield what came back; ``interrupt`` is
+    told the step of an ``@interrupt`` before its sentence is said."""
     for exchange in transcript.exchanges:
+        if exchange.interrupt is not None and interrupt is not None:
+            interrupt(exchange.interrupt)
         yield Outcome(exchange, handle(exchange.sentence))

@@ -12,7 +12,9 @@ from conftest import ROOT, Run
 from assistant import cli
 from assistant.errors import InputError
 from assistant.reply import Reply
-from assistant.transcript import Exchange, Outcome, parse_speaker, read_transcript
+from assistant.scenario import load_scenario
+from assistant.session import Session
+from assistant.transcript import Exchange, Outcome, parse_speaker, read_transcript, replay
 
 PAPER = ROOT / "transcripts" / "paper.txt"
 ERRORS = ROOT / "transcripts" / "errors.txt"
@@ -76,6 +78,7 @@ def test_scenario_directive_is_relative_to_the_transcript(tmp_path: Path, tiny: 
         ("@as vpx\n", 1, '@as: "vpx" is not a vertiport'),
         ("@scenario\n", 1, "@scenario needs a file"),
         ("> Where is agent 3?\nAgent 3 is there.\n\n@as vp3\n", 4, "@as after the first sentence"),
+        ("> Next step.\n\n@interrupt at 4\n> Run to step 9.\n", 3, "@interrupt needs the step"),
     ],
 )
 def test_reader_errors(tmp_path: Path, text: str, line: int, message: str) -> None:
@@ -327,3 +330,32 @@ def test_update_writes_the_replies_given_now(
     assert "Agent 3 is at waypoint 17 of the corridor from vp1 to vp2 at step 1." in text
     assert "UATM 1 covers agents 1, 2, 4 and 5." in text
     assert run_main(capsys, "replay", str(path), "--check").code == 0
+
+
+def test_interrupt_directive_stops_the_next_run_only(tmp_path: Path, tiny: Path) -> None:
+    """``@interrupt at step N`` stops the run of the sentence after it once step
+    N is done, as Ctrl-C would; the runs after it are not stopped."""
+    path = tmp_path / "t.txt"
+    path.write_text(
+        f"@scenario {tiny}\n> Next step.\n\n@interrupt at step 3\n> Run to step 6.\n\n"
+        "> Run to step 7.\n",
+        encoding="utf-8",
+    )
+    transcript = read_transcript(path)
+    assert [e.interrupt for e in transcript.exchanges] == [None, 3, None]
+    session = Session(load_scenario(tiny))
+    told: list[int] = []
+
+    def interrupt(step: int) -> None:
+        told.append(step)
+        session.stop_after = (step, "interrupt", "interrupted")
+
+    replies = [o.reply for o in replay(transcript, session.handle, interrupt)]
+    assert told == [3]
+    assert replies[1].extra["stopped"] == {
+        "step": 3,
+        "target": 6,
+        "by": "interrupt",
+        "reason": "interrupted",
+    }
+    assert not replies[1].ok and replies[2].ok and replies[2].extra["step"] == 7
