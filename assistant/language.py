@@ -316,6 +316,15 @@ class Confirm:
 
 
 @dataclass(frozen=True)
+class Acknowledge:
+    """``Roger`` (heard) or ``Standby`` (wait; ``waiting=True``): commits nothing,
+    and a readback waiting still waits."""
+
+    waiting: bool
+    span: Span
+
+
+@dataclass(frozen=True)
 class FollowUp:
     """``And agent 4?`` / ``What about UATM 2?`` / ``And vp5?``: the last question
     again with a new subject (exactly one of the three is set)."""
@@ -330,7 +339,7 @@ Question = AskCovered | AskWhere | AskRoute | AskCovering | AskCorridor
 Clearance = ClearedTakeoff | ClearedLanding | Hold | Resume | ReportClear
 Order = ReportCongested | DetourVia | DetourRoute | ChangeRoute | Clearance
 Time = NextStep | RunTo | RunUntilLands | ShowMessages
-Conversation = SayAgain | Undo | Help | Confirm | FollowUp
+Conversation = SayAgain | Undo | Help | Confirm | FollowUp | Acknowledge
 Why = WhyRerouted | WhyCovered | WhyRelayed | WhyReached | WhyDelivered | WhyLast
 Clause = Identify | Question | Order | Why | Clearance | Time | Conversation
 
@@ -352,3 +361,5 @@ class Utterance:
     addressee: Addressee | None
     clauses: tuple[Clause, ...]
     asked: bool = False
+    #: said after ``correction,``: it replaces the order read back.
+    correction: bool = False

@@ -54,9 +54,11 @@ from lark.lark import PostLex
 from lark.lexer import LexerThread, PatternStr
 from lark.parsers.lalr_analysis import Shift
 from lark.tree import Meta
+from rapidfuzz.distance import DamerauLevenshtein, Levenshtein
 
 from .errors import InputError
 from .language import (
+    Acknowledge,
     Addressee,
     AgentRef,
     AskCorridor,
@@ -214,13 +216,8 @@ _LOOKALIKES = str.maketrans(
 
 # Words a manager may use for ours: (the word to say, why), by the terminal it stands for.
 _SYNONYMS: dict[str, tuple[str, str]] = {
-    "drone": ("AGENT", "drones are agents here"),
-    "drones": ("AGENTS", "drones are agents here"),
-    "uav": ("AGENT", "drones are agents here"),
-    "uavs": ("AGENTS", "drones are agents here"),
     "cleared": ("CLEAR", '"cleared" is only for take-off and landing'),
     "affirmative": ("AFFIRM", "the readback is confirmed with a word of ICAO phraseology"),
-    "roger": ("CORRECT", '"roger" only says you heard; "correct" confirms the readback'),
     "ok": ("CORRECT", "the readback is confirmed with a word of ICAO phraseology"),
     "okay": ("CORRECT", "the readback is confirmed with a word of ICAO phraseology"),
 }
@@ -243,13 +240,14 @@ _NUMBER_WORDS = {
             "twelve",
         ]
     )
-}
+} | {"niner": 9}
 
 # Terminals spelled as words; string keywords are spelled by their own text.
 _SPELLING = {
     "INT": "a number",
     "VP": "vp<number>",
     "VERTIPORT": "vp<number>",
+    "PORT": "vp<number>",
     "_PLEASE": "please",
     "_AND": "and",
     "$END": "the end of the sentence",
@@ -300,6 +298,11 @@ NUMBER_KIND = {
     "UATM": "uatm",
     "VP": "vp",
     "VERTIPORT": "vp",
+    "PORT": "vp",
+    "DRONE": "agent",
+    "AIRCRAFT": "agent",
+    "VEHICLE": "agent",
+    "UAV": "agent",
     "STEP": "step",
     "WAYPOINT": "waypoint",
 }
@@ -523,6 +526,19 @@ class _Asked:
     sentence: Any
 
 
+@dataclass(frozen=True)
+class _Corrected:
+    """An order said after ``correction,`` (the rule ``correction``), while it is built."""
+
+    sentence: Any
+
+
+def _spoken_value(words: Iterable[str]) -> str:
+    """The digits a spoken number says: ``one zero`` 10, ``niner`` 9, ``twelve`` 12
+    (a word for more than nine stands alone or ends the number)."""
+    return "".join(str(_NUMBER_WORDS[w.lower()]) for w in words)
+
+
 @v_args(inline=True, meta=True)
 class _Build(Transformer[Token, Utterance]):
     """Parse tree to ``Utterance``: one method per rule of the grammar."""
@@ -532,16 +548,26 @@ class _Build(Transformer[Token, Utterance]):
         self.text = text
 
     def start(self, meta: Meta, sentence: Any) -> Utterance:
+        corrected = isinstance(sentence, _Corrected)
+        if corrected:
+            sentence = sentence.sentence
         asked = isinstance(sentence, _Asked)
         if asked:
             sentence = sentence.sentence
         if isinstance(sentence, tuple):
             addressee, clauses = sentence
-            return Utterance(self.text, addressee, clauses, asked)
-        return Utterance(self.text, None, (sentence,), asked)
+            return Utterance(self.text, addressee, clauses, asked, corrected)
+        return Utterance(self.text, None, (sentence,), asked, corrected)
 
     def asked(self, meta: Meta, sentence: Any) -> _Asked:
         return _Asked(sentence)
+
+    def correction(self, meta: Meta, sentence: Any) -> _Corrected:
+        return _Corrected(sentence)
+
+    def spoken(self, meta: Meta, *words: Token) -> Token:
+        first, last = words[0], words[-1]
+        return Token("INT", _spoken_value(words), first.start_pos, end_pos=last.end_pos)
 
     # names and numbers
     def agent(self, meta: Meta, number: Token) -> int:
@@ -602,6 +628,10 @@ class _Build(Transformer[Token, Utterance]):
         (agent, uatm), negated = _negated(rest[:-1])
         return WhyCovered(agent, uatm, negated, bool(rest[-1]), _span(meta))
 
+    def why_covers(self, meta: Meta, *rest: Any) -> WhyCovered:
+        (uatm, agent), negated = _negated(rest[:-1])
+        return WhyCovered(agent, uatm, negated, bool(rest[-1]), _span(meta))
+
     def why_relayed(self, meta: Meta, uatm: int, agent: int, detail: bool | None) -> WhyRelayed:
         return WhyRelayed(uatm, agent, bool(detail), _span(meta))
 
@@ -620,15 +650,14 @@ class _Build(Transformer[Token, Utterance]):
         return WhyLast(bool(detail), _span(meta))
 
     # reports and orders
-    def to_uatm(
-        self, meta: Meta, uatm: int, *clauses: Clause
-    ) -> tuple[Addressee, tuple[Clause, ...]]:
-        return UatmRef(uatm), clauses
+    # the callsign first or last: the one id among the clauses
+    def to_uatm(self, meta: Meta, *children: Any) -> tuple[Addressee, tuple[Clause, ...]]:
+        (uatm,) = (c for c in children if isinstance(c, int))
+        return UatmRef(uatm), tuple(c for c in children if not isinstance(c, int))
 
-    def to_agent(
-        self, meta: Meta, agent: int, *clauses: Clause
-    ) -> tuple[Addressee, tuple[Clause, ...]]:
-        return AgentRef(agent), clauses
+    def to_agent(self, meta: Meta, *children: Any) -> tuple[Addressee, tuple[Clause, ...]]:
+        (agent,) = (c for c in children if isinstance(c, int))
+        return AgentRef(agent), tuple(c for c in children if not isinstance(c, int))
 
     def report_congested(self, meta: Meta, frm: int, to: int) -> ReportCongested:
         return ReportCongested(frm, to, _span(meta))
@@ -650,7 +679,8 @@ class _Build(Transformer[Token, Utterance]):
     def cleared_landing(self, meta: Meta, vp: int) -> ClearedLanding:
         return ClearedLanding(vp, _span(meta))
 
-    def hold(self, meta: Meta, waypoint: Token | None) -> Hold:
+    def hold(self, meta: Meta, *rest: Token | None) -> Hold:
+        waypoint = rest[0] if rest else None
         at = None if waypoint is None else _number(waypoint, "waypoint", least=0)
         return Hold(at, _span(meta))
 
@@ -689,6 +719,10 @@ class _Build(Transformer[Token, Utterance]):
 
     def confirm_no(self, meta: Meta) -> Confirm:
         return Confirm(False, _span(meta))
+
+    def acknowledge(self, meta: Meta) -> Acknowledge:
+        said = self.text[meta.start_pos : meta.end_pos].lower()
+        return Acknowledge(said.startswith("stand"), _span(meta))
 
     def follow_agent(self, meta: Meta, agent: int) -> FollowUp:
         return FollowUp(agent, None, None, _span(meta))
@@ -805,6 +839,7 @@ def _first_failure(tokens: list[Token]) -> tuple[int, State]:
 
 
 _ADDRESSEES = {"UATM": "AGENT", "AGENT": "UATM"}
+_CALLEE = {"UATM": "UATM", "AGENT": "Agent", "_CALLSIGN": ""}
 
 
 def _other_addressee(tokens: list[Token], index: int) -> str | None:
@@ -841,6 +876,9 @@ def _hint(text: str, tokens: list[Token], index: int, accepts: frozenset[str]) -
         return f'"{token}" is an order to an agent: say "Agent <number>, {token} ..."'
     if other == "UATM":
         return 'reports and detours go to a UATM: say "UATM <number>, ..."'
+    if _CALLEE.get(token.type) is None and "_CALLSIGN" in accepts:
+        whom = "UATM" if "UATM" in accepts else "Agent"
+        return f'say whom it is for: "{whom} <number>, ..." first or "..., {whom} <number>" last'
     if token.type == "COMMA" and ("SEMICOLON" in accepts or "_AND" in accepts):
         return 'join two orders with ";" or "and"'
     synonym = _SYNONYMS.get(said)
@@ -957,16 +995,9 @@ def statement_of(text: str) -> str:
 # --- Suggestions: the closest sentence the parser takes ----------------------------------
 
 
-def _distance(a: Iterable[Any], b: Iterable[Any]) -> int:
-    """Levenshtein distance between two sequences (of characters or of words)."""
-    first, second = list(a), list(b)
-    previous = list(range(len(second) + 1))
-    for i, x in enumerate(first, 1):
-        current = [i]
-        for j, y in enumerate(second, 1):
-            current.append(min(previous[j] + 1, current[j - 1] + 1, previous[j - 1] + (x != y)))
-        previous = current
-    return previous[-1]
+def _distance(a: str, b: str) -> int:
+    """The Levenshtein distance between two words (rapidfuzz)."""
+    return int(Levenshtein.distance(a, b))
 
 
 def _spelled_like(keyword: str, said: str) -> str:
@@ -997,8 +1028,14 @@ _INSERT = {
     "DOT": 0.2,
     "QMARK": 0.2,
     "BANG": 0.2,
+    "FOR": 1.1,  # "heading to vp3" rather than "heading for vp3"
+    "PORT": 1.1,
 }
-_NEVER_INSERTED = {"_PLEASE", "_AND", "$END", "__ANON_0", "SEMICOLON"}
+# Words and marks of the lenient surface (the lexicon's other ways): a
+# suggestion puts in the canonical words only.
+_LENIENT = {"MINUS", "SLASH", "THEN", "SPOKEN", "_CALLSIGN", "DRONE", "DRONES", "AIRCRAFT"}
+_LENIENT |= {"VEHICLE", "VEHICLES", "UAV", "UAVS", "PORT", "WHO", "EVERYTHING", "TRAFFIC"}
+_NEVER_INSERTED = {"_PLEASE", "_AND", "$END", "__ANON_0", "__ANON_1", "SEMICOLON", *_LENIENT}
 _NEVER_TAKEN = {"WORD", "DECIMAL"}  # tokens no rule uses
 _MAX_EDITS = 6
 _MAX_POPS = 1_200
@@ -1242,6 +1279,14 @@ def _suggest(text: str, failure: _Failure, names: Names | None = None) -> str:
         swapped = f"{addressee} {named}{clean[tokens[1].end_pos :]}".strip()
         if keeps(swapped):
             return swapped
+    if failure.state is not None and "_CALLSIGN" in accepted(failure.state):
+        for terminal, callsign in (("UATM", "UATM"), ("AGENT", "Agent")):
+            if terminal in accepted(failure.state):  # the callsign left out: put it first
+                number = default_number(NUMBER_KIND[terminal], names)
+                body = clean.strip()
+                addressed = f"{callsign} {number}, {body[:1].lower()}{body[1:]}"
+                if keeps(addressed):
+                    return addressed
     found = _repair(clean, failure, names, keeps)
     return found if found is not None else help_for(clean)
 
@@ -1297,6 +1342,10 @@ _CONVERSATION_WORDS = frozenset(
         "okay",
         "wilco",
         "i",
+        "standby",
+        "disregard",
+        "copy",
+        "repeat",
     ]
 )
 #: After an addressee, a word that asks for information rather than orders.
@@ -1356,7 +1405,7 @@ def _mood_of(utterance: Utterance) -> str:
         return ORDER
     if isinstance(clause, (NextStep, RunTo, RunUntilLands)):
         return TIME
-    if isinstance(clause, (Identify, Undo, Confirm, Help, SayAgain)):
+    if isinstance(clause, (Identify, Undo, Confirm, Help, SayAgain, Acknowledge)):
         return CONVERSATION
     return QUESTION
 
@@ -1367,18 +1416,10 @@ def _close(word: str, words: Collection[str]) -> bool:
     if word in words:
         return True
     return len(word) >= 4 and any(
-        abs(len(w) - len(word)) <= 1 and (_distance(word, w) <= 1 or _swapped(word, w))
+        abs(len(w) - len(word)) <= 1 and DamerauLevenshtein.distance(word, w) <= 1
         for w in words
         if len(w) >= 4
     )
-
-
-def _swapped(a: str, b: str) -> bool:
-    """``a`` is ``b`` with two neighbouring letters swapped."""
-    if len(a) != len(b):
-        return False
-    differ = [i for i, (x, y) in enumerate(zip(a, b)) if x != y]
-    return len(differ) == 2 and differ[1] == differ[0] + 1 and a[differ[0]] == b[differ[1]]
 
 
 def _entity_number(token: Token, kind: str | None) -> int | None:

@@ -37,6 +37,7 @@ from .language import (
     Clause,
     ClearedLanding,
     ClearedTakeoff,
+    Acknowledge,
     Confirm,
     DetourRoute,
     DetourVia,
@@ -252,7 +253,7 @@ def _answers_readback(utterance: Utterance | None) -> bool:
     understood, means the readback was not confirmed."""
     if utterance is None or len(utterance.clauses) != 1:
         return False
-    return isinstance(utterance.clauses[0], (Confirm, SayAgain, Undo, WhyLast))
+    return isinstance(utterance.clauses[0], (Confirm, SayAgain, Undo, WhyLast, Acknowledge))
 
 
 def _confirms(sentence: str) -> bool:
@@ -517,7 +518,7 @@ class Session:
                 utterance = self._parse(text)
             finally:
                 if self.pending is not None and not _answers_readback(utterance):
-                    not_given = self._give_up()
+                    not_given = self._give_up(utterance is not None and utterance.correction)
             self._check_names(utterance)
             self._confirming = confirm
             self.reasoner.begin()
@@ -552,12 +553,15 @@ class Session:
             observe(self, reply, utterance)
         return reply
 
-    def _give_up(self) -> str:
-        """The order read back was not confirmed: it is dropped, and said so."""
+    def _give_up(self, corrected: bool = False) -> str:
+        """The order read back was not confirmed: it is dropped, and said so
+        (``corrected``: replaced by the order said after ``correction,``)."""
         assert self.pending is not None
         order = self._not_given_text = self.pending[0].text
         self.drop()
         self._why_next = None  # the sentence handled next says what it explains
+        if corrected:
+            return f"Order not given: {order!r} was read back and is replaced by the correction."
         return f"Order not given: {order!r} was read back and not confirmed."
 
     def _parse(self, text: str) -> Utterance:
@@ -607,6 +611,15 @@ class Session:
             return replace(self.last_reply, input=utterance.text)
         if isinstance(first, Undo) and self.pending is not None:
             return self.drop(utterance.text)  # the order just read back, not the one before
+        if isinstance(first, Acknowledge):  # heard, or wait: nothing is confirmed or dropped
+            text = "Standing by." if first.waiting else "Roger."
+            if self.pending is not None and self._readback is not None:
+                self._why_next = self._readback[1]
+                number = self.pending[0].number
+                text += f" Order {number} still waits for your readback: correct or negative?"
+            else:
+                self._why_next = "The last reply acknowledged you: there is nothing to explain."
+            return Reply(utterance.text, True, ANSWER, text)
         if isinstance(first, WhyLast) and self.pending is not None:
             return self._why_last(utterance, first)
         if self.pending is not None:
