@@ -5,7 +5,10 @@ the LALR parse table (``assistant.parse.advance``), and the terminals the parser
 accepts next (``accepted``, what lark's ``InteractiveParser.accepts()`` says)
 are spelled as a manager types them (``which``, ``UATM``, ``vp3``).  A number
 is offered only as the scenario's own names: after ``agent`` its agents, after
-``UATM`` its UATMs, after ``vp`` its vertiports.
+``UATM`` its UATMs, after ``vp`` its vertiports.  Only the canonical words are
+offered: the lenient surface of the lexicon (``drones``, ``port 2``, spoken
+numbers, a callsign last: ``assistant.parse.lenient_terminals``) is understood
+but never proposed, so what completion writes is the README's form.
 
 ``SentenceCompleter`` is a prompt_toolkit ``Completer``; ``NextWordsSuggest``
 an ``AutoSuggest`` that shows, in grey, the words that must come next (as long
@@ -35,6 +38,7 @@ from .parse import (
     accepted,
     advance,
     initial_state,
+    lenient_terminals,
     lex,
     normalized,
     run_terminals,
@@ -83,7 +87,7 @@ def _state_after(prefix: str) -> tuple[State, str, int] | None:
 def _candidates(state: State, last: str, at_start: bool, names: Names) -> tuple[Candidate, ...]:
     words: list[Candidate] = []
     numbers: list[Candidate] = []
-    for terminal in sorted(accepted(state) - _OPTIONAL):
+    for terminal in sorted(accepted(state) - _OPTIONAL - lenient_terminals()):
         if terminal == "INT":
             kind = NUMBER_KIND.get(last, "")
             label = _META.get(kind, kind)
@@ -139,7 +143,7 @@ def _only_next(state: State, last: str, names: Names) -> Candidate | None:
     accepts = accepted(state)
     if "$END" in accepts:
         return None
-    meaningful = accepts - _OPTIONAL
+    meaningful = accepts - _OPTIONAL - lenient_terminals()
     if meaningful == {"COMMA"}:
         return Candidate(",", ("COMMA",))
     choices = _candidates(state, last, False, names)

@@ -120,6 +120,7 @@ __all__ = [
     "help_for",
     "initial_state",
     "keeps_meaning",
+    "lenient_terminals",
     "lex",
     "normalized",
     "parse",
@@ -250,6 +251,9 @@ _SPELLING = {
     "PORT": "vp<number>",
     "_PLEASE": "please",
     "_AND": "and",
+    "_CALLSIGN": ",",
+    "_FOR_VP": "for",
+    "SPOKEN": "a number",
     "$END": "the end of the sentence",
 }
 # Terminals written into a repaired sentence, when their pattern is no plain string.
@@ -908,7 +912,7 @@ def _syntax_failure(text: str) -> _Failure:
     tokens = _tokens(text)
     index, state = _first_failure(tokens)
     accepts = accepted(state)
-    expected = words_for(accepts)
+    expected = words_for(accepts - lenient_terminals()) or words_for(accepts)  # the canonical words
     if index == len(tokens):
         column = len(text.rstrip()) + 1
         return _Failure("the sentence ends too early", column, expected, None, tokens, index, state)
@@ -931,7 +935,7 @@ def _understand(text: str) -> Utterance:
         )
     clean = text.translate(_LOOKALIKES)
     if not clean.strip():
-        raise _Failure("the sentence is empty", 1, words_for(accepted(initial_state())))
+        raise _Failure("the sentence is empty", 1, words_for(accepted(initial_state()) - lenient_terminals()))
     try:
         tree = parser().parse(clean)
     except UnexpectedInput:
@@ -1028,14 +1032,33 @@ _INSERT = {
     "DOT": 0.2,
     "QMARK": 0.2,
     "BANG": 0.2,
-    "FOR": 1.1,  # "heading to vp3" rather than "heading for vp3"
     "PORT": 1.1,
 }
 # Words and marks of the lenient surface (the lexicon's other ways): a
 # suggestion puts in the canonical words only.
 _LENIENT = {"MINUS", "SLASH", "THEN", "SPOKEN", "_CALLSIGN", "DRONE", "DRONES", "AIRCRAFT"}
 _LENIENT |= {"VEHICLE", "VEHICLES", "UAV", "UAVS", "PORT", "WHO", "EVERYTHING", "TRAFFIC"}
-_NEVER_INSERTED = {"_PLEASE", "_AND", "$END", "__ANON_0", "__ANON_1", "SEMICOLON", *_LENIENT}
+_LENIENT |= {"DIVERT", "THROUGH", "BOUND", "HEADED", "GOING", "FLYING", "SEND", "EVERYONE"}
+_LENIENT |= {"EVERYBODY", "NEW", "CLOSE", "BLOCK", "REOPEN", "OPEN", "CONGESTION", "BLOCKED"}
+_LENIENT |= {"CLOSED", "REOPENED", "AGAIN", "NOW", "RIGHT", "POSITION", "REPORT", "GIVE"}
+_LENIENT |= {"ME", "TELL", "PLAN", "FLIGHT", "ON", "TAKING", "GET", "GOT", "HAS", "BEEN"}
+_LENIENT |= {"RE", "ROUTED", "DETOURED", "DIVERTED", "WAY", "DEPARTURE", "LANDING", "OWN"}
+_LENIENT |= {"NAVIGATION", "REPEAT", "COPY", "STANDBY", "STAND", "ROGER", "DISREGARD", "DO"}
+_LENIENT |= {"CORRECTION", "A", "FLIGHT", "_FOR_VP"}
+_LENIENT_TEXT = {"->", "re-routed", "re-open", "re-route"}  # keywords lark names __ANON_n
+
+
+@cache
+def lenient_terminals() -> frozenset[str]:
+    """The terminals of the lenient surface, by name: words a manager may say that
+    neither a suggestion nor completion ever writes (the canonical forms do)."""
+    texts = {
+        t.name for t in parser().terminals if getattr(t.pattern, "value", None) in _LENIENT_TEXT
+    }
+    return frozenset(_LENIENT | texts)
+
+
+_NEVER_INSERTED = {"_PLEASE", "_AND", "$END", "__ANON_0", "SEMICOLON"}  # __ANON_0: 's
 _NEVER_TAKEN = {"WORD", "DECIMAL"}  # tokens no rule uses
 _MAX_EDITS = 6
 _MAX_POPS = 1_200
@@ -1062,10 +1085,12 @@ def _word_cost(said: str, kind: str, terminal: str) -> tuple[float, bool] | None
         # punctuation for punctuation; a mark for a word is a deletion and an insertion
         both = not any(c.isalnum() for c in said) and not target[-1].isalnum()
         return (0.3, False) if both else None
-    distance = _distance(said, target.lower())
+    distance = int(DamerauLevenshtein.distance(said, target.lower()))  # "agian": "again"
     if distance <= max(1, len(target) // 3):
         return 0.2 + 0.1 * distance, True
-    if terminal in ("_PLEASE", "_AND"):
+    if terminal in ("_PLEASE", "_AND") or terminal in lenient_terminals() or said in _keywords():
+        # a lenient word is only written for one spelt like it, and a keyword said
+        # is never swapped for another ("your" for "the" makes another order)
         return None
     return _INSERT.get(terminal, 1.0), False
 
@@ -1202,7 +1227,7 @@ def _repair(
                 push(cost + replaced[0], index + 1, after, (*pieces, piece), edits + 1, close)
         if index < total and tokens[index].type in _NEVER_TAKEN:
             continue  # no word put in before it makes the parser take it
-        for terminal in sorted(accepts - _NEVER_INSERTED):
+        for terminal in sorted(accepts - _NEVER_INSERTED - lenient_terminals()):
             after = advance(state, terminal)
             if after is None:
                 continue
@@ -1232,11 +1257,6 @@ def _repair(
 
 def _rewrites(text: str) -> Iterator[str]:
     """Whole-phrase fixes of near-misses the word-by-word search cannot make."""
-    yield re.sub(
-        r"(?i)^\s*agent\s*(\d+)\s*,?\s*(?:report|say|give|state)\s+(?:your\s+)?position\b.*$",
-        r"Where is agent \1?",
-        text,
-    )
     keywords = "|".join(sorted(w for w in _keywords() if len(w) >= 4))
     yield re.sub(rf"(?i)\bun-?({keywords})\b", r"not \1", text)
     yield re.sub(r"(?i)\b(?:cleared\s+(?:to|for)\s+)?take[\s-]?off\b", "cleared for take-off", text)
@@ -1461,8 +1481,8 @@ def _is_number(token: Token) -> bool:
 def features(text: str) -> Features:
     """The ``Features`` of a sentence, parsed or not."""
     clean = normalized(text)
-    tokens = _tokens(clean)
-    words = [t for t in tokens if t.type not in ("_PLEASE", "COMMA")]
+    tokens = [t for t in _tokens(clean) if t.type not in ("MINUS", "SLASH")]  # vp2-vp3
+    words = [t for t in tokens if t.type not in ("_PLEASE", "COMMA", "_CALLSIGN")]
     polarity = 0
     acts: set[str] = set()
 

@@ -169,7 +169,8 @@ def test_grey_hint_of_the_next_words() -> None:
     one = Names.of(range(1, 21), range(1, 8), [1])
     assert hint("Which agents are covered", one) == " by UATM 1"
     assert hint("UATM 1, detour all", names) == " agents heading to"
-    assert hint("Agent 3, change your route to vp1", names) == ","
+    assert hint("Agent 3, change your", names) == " route to"
+    assert hint("Agent 3, change your route to vp1", names) == ""  # ",", or the next vp
     assert hint("Where is agent 3", names) == ""  # the sentence may end here
     assert hint("Agent 4, hold", names) == ""  # "hold" is a whole order
     assert hint("Wh", names) == ""  # four words start so
@@ -226,9 +227,11 @@ def test_error_with_a_caret_in_the_chat(paper: Scenario) -> None:
     assert out[1:5] == [
         "  Whre is agent 3?",
         '  ^^^^ I did not understand "Whre" here',
-        '  expected "affirm", "agent", "can", "cancel", "correct", "help", "how", "is", '
-        '"negative", "next", "no", "run", "say", "show", "this", "UATM", "undo", "what", '
-        '"where", "which", "why", "wilco", "will", "yes", "and" or "please"',
+        '  expected "affirm", "agent", "can", "cancel", "change", "cleared", "correct", '
+        '"corridor", "detour", "help", "hold", "how", "is", "negative", "next", "no", '
+        '"reroute", "resume", "route", "run", "say", "show", "the", "this", "UATM", "undo", '
+        '"what", "where", "which", "why", "wilco", "will", "yes", "your", "vp<number>", '
+        '"and" or "please"',
         "  did you mean: Where is agent 3?",
     ]
     assert out[5:] == [

@@ -267,9 +267,11 @@ def test_the_examples_of_the_issue() -> None:
         True,
     )
     assert isinstance(parse("cancel that").clauses[0], Confirm)
-    # "report position" asks: the suggestion is the question, not an order
-    assert _suggestion("Agent 3, report position.") == "Where is agent 3?"
-    assert isinstance(parse("Where is agent 3?").clauses[0], AskWhere)
+    # "report position" asks (ATC phraseology): it is the question, not an order,
+    # and so is the suggestion for a typo of it
+    said = parse("Agent 3, report position.")
+    assert said.addressee is None and isinstance(said.clauses[0], AskWhere)
+    assert _suggestion("Agent 3, report positon.") == "Agent 3, report position."
     # a question about the future is not made a time command
     when = _suggestion("When will agent 3 land?")
     assert not any(isinstance(c, TIME_CLAUSES) for c in parse(when).clauses), when
@@ -317,7 +319,10 @@ def _suggestion(text: str) -> str:
 
 
 # The coarse reading of this test: its own, so that a fault of ``features`` is seen.
-_KINDS = r"agents?|uatms?|vp|vertiports?|steps?|waypoints?"
+_KINDS = r"agents?|uatms?|vp|vertiports?|steps?|waypoints?|drones?|aircraft|vehicles?|uavs?|port"
+# the grammar's lexicon: other words for an agent and a vertiport
+_KIND_OF = {"drone": "agent", "aircraft": "agent", "vehicle": "agent", "uav": "agent"}
+_KIND_OF |= {"vertiport": "vp", "port": "vp"}
 _NAME = re.compile(rf"(?i)\b({_KINDS})\s*(\d+)")
 _NEGATION = re.compile(
     r"(?i)\bnot\b|n't\b|\b(was|is|did|are|were|does|do)nt\b|\bnever\b"
@@ -334,7 +339,7 @@ def _names(text: str) -> Counter[tuple[str, int]]:
         k = kind.lower().rstrip("s")
         n = int(number) if len(number) <= 10 else MAX_ID + 1
         if 0 < n <= MAX_ID:
-            out[("vp" if k == "vertiport" else k, n)] += 1
+            out[(_KIND_OF.get(k, k), n)] += 1
     return out
 
 
@@ -381,7 +386,7 @@ def _unnamed(text: str) -> set[str]:
     for kind, number in re.findall(rf"(?i)\b({_KINDS})(?![a-z])\s*(\d*)", text):
         k = kind.lower().rstrip("s")
         if not number or int(number[:12]) == 0 or int(number[:12]) > MAX_ID:
-            out.add("vp" if k == "vertiport" else k)
+            out.add(_KIND_OF.get(k, k))
     return out
 
 

@@ -27,6 +27,7 @@ from lark import Lark, Token, Tree
 from assistant import language
 from assistant.errors import InputError
 from assistant.language import (
+    Acknowledge,
     Addressee,
     AgentRef,
     AskCorridor,
@@ -380,9 +381,6 @@ ERRORS = [
     ("frobnicate", 1, {"which", "where", "UATM", "agent"}, '"frobnicate"'),
     ("Wich agents are covered by UATM 1?", 1, {"which"}, '"Wich"'),
     ("Which agents are coverd by UATM 1?", 18, {"covered"}, '"coverd"'),
-    ("Where is drone 3?", 10, {"agent"}, 'say "agent 3"'),
-    ("Where is drone3?", 10, {"agent"}, 'say "agent 3"'),
-    ("Which drones are covered by UATM 1?", 7, {"agents"}, 'say "agents"'),
     ("UATM 1, detour all agents heading to vp via vp7.", 41, {"a number"}, '"via"'),
     ("UATM 1, the corridor from vp to vp3 is congested.", 30, {"a number"}, '"to"'),
     ("Which agents are covered by UATM?", 33, {"a number"}, '"?"'),
@@ -435,7 +433,7 @@ def test_error(text: str, column: int, expected: set[str], message: str) -> None
             "Wich agents heading to vp3 are not covered by UATM 1?",
             "Which agents heading to vp3 are not covered by UATM 1?",
         ),
-        ("Where is drone 3?", "Where is agent 3?"),
+        ("Where is drone 3 nwo?", "Where is drone 3 now?"),
         ("Where is the agent 3?", "Where is agent 3?"),
         ("Which agents are covered by UATM?", "Which agents are covered by UATM 1?"),
         (
@@ -453,7 +451,7 @@ def test_error(text: str, column: int, expected: set[str], message: str) -> None
         ("Wich agents are covered", "Help coverage"),
         ("Wich agents are covered by UATM 2", "Which agents are covered by UATM 2"),
         ("Where is agent 3.5?", "Where is agent 3?"),
-        ("Where is agent three?", "Where is agent 3?"),
+        ("Where is agent three rigth now?", "Where is agent three right now?"),
         (
             "the corridor from vp2 to vp3 is congested.",
             "UATM 1, the corridor from vp2 to vp3 is congested.",
@@ -633,6 +631,7 @@ CLAUSE_RULES: dict[str, tuple[type, ...]] = {
     "ask_route": (AskRoute,),
     "why_rerouted": (WhyRerouted,),
     "why_covered": (WhyCovered,),
+    "why_covers": (WhyCovered,),
     "why_relayed": (WhyRelayed,),
     "why_reached": (WhyReached,),
     "why_delivered": (WhyDelivered,),
@@ -654,6 +653,7 @@ CLAUSE_RULES: dict[str, tuple[type, ...]] = {
     "help": (Help,),
     "confirm_yes": (Confirm,),
     "confirm_no": (Confirm,),
+    "acknowledge": (Acknowledge,),
     "follow_agent": (FollowUp,),
     "follow_uatm": (FollowUp,),
     "follow_vp": (FollowUp,),
