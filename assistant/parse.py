@@ -1369,7 +1369,7 @@ _CONVERSATION_WORDS = frozenset(
     ]
 )
 #: After an addressee, a word that asks for information rather than orders.
-_ASKING_VERBS = frozenset(["report", "say", "tell", "state", "confirm", "give", "send"])
+_ASKING_VERBS = frozenset(["report", "say", "tell", "state", "confirm", "give"])
 _NEGATIONS = frozenset({"not", "n't", "never"})
 #: The words that say what an order or a command does, each as the act it names.
 _ACTS = {
