@@ -21,6 +21,7 @@ lexer run over the line and a few dictionary look-ups
 from __future__ import annotations
 
 import re
+from bisect import bisect_left
 from collections.abc import Collection, Iterator
 from dataclasses import dataclass
 from functools import lru_cache
@@ -123,15 +124,32 @@ def candidates(text: str, names: Names) -> tuple[str, tuple[Candidate, ...]]:
     every = _candidates(state, last, count == 0, names)
     if not partial:
         return partial, every
+    keys, order = _by_text(state, last, count == 0, names)
     lowered = partial.lower()
-    matching = [c for c in every if c.text.lower().startswith(lowered)]
+    # the words that start so: a range of the sorted texts, in the order of ``every``
+    start, end = bisect_left(keys, lowered), bisect_left(keys, lowered + "\U0010ffff")
+    matching = [every[i] for i in sorted(order[start:end])]
     return partial, tuple(_cased_like(c, partial) for c in matching)
+
+
+@lru_cache(maxsize=4_096)
+def _by_text(
+    state: State, last: str, at_start: bool, names: Names
+) -> tuple[list[str], list[int]]:
+    """The candidates' texts in lower case, sorted, and the index of each in
+    ``_candidates``: a prefix is then found by bisection, not by a look at every
+    name (10,000 agents: ``benchmarks/parse.py``)."""
+    every = _candidates(state, last, at_start, names)
+    ranked = sorted(range(len(every)), key=lambda i: every[i].text.lower())
+    return [every[i].text.lower() for i in ranked], ranked
 
 
 def _cased_like(candidate: Candidate, partial: str) -> Candidate:
     """``wh`` completes to ``where``, ``Wh`` to ``Where``; ``UATM`` stays."""
     text = candidate.text
-    if text[:1].isalpha() and text[1:] == text[1:].lower():
+    if not text[:1].isalpha():
+        return candidate
+    if text[1:] == text[1:].lower():
         first = text[0].upper() if partial[0].isupper() else text[0].lower()
         text = first + text[1:]
     return Candidate(text, candidate.terminals, candidate.meta)
