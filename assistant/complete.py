@@ -133,9 +133,7 @@ def candidates(text: str, names: Names) -> tuple[str, tuple[Candidate, ...]]:
 
 
 @lru_cache(maxsize=4_096)
-def _by_text(
-    state: State, last: str, at_start: bool, names: Names
-) -> tuple[list[str], list[int]]:
+def _by_text(state: State, last: str, at_start: bool, names: Names) -> tuple[list[str], list[int]]:
     """The candidates' texts in lower case, sorted, and the index of each in
     ``_candidates``: a prefix is then found by bisection, not by a look at every
     name (10,000 agents: ``benchmarks/parse.py``)."""

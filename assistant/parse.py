@@ -935,7 +935,9 @@ def _understand(text: str) -> Utterance:
         )
     clean = text.translate(_LOOKALIKES)
     if not clean.strip():
-        raise _Failure("the sentence is empty", 1, words_for(accepted(initial_state()) - lenient_terminals()))
+        raise _Failure(
+            "the sentence is empty", 1, words_for(accepted(initial_state()) - lenient_terminals())
+        )
     try:
         tree = parser().parse(clean)
     except UnexpectedInput:
@@ -1302,9 +1304,9 @@ def _suggest(text: str, failure: _Failure, names: Names | None = None) -> str:
     if failure.state is not None and "_CALLSIGN" in accepted(failure.state):
         for terminal, callsign in (("UATM", "UATM"), ("AGENT", "Agent")):
             if terminal in accepted(failure.state):  # the callsign left out: put it first
-                number = default_number(NUMBER_KIND[terminal], names)
+                called = default_number(NUMBER_KIND[terminal], names)
                 body = clean.strip()
-                addressed = f"{callsign} {number}, {body[:1].lower()}{body[1:]}"
+                addressed = f"{callsign} {called}, {body[:1].lower()}{body[1:]}"
                 if keeps(addressed):
                     return addressed
     found = _repair(clean, failure, names, keeps)

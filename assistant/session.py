@@ -27,6 +27,7 @@ from .errors import InputError
 from .explain import Explainer, Explanation, numbered, tree_lines
 from .facts import InputFact, Origin, fn, order_facts, query_form, session_facts
 from .language import (
+    Acknowledge,
     AgentRef,
     AskCorridor,
     AskCovered,
@@ -37,7 +38,6 @@ from .language import (
     Clause,
     ClearedLanding,
     ClearedTakeoff,
-    Acknowledge,
     Confirm,
     DetourRoute,
     DetourVia,
