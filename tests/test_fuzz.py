@@ -105,7 +105,7 @@ def test_one_megabyte_lines(harness: Harness, seed: int) -> None:
 
 @pytest.mark.parametrize(
     "text",
-    ["Where is agent 42\n?", "Where is agent 99999999999999999999\r?", "Where is\x0cagent three?"],
+    ["Where is agent 42\n?", "Where is agent 99999999999999999999\r?", "Where is\x0cagent thre?"],
 )
 def test_error_with_line_break_is_one_line(harness: Harness, text: str) -> None:
     reply = harness.session.handle(text)
