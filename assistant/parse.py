@@ -19,6 +19,16 @@ or not alike, and no act the sentence did not name (``hold``, ``run``, ...).
 ``parse(text, names=Names(...))`` fills the numbers of such a sentence with
 names the scenario has.
 
+The grammar is lenient: a lexicon of the ways managers say a thing (plain
+English, ATC phraseology, corridors named every way, spoken numbers, the
+callsign last), all alternatives of its rules, each building the dataclasses
+of the README's form.  Those lenient words (``lenient_terminals()``) are
+understood but never written: a suggestion, the words expected at an error
+and completion keep to the canonical forms.  Keyword typos are measured with
+rapidfuzz (Levenshtein, and Damerau-Levenshtein for a swap of two letters).
+``Utterance.correction``: said after ``correction,`` (it replaces the order
+read back).
+
 An ``Utterance`` is ``asked`` when it ends in ``?`` or opens with ``what if``,
 ``can`` or ``will``: the session then does nothing it says
 (``statement_of(text)`` is the statement that would).  ``wasn't`` and the like
@@ -1265,7 +1275,6 @@ def _rewrites(text: str) -> Iterator[str]:
     yield re.sub(
         r"(?i)\b(?:cleared\s+(?:to|for)\s+)?land(?:ing)?\s+at\b", "cleared to land at", text
     )
-    yield re.sub(r"(?i)\bcleared\s+for\s+landing\b", "cleared to land", text)
 
 
 def _suggest(text: str, failure: _Failure, names: Names | None = None) -> str:
