@@ -19,6 +19,16 @@ or not alike, and no act the sentence did not name (``hold``, ``run``, ...).
 ``parse(text, names=Names(...))`` fills the numbers of such a sentence with
 names the scenario has.
 
+The grammar is lenient: a lexicon of the ways managers say a thing (plain
+English, ATC phraseology, corridors named every way, spoken numbers, the
+callsign last), all alternatives of its rules, each building the dataclasses
+of the README's form.  Those lenient words (``lenient_terminals()``) are
+understood but never written: a suggestion, the words expected at an error
+and completion keep to the canonical forms.  Keyword typos are measured with
+rapidfuzz (Levenshtein, and Damerau-Levenshtein for a swap of two letters).
+``Utterance.correction``: said after ``correction,`` (it replaces the order
+read back).
+
 An ``Utterance`` is ``asked`` when it ends in ``?`` or opens with ``what if``,
 ``can`` or ``will``: the session then does nothing it says
 (``statement_of(text)`` is the statement that would).  ``wasn't`` and the like
@@ -54,9 +64,11 @@ from lark.lark import PostLex
 from lark.lexer import LexerThread, PatternStr
 from lark.parsers.lalr_analysis import Shift
 from lark.tree import Meta
+from rapidfuzz.distance import DamerauLevenshtein, Levenshtein
 
 from .errors import InputError
 from .language import (
+    Acknowledge,
     Addressee,
     AgentRef,
     AskCorridor,
@@ -118,6 +130,7 @@ __all__ = [
     "help_for",
     "initial_state",
     "keeps_meaning",
+    "lenient_terminals",
     "lex",
     "normalized",
     "parse",
@@ -214,13 +227,8 @@ _LOOKALIKES = str.maketrans(
 
 # Words a manager may use for ours: (the word to say, why), by the terminal it stands for.
 _SYNONYMS: dict[str, tuple[str, str]] = {
-    "drone": ("AGENT", "drones are agents here"),
-    "drones": ("AGENTS", "drones are agents here"),
-    "uav": ("AGENT", "drones are agents here"),
-    "uavs": ("AGENTS", "drones are agents here"),
     "cleared": ("CLEAR", '"cleared" is only for take-off and landing'),
     "affirmative": ("AFFIRM", "the readback is confirmed with a word of ICAO phraseology"),
-    "roger": ("CORRECT", '"roger" only says you heard; "correct" confirms the readback'),
     "ok": ("CORRECT", "the readback is confirmed with a word of ICAO phraseology"),
     "okay": ("CORRECT", "the readback is confirmed with a word of ICAO phraseology"),
 }
@@ -243,15 +251,19 @@ _NUMBER_WORDS = {
             "twelve",
         ]
     )
-}
+} | {"niner": 9}
 
 # Terminals spelled as words; string keywords are spelled by their own text.
 _SPELLING = {
     "INT": "a number",
     "VP": "vp<number>",
     "VERTIPORT": "vp<number>",
+    "PORT": "vp<number>",
     "_PLEASE": "please",
     "_AND": "and",
+    "_CALLSIGN": ",",
+    "_FOR_VP": "for",
+    "SPOKEN": "a number",
     "$END": "the end of the sentence",
 }
 # Terminals written into a repaired sentence, when their pattern is no plain string.
@@ -300,6 +312,11 @@ NUMBER_KIND = {
     "UATM": "uatm",
     "VP": "vp",
     "VERTIPORT": "vp",
+    "PORT": "vp",
+    "DRONE": "agent",
+    "AIRCRAFT": "agent",
+    "VEHICLE": "agent",
+    "UAV": "agent",
     "STEP": "step",
     "WAYPOINT": "waypoint",
 }
@@ -523,6 +540,19 @@ class _Asked:
     sentence: Any
 
 
+@dataclass(frozen=True)
+class _Corrected:
+    """An order said after ``correction,`` (the rule ``correction``), while it is built."""
+
+    sentence: Any
+
+
+def _spoken_value(words: Iterable[str]) -> str:
+    """The digits a spoken number says: ``one zero`` 10, ``niner`` 9, ``twelve`` 12
+    (a word for more than nine stands alone or ends the number)."""
+    return "".join(str(_NUMBER_WORDS[w.lower()]) for w in words)
+
+
 @v_args(inline=True, meta=True)
 class _Build(Transformer[Token, Utterance]):
     """Parse tree to ``Utterance``: one method per rule of the grammar."""
@@ -532,16 +562,26 @@ class _Build(Transformer[Token, Utterance]):
         self.text = text
 
     def start(self, meta: Meta, sentence: Any) -> Utterance:
+        corrected = isinstance(sentence, _Corrected)
+        if corrected:
+            sentence = sentence.sentence
         asked = isinstance(sentence, _Asked)
         if asked:
             sentence = sentence.sentence
         if isinstance(sentence, tuple):
             addressee, clauses = sentence
-            return Utterance(self.text, addressee, clauses, asked)
-        return Utterance(self.text, None, (sentence,), asked)
+            return Utterance(self.text, addressee, clauses, asked, corrected)
+        return Utterance(self.text, None, (sentence,), asked, corrected)
 
     def asked(self, meta: Meta, sentence: Any) -> _Asked:
         return _Asked(sentence)
+
+    def correction(self, meta: Meta, sentence: Any) -> _Corrected:
+        return _Corrected(sentence)
+
+    def spoken(self, meta: Meta, *words: Token) -> Token:
+        first, last = words[0], words[-1]
+        return Token("INT", _spoken_value(words), first.start_pos, end_pos=last.end_pos)
 
     # names and numbers
     def agent(self, meta: Meta, number: Token) -> int:
@@ -602,6 +642,10 @@ class _Build(Transformer[Token, Utterance]):
         (agent, uatm), negated = _negated(rest[:-1])
         return WhyCovered(agent, uatm, negated, bool(rest[-1]), _span(meta))
 
+    def why_covers(self, meta: Meta, *rest: Any) -> WhyCovered:
+        (uatm, agent), negated = _negated(rest[:-1])
+        return WhyCovered(agent, uatm, negated, bool(rest[-1]), _span(meta))
+
     def why_relayed(self, meta: Meta, uatm: int, agent: int, detail: bool | None) -> WhyRelayed:
         return WhyRelayed(uatm, agent, bool(detail), _span(meta))
 
@@ -623,15 +667,14 @@ class _Build(Transformer[Token, Utterance]):
         return WhyLast(bool(detail), _span(meta))
 
     # reports and orders
-    def to_uatm(
-        self, meta: Meta, uatm: int, *clauses: Clause
-    ) -> tuple[Addressee, tuple[Clause, ...]]:
-        return UatmRef(uatm), clauses
+    # the callsign first or last: the one id among the clauses
+    def to_uatm(self, meta: Meta, *children: Any) -> tuple[Addressee, tuple[Clause, ...]]:
+        (uatm,) = (c for c in children if isinstance(c, int))
+        return UatmRef(uatm), tuple(c for c in children if not isinstance(c, int))
 
-    def to_agent(
-        self, meta: Meta, agent: int, *clauses: Clause
-    ) -> tuple[Addressee, tuple[Clause, ...]]:
-        return AgentRef(agent), clauses
+    def to_agent(self, meta: Meta, *children: Any) -> tuple[Addressee, tuple[Clause, ...]]:
+        (agent,) = (c for c in children if isinstance(c, int))
+        return AgentRef(agent), tuple(c for c in children if not isinstance(c, int))
 
     def report_congested(self, meta: Meta, frm: int, to: int) -> ReportCongested:
         return ReportCongested(frm, to, _span(meta))
@@ -653,7 +696,8 @@ class _Build(Transformer[Token, Utterance]):
     def cleared_landing(self, meta: Meta, vp: int) -> ClearedLanding:
         return ClearedLanding(vp, _span(meta))
 
-    def hold(self, meta: Meta, waypoint: Token | None) -> Hold:
+    def hold(self, meta: Meta, *rest: Token | None) -> Hold:
+        waypoint = rest[0] if rest else None
         at = None if waypoint is None else _number(waypoint, "waypoint", least=0)
         return Hold(at, _span(meta))
 
@@ -692,6 +736,10 @@ class _Build(Transformer[Token, Utterance]):
 
     def confirm_no(self, meta: Meta) -> Confirm:
         return Confirm(False, _span(meta))
+
+    def acknowledge(self, meta: Meta) -> Acknowledge:
+        said = self.text[meta.start_pos : meta.end_pos].lower()
+        return Acknowledge(said.startswith("stand"), _span(meta))
 
     def follow_agent(self, meta: Meta, agent: int) -> FollowUp:
         return FollowUp(agent, None, None, _span(meta))
@@ -808,6 +856,7 @@ def _first_failure(tokens: list[Token]) -> tuple[int, State]:
 
 
 _ADDRESSEES = {"UATM": "AGENT", "AGENT": "UATM"}
+_CALLEE = {"UATM": "UATM", "AGENT": "Agent", "_CALLSIGN": ""}
 
 
 def _other_addressee(tokens: list[Token], index: int) -> str | None:
@@ -844,6 +893,9 @@ def _hint(text: str, tokens: list[Token], index: int, accepts: frozenset[str]) -
         return f'"{token}" is an order to an agent: say "Agent <number>, {token} ..."'
     if other == "UATM":
         return 'reports and detours go to a UATM: say "UATM <number>, ..."'
+    if _CALLEE.get(token.type) is None and "_CALLSIGN" in accepts:
+        whom = "UATM" if "UATM" in accepts else "Agent"
+        return f'say whom it is for: "{whom} <number>, ..." first or "..., {whom} <number>" last'
     if token.type == "COMMA" and ("SEMICOLON" in accepts or "_AND" in accepts):
         return 'join two orders with ";" or "and"'
     synonym = _SYNONYMS.get(said)
@@ -873,7 +925,7 @@ def _syntax_failure(text: str) -> _Failure:
     tokens = _tokens(text)
     index, state = _first_failure(tokens)
     accepts = accepted(state)
-    expected = words_for(accepts)
+    expected = words_for(accepts - lenient_terminals()) or words_for(accepts)  # the canonical words
     if index == len(tokens):
         column = len(text.rstrip()) + 1
         return _Failure("the sentence ends too early", column, expected, None, tokens, index, state)
@@ -896,7 +948,9 @@ def _understand(text: str) -> Utterance:
         )
     clean = text.translate(_LOOKALIKES)
     if not clean.strip():
-        raise _Failure("the sentence is empty", 1, words_for(accepted(initial_state())))
+        raise _Failure(
+            "the sentence is empty", 1, words_for(accepted(initial_state()) - lenient_terminals())
+        )
     try:
         tree = parser().parse(clean)
     except UnexpectedInput:
@@ -960,16 +1014,9 @@ def statement_of(text: str) -> str:
 # --- Suggestions: the closest sentence the parser takes ----------------------------------
 
 
-def _distance(a: Iterable[Any], b: Iterable[Any]) -> int:
-    """Levenshtein distance between two sequences (of characters or of words)."""
-    first, second = list(a), list(b)
-    previous = list(range(len(second) + 1))
-    for i, x in enumerate(first, 1):
-        current = [i]
-        for j, y in enumerate(second, 1):
-            current.append(min(previous[j] + 1, current[j - 1] + 1, previous[j - 1] + (x != y)))
-        previous = current
-    return previous[-1]
+def _distance(a: str, b: str) -> int:
+    """The Levenshtein distance between two words (rapidfuzz)."""
+    return int(Levenshtein.distance(a, b))
 
 
 def _spelled_like(keyword: str, said: str) -> str:
@@ -1000,8 +1047,33 @@ _INSERT = {
     "DOT": 0.2,
     "QMARK": 0.2,
     "BANG": 0.2,
+    "PORT": 1.1,
 }
-_NEVER_INSERTED = {"_PLEASE", "_AND", "$END", "__ANON_0", "SEMICOLON"}
+# Words and marks of the lenient surface (the lexicon's other ways): a
+# suggestion puts in the canonical words only.
+_LENIENT = {"MINUS", "SLASH", "THEN", "SPOKEN", "_CALLSIGN", "DRONE", "DRONES", "AIRCRAFT"}
+_LENIENT |= {"VEHICLE", "VEHICLES", "UAV", "UAVS", "PORT", "WHO", "EVERYTHING", "TRAFFIC"}
+_LENIENT |= {"DIVERT", "THROUGH", "BOUND", "HEADED", "GOING", "FLYING", "SEND", "EVERYONE"}
+_LENIENT |= {"EVERYBODY", "NEW", "CLOSE", "BLOCK", "REOPEN", "OPEN", "CONGESTION", "BLOCKED"}
+_LENIENT |= {"CLOSED", "REOPENED", "AGAIN", "NOW", "RIGHT", "POSITION", "REPORT", "GIVE"}
+_LENIENT |= {"ME", "TELL", "PLAN", "FLIGHT", "ON", "TAKING", "GET", "GOT", "HAS", "BEEN"}
+_LENIENT |= {"RE", "ROUTED", "DETOURED", "DIVERTED", "WAY", "DEPARTURE", "LANDING", "OWN"}
+_LENIENT |= {"NAVIGATION", "REPEAT", "COPY", "STANDBY", "STAND", "ROGER", "DISREGARD", "DO"}
+_LENIENT |= {"CORRECTION", "A", "FLIGHT", "_FOR_VP"}
+_LENIENT_TEXT = {"->", "re-routed", "re-open", "re-route"}  # keywords lark names __ANON_n
+
+
+@cache
+def lenient_terminals() -> frozenset[str]:
+    """The terminals of the lenient surface, by name: words a manager may say that
+    neither a suggestion nor completion ever writes (the canonical forms do)."""
+    texts = {
+        t.name for t in parser().terminals if getattr(t.pattern, "value", None) in _LENIENT_TEXT
+    }
+    return frozenset(_LENIENT | texts)
+
+
+_NEVER_INSERTED = {"_PLEASE", "_AND", "$END", "__ANON_0", "SEMICOLON"}  # __ANON_0: 's
 _NEVER_TAKEN = {"WORD", "DECIMAL"}  # tokens no rule uses
 _MAX_EDITS = 6
 _MAX_POPS = 1_200
@@ -1028,10 +1100,12 @@ def _word_cost(said: str, kind: str, terminal: str) -> tuple[float, bool] | None
         # punctuation for punctuation; a mark for a word is a deletion and an insertion
         both = not any(c.isalnum() for c in said) and not target[-1].isalnum()
         return (0.3, False) if both else None
-    distance = _distance(said, target.lower())
+    distance = int(DamerauLevenshtein.distance(said, target.lower()))  # "agian": "again"
     if distance <= max(1, len(target) // 3):
         return 0.2 + 0.1 * distance, True
-    if terminal in ("_PLEASE", "_AND"):
+    if terminal in ("_PLEASE", "_AND") or terminal in lenient_terminals() or said in _keywords():
+        # a lenient word is only written for one spelt like it, and a keyword said
+        # is never swapped for another ("your" for "the" makes another order)
         return None
     return _INSERT.get(terminal, 1.0), False
 
@@ -1168,7 +1242,7 @@ def _repair(
                 push(cost + replaced[0], index + 1, after, (*pieces, piece), edits + 1, close)
         if index < total and tokens[index].type in _NEVER_TAKEN:
             continue  # no word put in before it makes the parser take it
-        for terminal in sorted(accepts - _NEVER_INSERTED):
+        for terminal in sorted(accepts - _NEVER_INSERTED - lenient_terminals()):
             after = advance(state, terminal)
             if after is None:
                 continue
@@ -1198,18 +1272,12 @@ def _repair(
 
 def _rewrites(text: str) -> Iterator[str]:
     """Whole-phrase fixes of near-misses the word-by-word search cannot make."""
-    yield re.sub(
-        r"(?i)^\s*agent\s*(\d+)\s*,?\s*(?:report|say|give|state)\s+(?:your\s+)?position\b.*$",
-        r"Where is agent \1?",
-        text,
-    )
     keywords = "|".join(sorted(w for w in _keywords() if len(w) >= 4))
     yield re.sub(rf"(?i)\bun-?({keywords})\b", r"not \1", text)
     yield re.sub(r"(?i)\b(?:cleared\s+(?:to|for)\s+)?take[\s-]?off\b", "cleared for take-off", text)
     yield re.sub(
         r"(?i)\b(?:cleared\s+(?:to|for)\s+)?land(?:ing)?\s+at\b", "cleared to land at", text
     )
-    yield re.sub(r"(?i)\bcleared\s+for\s+landing\b", "cleared to land", text)
 
 
 def _suggest(text: str, failure: _Failure, names: Names | None = None) -> str:
@@ -1245,6 +1313,14 @@ def _suggest(text: str, failure: _Failure, names: Names | None = None) -> str:
         swapped = f"{addressee} {named}{clean[tokens[1].end_pos :]}".strip()
         if keeps(swapped):
             return swapped
+    if failure.state is not None and "_CALLSIGN" in accepted(failure.state):
+        for terminal, callsign in (("UATM", "UATM"), ("AGENT", "Agent")):
+            if terminal in accepted(failure.state):  # the callsign left out: put it first
+                called = default_number(NUMBER_KIND[terminal], names)
+                body = clean.strip()
+                addressed = f"{callsign} {called}, {body[:1].lower()}{body[1:]}"
+                if keeps(addressed):
+                    return addressed
     found = _repair(clean, failure, names, keeps)
     return found if found is not None else help_for(clean)
 
@@ -1300,10 +1376,14 @@ _CONVERSATION_WORDS = frozenset(
         "okay",
         "wilco",
         "i",
+        "standby",
+        "disregard",
+        "copy",
+        "repeat",
     ]
 )
 #: After an addressee, a word that asks for information rather than orders.
-_ASKING_VERBS = frozenset(["report", "say", "tell", "state", "confirm", "give", "send"])
+_ASKING_VERBS = frozenset(["report", "say", "tell", "state", "confirm", "give"])
 _NEGATIONS = frozenset({"not", "n't", "never"})
 #: The words that say what an order or a command does, each as the act it names.
 _ACTS = {
@@ -1359,7 +1439,7 @@ def _mood_of(utterance: Utterance) -> str:
         return ORDER
     if isinstance(clause, (NextStep, RunTo, RunUntilLands)):
         return TIME
-    if isinstance(clause, (Identify, Undo, Confirm, Help, SayAgain)):
+    if isinstance(clause, (Identify, Undo, Confirm, Help, SayAgain, Acknowledge)):
         return CONVERSATION
     return QUESTION
 
@@ -1370,18 +1450,10 @@ def _close(word: str, words: Collection[str]) -> bool:
     if word in words:
         return True
     return len(word) >= 4 and any(
-        abs(len(w) - len(word)) <= 1 and (_distance(word, w) <= 1 or _swapped(word, w))
+        abs(len(w) - len(word)) <= 1 and DamerauLevenshtein.distance(word, w) <= 1
         for w in words
         if len(w) >= 4
     )
-
-
-def _swapped(a: str, b: str) -> bool:
-    """``a`` is ``b`` with two neighbouring letters swapped."""
-    if len(a) != len(b):
-        return False
-    differ = [i for i, (x, y) in enumerate(zip(a, b)) if x != y]
-    return len(differ) == 2 and differ[1] == differ[0] + 1 and a[differ[0]] == b[differ[1]]
 
 
 def _entity_number(token: Token, kind: str | None) -> int | None:
@@ -1420,8 +1492,8 @@ def _is_number(token: Token) -> bool:
 def features(text: str) -> Features:
     """The ``Features`` of a sentence, parsed or not."""
     clean = normalized(text)
-    tokens = _tokens(clean)
-    words = [t for t in tokens if t.type not in ("_PLEASE", "COMMA")]
+    tokens = [t for t in _tokens(clean) if t.type not in ("MINUS", "SLASH")]  # vp2-vp3
+    words = [t for t in tokens if t.type not in ("_PLEASE", "COMMA", "_CALLSIGN")]
     polarity = 0
     acts: set[str] = set()
 
