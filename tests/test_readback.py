@@ -289,7 +289,8 @@ def test_a_pipe_commits_what_the_prompt_commits(
     run = uatm("chat", "--as", "vp3", "--journal", str(path), input="\n".join(sentences) + "\n")
     assert run.code == 0, run.err
     assert run.out.count("Correct?") == sum("Correct?" in r.text for r in tty_replies)
-    turns = [json.loads(x) for x in path.read_text(encoding="utf-8").splitlines()][1:]
+    lines = [json.loads(x) for x in path.read_text(encoding="utf-8").splitlines()][1:]
+    turns = [t for t in lines if t.get("type") != journal.SEAL]  # the seal counts the lines
     decisions = [t["decision"] for t in turns if t.get("decision")]
     assert [(d["order"], d["words"]) for d in decisions] == [(o.number, o.text) for o in tty.orders]
     assert turns[-1]["state"] == journal.state_of(tty)
@@ -339,7 +340,8 @@ def test_ask_confirm_reads_the_answer_from_standard_input(
     assert out[4] == "> wilco"
     assert out[5].startswith("UATM 1: the corridor from vp2 to vp3 is closed to new routes.")
     assert out[7] == "Agent 3's route is vp1 -> vp2 -> vp7 -> vp3, since step 2."
-    turns = [json.loads(x) for x in path.read_text(encoding="utf-8").splitlines()][1:]
+    lines = [json.loads(x) for x in path.read_text(encoding="utf-8").splitlines()][1:]
+    turns = [t for t in lines if t.get("type") != journal.SEAL]
     assert [bool(t.get("decision")) for t in turns] == [False, False, True, False]
 
 
