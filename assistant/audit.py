@@ -1,14 +1,11 @@
 """Explanation audit reports: ``uatm audit verify|report|why JOURNAL``.
 
 An investigator who was not in the room opens one file and follows every
-decision back to the manager's words.  ``audit_data`` reads a journal (checked
-by ``assistant.journal.read_journal``) into one structure: the scenario and who
-spoke, the network, the timeline of turns, each committed order with its
-readback, decision, justification (per rerouted agent), messages and
-acknowledgements, an index by agent of every plan change and its cause, the
-orders pending or never acknowledged, and every line the chain marks as
-broken.  The JSON report is that structure; ``assistant.report_md`` and
-``assistant.report_html`` render it.
+decision back to the manager's words.  ``assistant.audit_model.audit_data``
+reads a journal into one structure of plain data (the journal model); the JSON
+report is that structure, ``assistant.report_md`` and ``assistant.report_html``
+render it.  They import the model only; this module, the commands, imports
+them (nothing imports back).
 
 Commands (each returns the exit status):
 
@@ -25,460 +22,24 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import re
 import sys
-from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-from .explain import Explanation, Step, numbered, tree_lines
-from .journal import (
-    RESUME,
-    TURN,
-    JournalError,
-    JournalFile,
-    Problem,
-    file_sha256,
-    read_journal,
-    verify,
+from .audit_model import (  # noqa: F401 (explanation_of: for older callers)
+    agent_justification,
+    agents,
+    audit_data,
+    explanation_of,
+    readback,
+    route,
+    same_as_line,
+    who,
 )
-
-AUDIT_FORMAT = "uatm-audit"
-AUDIT_VERSION = 1
-NO_ACKS = (
-    "No acknowledgements are recorded: no agent has answered a new route yet "
-    "(an agent acknowledges at the step after it receives one; time did not advance)."
-)
-ACKS_SEEN = (
-    "{n} acknowledgements are recorded: each agent -> UATM message names the order "
-    "whose route it now flies."
-)
-
-
-# ------------------------------------------------------------------ wording
-
-
-def vp(v: Any) -> str:
-    return f"vp{v}"
-
-
-def route(stops: Iterable[Any]) -> str:
-    """``vp1 -> vp2 -> vp3``."""
-    return " -> ".join(vp(s) for s in stops)
-
-
-def join(words: list[str]) -> str:
-    if len(words) <= 1:
-        return "".join(words)
-    return ", ".join(words[:-1]) + " and " + words[-1]
-
-
-def agents(ids: Iterable[int]) -> str:
-    ids = sorted(ids)
-    if not ids:
-        return "no agent"
-    if len(ids) == 1:
-        return f"agent {ids[0]}"
-    return "agents " + join([str(i) for i in ids])
-
-
-def who(speaker: Any) -> str:
-    """The speaker of a turn: ``the manager of vp3``, or a manager not yet identified."""
-    return (
-        f"the manager of vp{speaker}" if speaker is not None else "the manager (not yet identified)"
-    )
-
-
-def party(name: str) -> str:
-    """A message's end: ``manager:3`` -> ``manager of vp3``, ``uatm:1`` -> ``UATM 1``."""
-    kind, _, ident = name.partition(":")
-    if kind == "manager":
-        return f"manager of vp{ident}"
-    if kind == "uatm":
-        return f"UATM {ident}"
-    if kind == "agent":
-        return f"agent {ident}"
-    if kind == "network":
-        return "the UATM network"
-    return name
-
-
-def readback(text: str | None) -> str:
-    """A journaled readback without its ``Readback:`` lead."""
-    if not text:
-        return "(none)"
-    return text[len("Readback: ") :] if text.startswith("Readback: ") else text
-
-
-def delivery(via: list[int]) -> str:
-    """How a new route reached its agent."""
-    if len(via) <= 1:
-        return f"directly from UATM {via[0]}" if via else "directly"
-    hops = ", ".join(f"UATM {m}" for m in via[1:])
-    return f"relayed by {hops} (from UATM {via[0]})"
-
-
-# ------------------------------------------------------------------ justifications
-
-
-def explanation_of(justification: dict[str, Any]) -> Explanation:
-    """An ``Explanation`` back from the journal's ``justification`` record."""
-    steps = tuple(
-        Step(
-            id=int(s["id"]),
-            atom=str(s["atom"]),
-            holds=bool(s["holds"]),
-            text=str(s["text"]),
-            source=str(s.get("source") or ""),
-            rule=s.get("rule"),
-            premises=tuple(int(p) for p in s.get("premises", ())),
-            hidden=bool(s.get("hidden", False)),
-            leaf=bool(s.get("leaf", False)),
-        )
-        for s in justification.get("steps", [])
-    )
-    roots = tuple(int(r) for r in justification.get("roots", ()))
-    return Explanation(steps, roots, bool(justification.get("others", False)))
-
-
-def sub_explanation(expl: Explanation, atom: str) -> Explanation | None:
-    """The part of ``expl`` that justifies one of its roots (by atom), renumbered."""
-    root = next((s for s in expl.steps if s.atom == atom and s.holds), None)
-    if root is None:
-        return None
-    order: list[int] = []
-    placed: set[int] = set()
-
-    def place(i: int) -> None:  # premises first, in their order: as ``Explainer`` numbers
-        if i in placed:
-            return
-        placed.add(i)
-        for p in expl.step(i).premises:
-            place(p)
-        order.append(i)
-
-    place(root.id)
-    ids = {old: new for new, old in enumerate(order, start=1)}
-    steps = tuple(
-        Step(
-            ids[s.id],
-            s.atom,
-            s.holds,
-            s.text,
-            s.source,
-            s.rule,
-            tuple(ids[p] for p in s.premises if p in ids),
-            s.hidden,
-            s.leaf,
-        )
-        for s in (expl.step(i) for i in order)
-    )
-    return Explanation(steps, (ids[root.id],), expl.others)
-
-
-# ------------------------------------------------------------------ the data
-
-
-def _problems(jf: JournalFile, *numbers: int) -> list[dict[str, Any]]:
-    return [p.to_json() for n in numbers for p in jf.marked(n)]
-
-
-def _display_path(path: str) -> str:
-    """A path relative to the current folder when it lies inside it."""
-    try:
-        rel = os.path.relpath(path)
-    except ValueError:
-        return path
-    return path if rel.startswith("..") else rel
-
-
-def audit_data(jf: JournalFile) -> dict[str, Any]:
-    """Everything a report shows, from a journal read by ``read_journal``."""
-    h = jf.header
-    info = h.get("scenario") or {}
-    scenario_path = str(info.get("path", ""))
-    try:
-        now_sha: str | None = file_sha256(Path(scenario_path))
-    except OSError:
-        now_sha = None
-    file_state = (
-        "missing"
-        if now_sha is None
-        else ("unchanged" if now_sha == info.get("sha256") else "changed")
-    )
-    turns: list[dict[str, Any]] = []
-    orders: list[dict[str, Any]] = []
-    in_force: list[dict[str, Any]] = []
-    acks: list[dict[str, Any]] = []
-    attempts: list[dict[str, Any]] = []
-    pending: dict[str, Any] | None = None
-    speakers: dict[int, list[int]] = {}
-    for line in jf.lines:
-        rec = line.record
-        if rec is None:
-            turns.append(
-                {
-                    "line": line.number,
-                    "type": "unreadable",
-                    "problems": _problems(jf, line.number),
-                }
-            )
-            continue
-        kind = rec.get("type")
-        if kind == RESUME:
-            turns.append(
-                {
-                    "line": line.number,
-                    "type": RESUME,
-                    "time": rec.get("time"),
-                    "text": f"the session was resumed ({rec.get('turns')} turns replayed)",
-                    "problems": _problems(jf, line.number),
-                }
-            )
-            continue
-        if kind != TURN:
-            continue
-        for ack in rec.get("acks") or []:
-            if isinstance(ack, dict):
-                acks.append({**ack, "line": line.number})
-        reply = rec.get("reply") or {}
-        clauses = rec.get("clauses") or []
-        first = clauses[0].get("kind") if clauses and isinstance(clauses[0], dict) else None
-        entry: dict[str, Any] = {
-            "line": line.number,
-            "type": TURN,
-            "turn": rec.get("turn"),
-            "time": rec.get("time"),
-            "step": rec.get("step"),
-            "speaker": rec.get("speaker"),
-            "input": rec.get("input"),
-            "kind": reply.get("kind"),
-            "ok": reply.get("ok"),
-            "text": reply.get("text", ""),
-            "order": None,
-            "problems": _problems(jf, line.number),
-        }
-        turns.append(entry)
-        spoke = rec.get("speaker")
-        if spoke is None:
-            spoke = (rec.get("state") or {}).get("speaker") if first == "Identify" else None
-        if isinstance(spoke, int) and isinstance(rec.get("turn"), int):
-            speakers.setdefault(spoke, []).append(rec["turn"])
-        if pending is not None and reply.get("not_given"):  # not confirmed: not given
-            attempts.append({**pending, "status": "cancelled", "resolved": line.number})
-            pending = None
-        if rec.get("confirm"):
-            if first != "SayAgain":  # a readback said again is the same readback
-                pending = {
-                    "line": line.number,
-                    "turn": rec.get("turn"),
-                    "time": rec.get("time"),
-                    "speaker": rec.get("speaker"),
-                    "words": rec.get("input"),
-                    "readback": reply.get("readback"),
-                }
-            entry["awaiting"] = True
-            continue
-        if first in ("Confirm", "Undo") and pending is not None and not rec.get("decision"):
-            attempts.append({**pending, "status": "cancelled", "resolved": line.number})
-            pending = None
-            continue
-        undone = reply.get("undone")
-        if undone is not None and in_force:
-            gone = in_force.pop()
-            gone["status"] = "undone"
-            gone["undone"] = {"line": line.number, "turn": rec.get("turn"), "time": rec.get("time")}
-            continue
-        decision = rec.get("decision")
-        if decision:
-            said = pending if pending is not None and decision.get("confirmed") else None
-            pending = None
-            order = _order_entry(jf, line.number, rec, decision, said)
-            entry["order"] = order["id"]
-            orders.append(order)
-            in_force.append(order)
-            continue
-        if reply.get("kind") == "order":
-            attempts.append(
-                {
-                    "line": line.number,
-                    "turn": rec.get("turn"),
-                    "time": rec.get("time"),
-                    "speaker": rec.get("speaker"),
-                    "words": rec.get("input"),
-                    "status": "refused" if reply.get("refused") else "not committed",
-                    "reply": reply.get("text"),
-                }
-            )
-    by_agent: dict[int, list[dict[str, Any]]] = {}
-    for order in orders:
-
-        def about(agent: int, order: dict[str, Any] = order, **fields: Any) -> None:
-            """One entry of the index by agent: the order's own fields, then these."""
-            entry = {
-                "order": order["order"],
-                "order_id": order["id"],
-                "line": order["line"],
-                "turn": order["turn"],
-                "step": order["step"],
-                "words": order["words"],
-                "status": order["status"],
-                **fields,
-            }
-            by_agent.setdefault(agent, []).append(entry)
-
-        for r in order["reroutes"]:
-            about(
-                r["agent"],
-                step=r["step"],
-                change=True,
-                route=r["route"],
-                old_route=order["old_routes"].get(str(r["agent"])),
-                via=r["via"],
-                delivery=delivery(r["via"]),
-                speaker=order["speaker"],
-                why=f"why-{order['line']}-agent-{r['agent']}",
-            )
-        for a in order["unreachable"]:
-            about(a, change=False, reason="not reached: no UATM covers it; plan unchanged")
-        for u in order["unable"]:
-            about(u["agent"], change=False, reason=f"unable: {u['reason']}; plan unchanged")
-    open_orders: list[dict[str, Any]] = []
-    if pending is not None:
-        open_orders.append({**pending, "status": "awaiting readback", "order_id": None})
-    for order in orders:
-        agents = sorted(r["agent"] for r in order["reroutes"])
-        acked = sorted(
-            {
-                a["agent"]
-                for a in acks
-                if a.get("order") == order["order"] and a.get("agent") is not None
-            }
-        )
-        order["acknowledged"] = acked
-        if order["status"] == "in force" and set(agents) <= set(acked):
-            continue  # every agent it rerouted acknowledged its route (or it rerouted none)
-        waiting = [a for a in agents if a not in acked]
-        if order["status"] == "in force":
-            status = (
-                "never acknowledged"
-                if not acked
-                else f"not yet acknowledged by agent{'s' if len(waiting) > 1 else ''} "
-                + ", ".join(map(str, waiting))
-            )
-        else:
-            status = f"undone at turn {order['undone']['turn']}, never acknowledged"
-        open_orders.append(
-            {
-                "order_id": order["id"],
-                "order": order["order"],
-                "line": order["line"],
-                "turn": order["turn"],
-                "words": order["words"],
-                "speaker": order["speaker"],
-                "status": status,
-            }
-        )
-    return {
-        "format": AUDIT_FORMAT,
-        "version": AUDIT_VERSION,
-        "journal": {
-            "path": str(jf.path),
-            "lines": len(jf.lines),
-            "intact": jf.intact,
-            "problems": [p.to_json() for p in jf.problems],
-        },
-        "program": h.get("program"),
-        "command": h.get("command"),
-        "transcript": h.get("transcript"),
-        "started": h.get("started"),
-        "scenario": {
-            "path": _display_path(scenario_path),
-            "name": info.get("name"),
-            "sha256": info.get("sha256"),
-            "file": file_state,
-        },
-        "speaker": h.get("speaker"),
-        "speakers": [{"speaker": s, "turns": ts} for s, ts in sorted(speakers.items())],
-        "start": h.get("start"),
-        "network": h.get("network") or {},
-        "turns": turns,
-        "orders": orders,
-        "attempts": attempts,
-        "agents": [{"agent": a, "events": evs} for a, evs in sorted(by_agent.items())],
-        "open": open_orders,
-        "acks": acks,
-        "acks_note": NO_ACKS if not acks else ACKS_SEEN.format(n=len(acks)),
-    }
-
-
-def _order_entry(
-    jf: JournalFile,
-    number: int,
-    rec: dict[str, Any],
-    decision: dict[str, Any],
-    said: dict[str, Any] | None,
-) -> dict[str, Any]:
-    reroutes = decision.get("reroutes") or []
-    justification = decision.get("justification")
-    per_agent: dict[str, dict[str, Any]] = {}
-    full: dict[str, Any] | None = None
-    if isinstance(justification, dict) and "steps" in justification:
-        expl = explanation_of(justification)
-        full = {"numbered": numbered(expl), "tree": tree_lines(expl)}
-        for r in reroutes:
-            part = sub_explanation(expl, f"rerouted({decision['order']},{r['agent']})")
-            if part is not None:
-                per_agent[str(r["agent"])] = {
-                    "numbered": numbered(part),
-                    "tree": tree_lines(part),
-                    "steps": [s.to_json() for s in part.steps],
-                    "roots": list(part.roots),
-                    "others": part.others,
-                }
-    error = justification.get("error") if isinstance(justification, dict) else None
-    lines = [number] + ([said["line"]] if said else [])
-    return {
-        "id": f"order-{number}",
-        "order": decision.get("order"),
-        "line": number,
-        "turn": rec.get("turn"),
-        "time": rec.get("time"),
-        "speaker": decision.get("speaker", rec.get("speaker")),
-        "through": decision.get("through"),
-        "words": decision.get("words"),
-        "said": said,
-        "confirmed_by": rec.get("input") if said else None,
-        "readback": decision.get("readback"),
-        "step": decision.get("step"),
-        "given_at": rec.get("step"),
-        "closed": decision.get("closed") or [],
-        "concerned": decision.get("concerned") or [],
-        "reroutes": reroutes,
-        "direct": sorted(r["agent"] for r in reroutes if len(r["via"]) == 1),
-        "relayed": [{"agent": r["agent"], "via": r["via"]} for r in reroutes if len(r["via"]) > 1],
-        "unreachable": decision.get("unreachable") or [],
-        "unable": decision.get("unable") or [],
-        "positions": decision.get("positions") or [],
-        "old_routes": decision.get("old_routes") or {},
-        "facts": rec.get("facts") or [],
-        "reply": (rec.get("reply") or {}).get("text"),
-        "justification": {
-            "atoms": (justification or {}).get("atoms", [])
-            if isinstance(justification, dict)
-            else [],
-            "error": error,
-            "whole": full,
-            "agents": per_agent,
-        },
-        "messages": rec.get("messages") or [],
-        "acks": rec.get("acks") or [],
-        "status": "in force",
-        "undone": None,
-        "problems": _problems(jf, *lines),
-    }
-
+from .journal import JournalError, JournalFile, Problem, read_journal, verify
+from .report_html import html_report
+from .report_md import markdown_report
 
 # ------------------------------------------------------------------ why
 
@@ -511,6 +72,9 @@ def why_lines(data: dict[str, Any], event: str) -> tuple[int, list[str]]:
         out = [f"Order {n} ({_place(o)}): {_decision_line(o)}"]
         whole = o["justification"]["whole"]
         out += whole["numbered"] if whole else ["(no justification was journaled for it)"]
+        out += [
+            same_as_line(g) for g in o["justification"].get("groups", []) if len(g["agents"]) > 1
+        ]
         out += _words_lines(o)
         return (0 if not o["problems"] else 1), out
     a = int(agent.group(1))
@@ -541,7 +105,7 @@ def why_lines(data: dict[str, Any], event: str) -> tuple[int, list[str]]:
         f"{e['delivery']}{was}.",
         f"Cause: order {o['order']}, {_place(o)}:",
     ]
-    part = o["justification"]["agents"].get(str(a))
+    part = agent_justification(o, a)
     if part is not None:
         out += part["numbered"]
     elif o["justification"]["error"]:
@@ -615,14 +179,37 @@ def run_verify(args: argparse.Namespace) -> int:
 def render(data: dict[str, Any], suffix: str) -> str:
     """The report in the format of a file extension (``.html``, ``.md``, ``.json``)."""
     if suffix in (".html", ".htm"):
-        from .report_html import html_report
-
         return html_report(data)
     if suffix in (".md", ".markdown"):
-        from .report_md import markdown_report
-
         return markdown_report(data)
-    return json.dumps(data, indent=2, ensure_ascii=False) + "\n"
+    return pretty_json(data) + "\n"
+
+
+def _flat(value: Any) -> bool:
+    """A scalar, or a list or object of scalars only (written on one line)."""
+    if isinstance(value, dict):
+        return not any(isinstance(v, (dict, list)) for v in value.values())
+    if isinstance(value, list):
+        return not any(isinstance(v, (dict, list)) for v in value)
+    return True
+
+
+def pretty_json(value: Any, level: int = 0) -> str:
+    """JSON indented by two spaces a level, as ``json.dumps(indent=2)`` but that a
+    list or object of scalars only is written on one line: as readable, and
+    written by ``json``'s C encoder (a report of 10,000 agents has hundreds of
+    thousands of such values)."""
+    if _flat(value):
+        return json.dumps(value, ensure_ascii=False)
+    pad = "\n" + "  " * (level + 1)
+    if isinstance(value, dict):
+        items = [
+            f"{json.dumps(str(k), ensure_ascii=False)}: {pretty_json(v, level + 1)}"
+            for k, v in value.items()
+        ]
+        return "{" + pad + ("," + pad).join(items) + "\n" + "  " * level + "}"
+    items = [pretty_json(v, level + 1) for v in value]
+    return "[" + pad + ("," + pad).join(items) + "\n" + "  " * level + "]"
 
 
 def run_report(args: argparse.Namespace) -> int:
@@ -693,4 +280,4 @@ def register(sub: Any) -> None:
     why.set_defaults(run=run_why)
 
 
-__all__ = ["Problem", "audit_data", "register", "why_lines"]
+__all__ = ["Problem", "audit_data", "explanation_of", "register", "why_lines"]

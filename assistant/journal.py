@@ -5,7 +5,9 @@ A journal is a file of JSON Lines.  The first line is a header (``format``
 the speaker, the start step, and a summary of the network for reports); then
 one line per sentence (``type`` ``turn``): who said it and what, the clauses
 parsed, the facts an order added, the reply (``Reply.to_json()``), for a
-committed order its decision with the justification graph of its reroutes, the
+committed order its decision with the justification graph of its reroutes (when
+agents share the shape of their explanation, ``assistant.shapes``, the graph of
+one agent of each shape and the list of the others: ``grouped_record``), the
 messages sent, and the step.  A ``resume`` line marks where ``uatm chat
 --resume`` went on with the session.
 
@@ -46,6 +48,7 @@ from .language import Span, Utterance
 from .reply import ERROR, ORDER, STEP, Reply
 from .scenario import Scenario, load_scenario
 from .session import CommittedOrder, Session, chain
+from .shapes import placed, shape_groups
 
 FORMAT = "uatm-journal"
 VERSION = 1
@@ -318,7 +321,8 @@ def decision_record(session: Session, order: CommittedOrder, reply: Reply) -> di
         atoms = [fn("rerouted", d.order, r.agent) for r in d.reroutes]
         if atoms:
             expl = explainer_of(session).why(*atoms)
-            out["justification"] = justification_record(expl, [str(a) for a in atoms])
+            record = justification_record(expl, [str(a) for a in atoms])
+            out["justification"] = grouped_record(record, d.order, [r.agent for r in d.reroutes])
         else:
             out["justification"] = None
     except Exception as error:  # the journal must be written whatever the explainer does
@@ -347,6 +351,30 @@ def justification_record(expl: Explanation, atoms: list[str]) -> dict[str, Any]:
         "others": expl.others,
         "steps": expl.to_json(),
     }
+
+
+def grouped_record(record: dict[str, Any], order: int, rerouted: list[int]) -> dict[str, Any]:
+    """A justification record with its agents grouped by shape (``assistant.shapes``)
+    when some agents share one: ``steps`` and ``roots`` are then the graph of
+    each group's first agent only, and ``groups`` lists, for each, its first
+    agent, all its agents and the sources of the others' given facts; each
+    other agent's explanation is its first agent's with its own number and
+    sources (``assistant.audit_model.agent_justification``).  A record where no
+    two agents share a shape is kept as it is, without ``groups``."""
+    steps = record["steps"]
+    firsts, groups = shape_groups(steps, order, rerouted)
+    if all(len(g["agents"]) == 1 for g in groups):
+        return record
+    roots = [root for root, _ in firsts.values()]
+    kept = placed(steps, roots)
+    ids = {old: new for new, old in enumerate(kept, start=1)}
+    graph = []
+    for i in kept:
+        s = dict(steps[i - 1])
+        s["id"] = ids[i]
+        s["premises"] = [ids[p] for p in s["premises"] if p in ids]
+        graph.append(s)
+    return {**record, "roots": [ids[r] for r in roots], "steps": graph, "groups": groups}
 
 
 def _order_speaker(order: CommittedOrder) -> int | None:

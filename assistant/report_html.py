@@ -27,12 +27,25 @@ from dataclasses import dataclass
 from html import escape
 from typing import Any
 
-from .audit import agents, delivery, explanation_of, party, readback, route, vp, who
+from .audit_model import (
+    agent_ranges,
+    agents,
+    delivery,
+    explanation_of,
+    others_of,
+    party,
+    readback,
+    route,
+    vp,
+    who,
+)
 from .explain import Explanation, Step
 
 #: One colour per UATM (colour-blind safe, then greys), by rank.
 PALETTE = ("#1b9e77", "#d95f02", "#7570b3", "#e7298a", "#66a61e", "#e6ab02", "#a6761d", "#666666")
 NEW_ROUTE = "#2563eb"
+#: Rows of agents' dots beside a corridor; the agents past them are counted (``+N``).
+DOT_ROWS = 6
 CLOSED = "#dc2626"
 
 CSS = """
@@ -424,12 +437,16 @@ def network_svg(data: dict[str, Any]) -> str:
         by_edge.setdefault(key, []).append(((spot["waypoint"] - c["first"] + 0.5) / span, a))
     for key, dots in by_edge.items():
         edge = edges[key]
-        placed: list[tuple[float, int]] = []
+        last: list[float] = []  # the last dot of each row (the dots come in order)
+        more: dict[int, tuple[float, list[int]]] = {}  # past the last row, by waypoint
         for t, a in sorted(dots):
-            row = 0
-            while any(abs((t - s) * edge.length) < 26 and r == row for s, r in placed):
-                row += 1
-            placed.append((t, row))
+            row = next((r for r, s in enumerate(last) if (t - s) * edge.length >= 26), len(last))
+            if row >= DOT_ROWS:
+                more.setdefault(where[a]["waypoint"], (t, []))[1].append(a)
+                continue
+            if row == len(last):
+                last.append(t)
+            last[row] = t
             p = edge.at(t, -(16.0 + 24.0 * row))
             info_a = rerouted.get(a)
             hit = info_a is not None
@@ -451,6 +468,16 @@ def network_svg(data: dict[str, Any]) -> str:
                 f'<circle cx="{_f(p.x)}" cy="{_f(p.y)}" r="9" fill="{fill}"/>'
                 f'<text x="{_f(p.x)}" y="{_f(p.y + 3.6)}" font-size="10" font-weight="bold" '
                 f'text-anchor="middle" fill="#fff">{a}</text></g>'
+            )
+        for waypoint, (t, extra) in sorted(more.items()):
+            p = edge.at(t, -(16.0 + 24.0 * DOT_ROWS))
+            hit = sum(1 for a in extra if a in rerouted)
+            out.append(
+                f'<g class="agent-more" data-agents="{len(extra)}" data-rerouted="{hit}">'
+                f"<title>{len(extra)} more agents at waypoint {waypoint} of {vp(key[0])} -&gt; "
+                f"{vp(key[1])} ({hit} rerouted): {e(agent_ranges(extra))}</title>"
+                f'<text x="{_f(p.x)}" y="{_f(p.y + 3.6)}" font-size="11" font-weight="bold" '
+                f'text-anchor="middle" fill="{NEW_ROUTE if hit else "#333"}">+{len(extra)}</text></g>'
             )
     # vertiports on top
     for v, p in sorted(pos.items()):
@@ -732,8 +759,13 @@ def _order(data: dict[str, Any], o: dict[str, Any]) -> str:
     j = o["justification"]
     if j["error"]:
         parts.append(f"<p>The justification could not be made: {e(j['error'])}</p>")
+    grouped = {a: g for g in j.get("groups", []) for a in g["agents"]}
     for r in o["reroutes"]:
-        parts.append(_justification(o, r["agent"], j["agents"].get(str(r["agent"]))))
+        group = grouped.get(r["agent"])
+        if group is not None and group["first"] != r["agent"]:
+            continue  # written with its group's first agent
+        others = others_of(group) if group is not None else []
+        parts.append(_justification(o, r["agent"], j["agents"].get(str(r["agent"])), others))
     if not o["reroutes"]:
         parts.append("<p>No agent was rerouted, so there is nothing to justify.</p>")
     parts.append("<h4>Messages</h4>")
@@ -758,12 +790,28 @@ def _order(data: dict[str, Any], o: dict[str, Any]) -> str:
     return "\n".join(parts)
 
 
-def _justification(o: dict[str, Any], agent: int, part: dict[str, Any] | None) -> str:
+def _justification(
+    o: dict[str, Any], agent: int, part: dict[str, Any] | None, others: list[int]
+) -> str:
+    """One agent's explanation, or a group's: its first agent's, with an anchor
+    ``why-L-agent-A`` for each other agent it applies to (``data-agents``: all)."""
     ident = f"why-{o['line']}-agent-{agent}"
-    head = (
-        f'<details id="{ident}" class="justification" data-agent="{agent}" '
-        f'data-order="{e(o["order"])}" open><summary>Why agent {agent} was rerouted</summary>'
-    )
+    if others:
+        n = len(others)
+        anchors = "".join(f'<span id="why-{o["line"]}-agent-{a}"></span>' for a in others)
+        head = (
+            f'<details id="{ident}" class="justification" data-agent="{agent}" '
+            f'data-agents="{" ".join(str(a) for a in [agent, *others])}" '
+            f'data-order="{e(o["order"])}" open><summary>Why agent {agent} and {n:,} '
+            f"other{'s' if n > 1 else ''} were rerouted</summary>{anchors}"
+            f"<p>The same steps, each agent with its own number in place of {agent}'s, explain "
+            f"the reroute of {e(agent_ranges(others))}.</p>"
+        )
+    else:
+        head = (
+            f'<details id="{ident}" class="justification" data-agent="{agent}" '
+            f'data-order="{e(o["order"])}" open><summary>Why agent {agent} was rerouted</summary>'
+        )
     if part is None:
         return head + "<p>No justification was journaled.</p></details>"
     steps = "".join(f"<li>{e(_unnumber(s))}</li>" for s in part["numbered"] if _unnumber(s))
@@ -810,11 +858,7 @@ def sequence_svg(o: dict[str, Any]) -> str:
     """The order's messages as a sequence chart: a lifeline for the manager, each
     UATM and each agent, an arrow for each message, in order."""
     msgs = o["messages"]
-    names: list[str] = []
-    for m in msgs:
-        for n in (m["from"], m["to"]):
-            if n not in names:
-                names.append(n)
+    names = list(dict.fromkeys(n for m in msgs for n in (m["from"], m["to"])))
     rank = {"manager": 0, "network": 1, "uatm": 1, "agent": 2}
 
     def key(n: str) -> tuple[int, int]:

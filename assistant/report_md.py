@@ -12,7 +12,7 @@ import textwrap
 from collections.abc import Iterable
 from typing import Any
 
-from .audit import agents, delivery, party, readback, route, vp, who
+from .audit_model import agent_ranges, agents, delivery, others_of, party, readback, route, vp, who
 
 WIDTH = 100
 
@@ -288,9 +288,25 @@ def _order(data: dict[str, Any], o: dict[str, Any]) -> list[str]:
     j = o["justification"]
     if j["error"]:
         out += item(f"The justification could not be made: {j['error']}") + [""]
+    grouped = {a: g for g in j.get("groups", []) for a in g["agents"]}
     for r in o["reroutes"]:
+        group = grouped.get(r["agent"])
+        if group is not None and group["first"] != r["agent"]:
+            continue  # written with its group's first agent
         part = j["agents"].get(str(r["agent"]))
-        out += [f"#### Why agent {r['agent']} was rerouted", ""]
+        others = others_of(group) if group is not None else []
+        if others:
+            out += [
+                f"#### Why agent {r['agent']} and {len(others):,} other"
+                f"{'s' if len(others) > 1 else ''} were rerouted",
+                "",
+            ]
+            out += wrap(
+                f"The same steps, each agent with its own number in place of {r['agent']}'s, "
+                f"explain the reroute of {agent_ranges(others)}."
+            ) + [""]
+        else:
+            out += [f"#### Why agent {r['agent']} was rerouted", ""]
         if part is None:
             out += ["(no justification was journaled)", ""]
             continue

@@ -478,3 +478,96 @@ def test_html_report_in_chromium(paper: Path, chromium: str, tmp_path: Path) -> 
         assert f"Order 1 reroutes agent {a}" in steps
         assert f"agent {a} is at waypoint" in steps
     assert "pending" in dom.ids and "never acknowledged" in dom.inside("pending")
+
+
+# ------------------------------------------------------------------ groups by shape
+
+
+def crowded(n: int, seed: int) -> str:
+    """The paper's network with agents 1..n at seeded waypoints of vp1 -> vp2, all
+    flying vp1 -> vp2 -> vp3 (many agents at each waypoint: many alike)."""
+    import random
+
+    from generator import make_scenario, paper
+
+    rng = random.Random(seed)
+    base = paper()
+    return make_scenario(
+        vertiports=base.vertiports,
+        uatms=base.uatms,
+        agents=range(1, n + 1),
+        edges={(u, v): k for u, v, k in base.edges},
+        cover=base.cover,
+        covered={(u, v, m): (lo, hi) for u, v, m, lo, hi in base.covered},
+        locs={a: (1, 2, rng.randint(1, 20)) for a in range(1, n + 1)},
+        plans={a: (1, 2, 3) for a in range(1, n + 1)},
+        style="paper",
+    ).to_asp()
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_report_groups_explanations_by_shape(tmp_path: Path, seed: int) -> None:
+    """A report of 200 agents' reroutes writes one explanation per shape, and every
+    agent's explanation comes back from its group step for step: the same as its
+    part of the whole graph (what the report wrote per agent before), and the
+    same as the explainer's own ``why`` of that agent alone."""
+    import argparse
+
+    from assistant import journal
+    from assistant.audit_model import agent_justification, audit_data, sub_explanation
+    from assistant.explain import numbered
+    from assistant.facts import fn
+    from assistant.scenario import load_scenario
+    from assistant.session import Session
+
+    scenario = tmp_path / "crowded.lp"
+    scenario.write_text(crowded(200, seed), encoding="utf-8")
+    path = tmp_path / "j.jsonl"
+    s = Session(load_scenario(scenario), speaker=3)
+    journal.attach(s, argparse.Namespace(journal=path, command="chat"))
+    s.handle("UATM 1, the corridor from vp2 to vp3 is congested.")
+    data = audit_data(read_journal(path))
+    [order] = data["orders"]
+    rerouted = [r["agent"] for r in order["reroutes"]]
+    assert len(rerouted) == 200
+    j = order["justification"]
+    # groups are used: fewer explanations written than agents, each agent in one group
+    assert len(j["agents"]) < len(rerouted) / 2
+    members = [a for g in j["groups"] for a in g["agents"]]
+    assert sorted(members) == sorted(rerouted)
+    assert {str(g["first"]) for g in j["groups"]} == set(j["agents"])
+    # the journal wrote the graph of each group's first agent only
+    record = json.loads(lines_of(path)[-1])["decision"]["justification"]
+    assert record["groups"] == j["groups"] and record["atoms"] == [
+        f"rerouted(1,{a})" for a in rerouted
+    ]
+    # the whole graph, as the journal wrote it before, and the explainer alone
+    ex = journal.explainer_of(s)
+    atoms = [fn("rerouted", 1, a) for a in rerouted]
+    whole = ex.why(*atoms)
+    for a, atom in zip(rerouted, atoms):
+        got = agent_justification(order, a)
+        assert got is not None
+        part = sub_explanation(whole, str(atom))
+        assert part is not None
+        assert got["steps"] == [st.to_json() for st in part.steps], a
+        assert got["numbered"] == numbered(part)
+        alone = ex.why(atom)
+        assert [(st["text"], st["source"], st["holds"]) for st in got["steps"]] == [
+            (st.text, st.source, st.holds) for st in alone.steps
+        ], a
+    # the Markdown report writes each group's explanation once, with its agents
+    md = tmp_path / "r.md"
+    run = uatm_run(tmp_path, "audit", "report", str(path), "-o", str(md))
+    assert run.code == 0, run.err
+    text = md.read_text()
+    assert text.count("#### Why agent") == len(j["groups"])
+    # and why of an agent that is not its group's first is its own explanation
+    g = next(g for g in j["groups"] if len(g["agents"]) > 1)
+    other = g["agents"][-1]
+    run = uatm_run(tmp_path, "audit", "why", str(path), f"agent {other} route change at step 2")
+    assert run.code == 0, run.err
+    mine = agent_justification(order, other)
+    assert mine is not None
+    assert run.out.splitlines()[2:-1] == mine["numbered"]
+    assert f"agent {other} " in run.out and f"agent {g['first']} " not in run.out

@@ -1,0 +1,157 @@
+"""Benchmark of the audit report at scale (issue 19).
+
+Run as ``.venv/bin/python benchmarks/audit.py [--agents 1000,10000] [--old-up-to 1000]``.
+For the paper's network scaled to N agents on vp1 -> vp2 (``common.paper_scenario``)
+a child process journals the congestion report of vp3's manager (``UATM 1, the
+corridor from vp2 to vp3 is congested.``, through ``Session.handle`` with
+``journal.attach``, as ``uatm chat --journal`` does); then, each in a child
+process of its own, ``uatm audit report JOURNAL -o report.json`` (and ``.md``,
+``.html``) is timed with its peak resident set size and the size it wrote.
+
+The old path (the report as it was before explanations were grouped by shape:
+``git archive`` of ``--base``, default the commit that last changed neither)
+runs on the same journal for the tiers up to ``--old-up-to`` agents (at 10,000
+it took about 4 minutes and 2.3 GB, too long to be cheap); the table says so.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import json
+import subprocess
+import sys
+import tarfile
+import time
+from pathlib import Path
+from typing import Any
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from common import ROOT, paper_scenario, peak_rss_mb, run_child, seconds, table  # noqa: E402
+
+SENTENCE = "UATM 1, the corridor from vp2 to vp3 is congested."
+SPEAKER = 3
+#: The commit whose report is the old path (before explanations were grouped).
+OLD_BASE = "4f372c4"
+#: The targets of the issue (10,000 agents, the JSON report).
+TIME_LIMIT = 10.0
+MEMORY_LIMIT_MB = 1024.0
+
+
+def child_journal(n: int, scenario: str, journal: str) -> dict[str, Any]:
+    """Write the scenario of ``n`` agents and the journal of the congestion report."""
+    from assistant import journal as jmod
+    from assistant.scenario import load_scenario
+    from assistant.session import Session
+
+    Path(scenario).write_text(paper_scenario(n), encoding="utf-8")
+    Path(journal).unlink(missing_ok=True)
+    session = Session(load_scenario(Path(scenario), time_budget=600), speaker=SPEAKER)
+    session.time_limit = 600
+    jmod.attach(session, argparse.Namespace(journal=Path(journal), command="chat"))
+    began = time.perf_counter()
+    reply = session.handle(SENTENCE)
+    took = time.perf_counter() - began
+    assert reply.kind == "order", reply.text
+    return {"seconds": took, "bytes": Path(journal).stat().st_size}
+
+
+def child_report(journal: str, out: str, old: str) -> dict[str, Any]:
+    """``uatm audit report JOURNAL -o OUT`` in this process (``old``: the old
+    package's folder, first on the path)."""
+    if old:
+        sys.path.insert(0, old)
+    from assistant import audit
+
+    assert not old or audit.__file__.startswith(old), audit.__file__
+    args = argparse.Namespace(journal=Path(journal), output=Path(out))
+    began = time.perf_counter()
+    code = audit.run_report(args)
+    took = time.perf_counter() - began
+    return {
+        "code": code,
+        "seconds": took,
+        "rss_mb": peak_rss_mb(),
+        "bytes": Path(out).stat().st_size,
+    }
+
+
+def old_package(base: str, work: Path) -> Path:
+    """The ``assistant`` package (and its data) of commit ``base``, unpacked in ``work``."""
+    target = work / f"old-{base}"
+    if not (target / "assistant").is_dir():
+        data = subprocess.run(
+            ["git", "archive", base, "assistant", "grammar", "encodings"],
+            cwd=ROOT,
+            capture_output=True,
+            check=True,
+        ).stdout
+        target.mkdir(parents=True, exist_ok=True)
+        with tarfile.open(fileobj=io.BytesIO(data)) as tar:
+            tar.extractall(target, filter="data")
+    return target
+
+
+def megabytes(n: float) -> str:
+    return f"{n / 1e6:.3g} MB" if n >= 1e5 else f"{n / 1e3:.3g} kB"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--child", nargs=argparse.REMAINDER)
+    parser.add_argument("--agents", default="1000,10000")
+    parser.add_argument("--old-up-to", type=int, default=1000)
+    parser.add_argument("--base", default=OLD_BASE)
+    parser.add_argument("--formats", default="json,md,html")
+    parser.add_argument("--work", type=Path, default=ROOT / "build" / "bench")
+    args = parser.parse_args(argv)
+    if args.child:
+        kind, *rest = args.child
+        if kind == "journal":
+            out = child_journal(int(rest[0]), rest[1], rest[2])
+        elif kind == "report":
+            out = child_report(rest[0], rest[1], rest[2] if len(rest) > 2 else "")
+        else:
+            raise SystemExit(f"unknown child {kind}")
+        print(json.dumps(out))
+        return 0
+    work: Path = args.work
+    work.mkdir(parents=True, exist_ok=True)
+    rows: list[list[str]] = []
+    for n in [int(x) for x in args.agents.split(",")]:
+        scenario, journal = work / f"audit-{n}.lp", work / f"audit-{n}.jsonl"
+        made = run_child(["journal", str(n), str(scenario), str(journal)], script="audit.py")
+        if made.data is None:
+            print(f"{n} agents: the journal could not be made: {made.error}")
+            continue
+        print(f"{n} agents: journal {megabytes(made.data['bytes'])}", flush=True)
+        paths = [("new", "")]
+        if n <= args.old_up_to:
+            paths.append(("old", str(old_package(args.base, work))))
+        for fmt in args.formats.split(","):
+            for name, old in paths:
+                out = work / f"audit-{n}-{name}.{fmt}"
+                got = run_child(["report", str(journal), str(out), old], script="audit.py")
+                if got.data is None:
+                    rows.append([f"{n:,}", fmt, name, got.error or "-", "-", "-"])
+                    continue
+                d = got.data
+                rows.append(
+                    [
+                        f"{n:,}",
+                        fmt,
+                        name,
+                        seconds(d["seconds"]),
+                        f"{d['rss_mb']:.0f} MB",
+                        megabytes(d["bytes"]),
+                    ]
+                )
+                print("  ".join(rows[-1]), flush=True)
+    print()
+    print("\n".join(table(rows, ["agents", "format", "path", "time", "peak RSS", "written"])))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
