@@ -185,28 +185,42 @@ def render(data: dict[str, Any], suffix: str) -> str:
     return pretty_json(data) + "\n"
 
 
+_ENCODE = json.JSONEncoder(ensure_ascii=False).encode
+#: A list or object of at most this many members, lists of scalars among them, is one line.
+_SHORT = 64
+
+
 def _flat(value: Any) -> bool:
-    """A scalar, or a list or object of scalars only (written on one line)."""
+    """A scalar, a list or object of scalars, or a short one of scalars and lists of
+    scalars (``_SHORT``): written on one line."""
     if isinstance(value, dict):
-        return not any(isinstance(v, (dict, list)) for v in value.values())
-    if isinstance(value, list):
-        return not any(isinstance(v, (dict, list)) for v in value)
-    return True
+        members: Any = value.values()
+    elif isinstance(value, list):
+        members = value
+    else:
+        return True
+    nested = False
+    for m in members:
+        if isinstance(m, dict):
+            return False
+        if isinstance(m, list):
+            for x in m:
+                if isinstance(x, (dict, list)):
+                    return False
+            nested = True
+    return not nested or len(value) <= _SHORT
 
 
 def pretty_json(value: Any, level: int = 0) -> str:
     """JSON indented by two spaces a level, as ``json.dumps(indent=2)`` but that a
-    list or object of scalars only is written on one line: as readable, and
-    written by ``json``'s C encoder (a report of 10,000 agents has hundreds of
-    thousands of such values)."""
+    value ``_flat`` says is short is written on one line (a reroute, a message,
+    a step): as readable, and mostly written by ``json``'s C encoder (a report
+    of 10,000 agents has hundreds of thousands of such values)."""
     if _flat(value):
-        return json.dumps(value, ensure_ascii=False)
+        return _ENCODE(value)
     pad = "\n" + "  " * (level + 1)
     if isinstance(value, dict):
-        items = [
-            f"{json.dumps(str(k), ensure_ascii=False)}: {pretty_json(v, level + 1)}"
-            for k, v in value.items()
-        ]
+        items = [f"{_ENCODE(str(k))}: {pretty_json(v, level + 1)}" for k, v in value.items()]
         return "{" + pad + ("," + pad).join(items) + "\n" + "  " * level + "}"
     items = [pretty_json(v, level + 1) for v in value]
     return "[" + pad + ("," + pad).join(items) + "\n" + "  " * level + "]"

@@ -8,10 +8,14 @@ corridor from vp2 to vp3 is congested.``, through ``Session.handle`` with
 process of its own, ``uatm audit report JOURNAL -o report.json`` (and ``.md``,
 ``.html``) is timed with its peak resident set size and the size it wrote.
 
-The old path (the report as it was before explanations were grouped by shape:
-``git archive`` of ``--base``, default the commit that last changed neither)
-runs on the same journal for the tiers up to ``--old-up-to`` agents (at 10,000
-it took about 4 minutes and 2.3 GB, too long to be cheap); the table says so.
+The old path is the package as it was before explanations were grouped by shape
+(``git archive`` of ``--base``, unpacked under ``--work``): it writes an old
+journal too (every agent's part of the graph), which the new report reads as
+well (grouping it when read).  The old report runs on the old journal for the
+tiers up to ``--old-up-to`` agents (at 10,000 it took about 4 minutes and
+2.3 GB, too long to be cheap).  Each report's time is ``run_report`` in its
+child process (reading, the model, rendering, writing); the peak RSS is that
+process's.
 """
 
 from __future__ import annotations
@@ -39,9 +43,14 @@ TIME_LIMIT = 10.0
 MEMORY_LIMIT_MB = 1024.0
 
 
-def child_journal(n: int, scenario: str, journal: str) -> dict[str, Any]:
-    """Write the scenario of ``n`` agents and the journal of the congestion report."""
+def child_journal(n: int, scenario: str, journal: str, old: str = "") -> dict[str, Any]:
+    """Write the scenario of ``n`` agents and the journal of the congestion report
+    (``old``: by the old package, in that folder)."""
+    if old:
+        sys.path.insert(0, old)
     from assistant import journal as jmod
+
+    assert not old or jmod.__file__.startswith(old), jmod.__file__
     from assistant.scenario import load_scenario
     from assistant.session import Session
 
@@ -109,7 +118,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.child:
         kind, *rest = args.child
         if kind == "journal":
-            out = child_journal(int(rest[0]), rest[1], rest[2])
+            out = child_journal(int(rest[0]), rest[1], rest[2], rest[3] if len(rest) > 3 else "")
         elif kind == "report":
             out = child_report(rest[0], rest[1], rest[2] if len(rest) > 2 else "")
         else:
@@ -119,35 +128,57 @@ def main(argv: list[str] | None = None) -> int:
     work: Path = args.work
     work.mkdir(parents=True, exist_ok=True)
     rows: list[list[str]] = []
+    rows_j: list[list[str]] = []
+    old = str(old_package(args.base, work))
     for n in [int(x) for x in args.agents.split(",")]:
-        scenario, journal = work / f"audit-{n}.lp", work / f"audit-{n}.jsonl"
-        made = run_child(["journal", str(n), str(scenario), str(journal)], script="audit.py")
-        if made.data is None:
-            print(f"{n} agents: the journal could not be made: {made.error}")
-            continue
-        print(f"{n} agents: journal {megabytes(made.data['bytes'])}", flush=True)
-        paths = [("new", "")]
+        scenario = work / f"audit-{n}.lp"
+        journals = {}
+        for name, package in (("new", ""), ("old", old)):
+            journal = work / f"audit-{n}-{name}.jsonl"
+            made = run_child(
+                ["journal", str(n), str(scenario), str(journal), package], script="audit.py"
+            )
+            if made.data is None:
+                print(f"{n} agents: the {name} journal could not be made: {made.error}")
+                continue
+            journals[name] = journal
+            print(
+                f"{n} agents: {name} journal {megabytes(made.data['bytes'])}, "
+                f"the order handled and journaled in {seconds(made.data['seconds'])}",
+                flush=True,
+            )
+            rows_j.append(
+                [f"{n:,}", name, megabytes(made.data["bytes"]), seconds(made.data["seconds"])]
+            )
+        # (report, journal, package): the new report of a new journal and of an old one
+        # (grouped when read), the old report of the old journal
+        paths = [("new", "new", ""), ("new", "old", "")]
         if n <= args.old_up_to:
-            paths.append(("old", str(old_package(args.base, work))))
+            paths.append(("old", "old", old))
         for fmt in args.formats.split(","):
-            for name, old in paths:
-                out = work / f"audit-{n}-{name}.{fmt}"
-                got = run_child(["report", str(journal), str(out), old], script="audit.py")
+            for report, made_by, package in paths:
+                if made_by not in journals:
+                    continue
+                out = work / f"audit-{n}-{report}-of-{made_by}.{fmt}"
+                got = run_child(
+                    ["report", str(journals[made_by]), str(out), package], script="audit.py"
+                )
+                cells = [f"{n:,}", fmt, f"{report} report, {made_by} journal"]
                 if got.data is None:
-                    rows.append([f"{n:,}", fmt, name, got.error or "-", "-", "-"])
+                    rows.append([*cells, got.error or "-", "-", "-"])
                     continue
                 d = got.data
                 rows.append(
                     [
-                        f"{n:,}",
-                        fmt,
-                        name,
+                        *cells,
                         seconds(d["seconds"]),
                         f"{d['rss_mb']:.0f} MB",
                         megabytes(d["bytes"]),
                     ]
                 )
                 print("  ".join(rows[-1]), flush=True)
+    print()
+    print("\n".join(table(rows_j, ["agents", "journal", "size", "order handled and journaled"])))
     print()
     print("\n".join(table(rows, ["agents", "format", "path", "time", "peak RSS", "written"])))
     return 0
