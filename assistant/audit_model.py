@@ -305,9 +305,9 @@ def same_as_line(group: dict[str, Any]) -> str:
     """What a group's explanation says of the other agents it applies to."""
     others = others_of(group)
     return (
-        f"The same steps explain the reroute of {agent_ranges(others)}, each with its own "
-        f"number in place of {group['first']}'s ({len(others):,} "
-        f"agent{'s' if len(others) != 1 else ''})."
+        f"The same steps explain the reroute of {agent_ranges(others)} ({len(others):,} "
+        f"agent{'s' if len(others) != 1 else ''}), each with its own number in place of "
+        f"{group['first']}'s and the lines of its own given facts."
     )
 
 

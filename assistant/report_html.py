@@ -804,8 +804,9 @@ def _justification(
             f'data-agents="{" ".join(str(a) for a in [agent, *others])}" '
             f'data-order="{e(o["order"])}" open><summary>Why agent {agent} and {n:,} '
             f"other{'s' if n > 1 else ''} were rerouted</summary>{anchors}"
-            f"<p>The same steps, each agent with its own number in place of {agent}'s, explain "
-            f"the reroute of {e(agent_ranges(others))}.</p>"
+            f"<p>The same steps explain the reroute of {e(agent_ranges(others))}: each with its "
+            f"own number in place of {agent}'s and the lines of its own given facts "
+            '(<code>uatm audit why JOURNAL "agent N"</code> writes them out).</p>'
         )
     else:
         head = (

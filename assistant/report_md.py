@@ -302,8 +302,9 @@ def _order(data: dict[str, Any], o: dict[str, Any]) -> list[str]:
                 "",
             ]
             out += wrap(
-                f"The same steps, each agent with its own number in place of {r['agent']}'s, "
-                f"explain the reroute of {agent_ranges(others)}."
+                f"The same steps explain the reroute of {agent_ranges(others)}: each with its "
+                f"own number in place of {r['agent']}'s and the lines of its own given facts "
+                '(uatm audit why JOURNAL "agent N" writes them out).'
             ) + [""]
         else:
             out += [f"#### Why agent {r['agent']} was rerouted", ""]

@@ -22,6 +22,8 @@ from pathlib import Path
 
 import pytest
 from conftest import ROOT, Run, clean_env, uatm_command
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from assistant.journal import encode_line, read_journal
 
@@ -571,3 +573,45 @@ def test_report_groups_explanations_by_shape(tmp_path: Path, seed: int) -> None:
     assert mine is not None
     assert run.out.splitlines()[2:-1] == mine["numbered"]
     assert f"agent {other} " in run.out and f"agent {g['first']} " not in run.out
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    st.text(alphabet="0123456789 ag(),:", max_size=40),
+    st.integers(min_value=0, max_value=120),
+    st.integers(min_value=0, max_value=120),
+)
+def test_cut_and_renamed_find_the_same_numbers(text: str, agent: int, other: int) -> None:
+    """A shape cuts the agent's number where it stands alone, and an explanation is
+    renamed at those places, no other: inside a longer number it stays."""
+    from assistant.audit_model import renamed
+    from assistant.explain import Explanation, Step
+    from assistant.shapes import cut
+
+    pieces = cut(text, agent)
+    assert str(agent).join(pieces) == text
+    step = Step(1, text, True, text, "", None, ())
+    [again] = renamed(Explanation((step,), (1,)), agent, other).steps
+    assert again.text == again.atom == str(other).join(pieces)
+    for piece, after in zip(pieces, pieces[1:]):
+        assert not piece[-1:].isdigit() and not after[:1].isdigit()
+
+
+def test_reports_import_the_model_only() -> None:
+    """The audit stages in order: the model imports no report and not the commands,
+    a report imports the model and no other report."""
+    import ast
+
+    def imported(name: str) -> set[str]:
+        tree = ast.parse((ROOT / "assistant" / f"{name}.py").read_text(encoding="utf-8"))
+        return {
+            node.module or ""
+            for node in ast.walk(tree)
+            if isinstance(node, ast.ImportFrom) and node.level == 1
+        }
+
+    audit = {"audit", "report_md", "report_html"}
+    assert not imported("audit_model") & audit and not imported("shapes")
+    for report in ("report_md", "report_html"):
+        assert "audit_model" in imported(report) and not imported(report) & audit
+    assert {"report_md", "report_html", "audit_model"} <= imported("audit")
