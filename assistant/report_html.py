@@ -6,7 +6,8 @@ before printing).  It shows the session, a picture of the network (vertiports
 in layers by breadth-first search from the smallest one, corridors as arrows
 with their waypoint counts, each UATM's coverage as coloured bands over the
 waypoints it covers and rings around the vertiports, agents as dots where they
-were, rerouted agents and their new routes highlighted), the timeline of turns,
+were, six rows of them beside a corridor and a count of the others, rerouted
+agents and their new routes highlighted), the timeline of turns,
 each order with its readback, decision, justification (numbered, and as a
 collapsible tree), message sequence chart and acknowledgements, an index by
 agent, and the orders pending or never acknowledged.  A broken chain gets a
@@ -14,7 +15,9 @@ banner and a mark on every line concerned.
 
 Elements tests and scripts can rely on: ``svg#network``, ``section#order-L``
 (``L``: the journal line of the order), ``details#why-L-agent-A`` (class
-``justification``, ``data-agent``), ``section#agent-A``, ``svg#messages-L``,
+``justification``, ``data-agent``; for a group of agents that share a shape,
+the first one's, with ``data-agents`` and a ``span#why-L-agent-A`` inside it for
+each other agent), ``section#agent-A``, ``svg#messages-L``,
 ``section#pending``, ``div#chain-broken``, and ``data-broken="true"`` on
 every marked element.
 """

@@ -3,7 +3,9 @@
 It reads well as plain text in a terminal: no HTML, paragraphs and list items
 wrapped at 100 columns, tables padded so that their columns line up.  It holds
 what the HTML report holds, less the pictures (the network is described in
-words and tables, messages are listed).  The input is ``audit.audit_data``.
+words and tables, messages are listed).  The input is the journal model,
+``audit_model.audit_data``; the explanations of a group of agents that share a
+shape are written once, with the list of the agents.
 """
 
 from __future__ import annotations
