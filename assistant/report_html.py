@@ -440,16 +440,16 @@ def network_svg(data: dict[str, Any]) -> str:
         by_edge.setdefault(key, []).append(((spot["waypoint"] - c["first"] + 0.5) / span, a))
     for key, dots in by_edge.items():
         edge = edges[key]
-        last: list[float] = []  # the last dot of each row (the dots come in order)
+        ends: list[float] = []  # the last dot of each row (the dots come in order)
         more: dict[int, tuple[float, list[int]]] = {}  # past the last row, by waypoint
         for t, a in sorted(dots):
-            row = next((r for r, s in enumerate(last) if (t - s) * edge.length >= 26), len(last))
+            row = next((r for r, s in enumerate(ends) if (t - s) * edge.length >= 26), len(ends))
             if row >= DOT_ROWS:
                 more.setdefault(where[a]["waypoint"], (t, []))[1].append(a)
                 continue
-            if row == len(last):
-                last.append(t)
-            last[row] = t
+            if row == len(ends):
+                ends.append(t)
+            ends[row] = t
             p = edge.at(t, -(16.0 + 24.0 * row))
             info_a = rerouted.get(a)
             hit = info_a is not None
@@ -474,13 +474,13 @@ def network_svg(data: dict[str, Any]) -> str:
             )
         for waypoint, (t, extra) in sorted(more.items()):
             p = edge.at(t, -(16.0 + 24.0 * DOT_ROWS))
-            hit = sum(1 for a in extra if a in rerouted)
+            hits = sum(1 for a in extra if a in rerouted)
             out.append(
-                f'<g class="agent-more" data-agents="{len(extra)}" data-rerouted="{hit}">'
+                f'<g class="agent-more" data-agents="{len(extra)}" data-rerouted="{hits}">'
                 f"<title>{len(extra)} more agents at waypoint {waypoint} of {vp(key[0])} -&gt; "
-                f"{vp(key[1])} ({hit} rerouted): {e(agent_ranges(extra))}</title>"
+                f"{vp(key[1])} ({hits} rerouted): {e(agent_ranges(extra))}</title>"
                 f'<text x="{_f(p.x)}" y="{_f(p.y + 3.6)}" font-size="11" font-weight="bold" '
-                f'text-anchor="middle" fill="{NEW_ROUTE if hit else "#333"}">+{len(extra)}</text></g>'
+                f'text-anchor="middle" fill="{NEW_ROUTE if hits else "#333"}">+{len(extra)}</text></g>'
             )
     # vertiports on top
     for v, p in sorted(pos.items()):
