@@ -555,7 +555,9 @@ def test_report_groups_explanations_by_shape(tmp_path: Path, seed: int) -> None:
     assert sorted(members) == sorted(rerouted)
     assert {str(g["first"]) for g in j["groups"]} == set(j["agents"])
     # the journal wrote the graph of each group's first agent only
-    record = json.loads(lines_of(path)[-1])["decision"]["justification"]
+    turns = [json.loads(line) for line in lines_of(path)]
+    decided = [t for t in turns if t.get("decision")]  # (the last line is the seal)
+    record = decided[-1]["decision"]["justification"]
     assert record["groups"] == j["groups"] and record["atoms"] == [
         f"rerouted(1,{a})" for a in rerouted
     ]
