@@ -103,6 +103,66 @@ class AskCorridor:
     span: Span
 
 
+# --- Shift questions (answered by encodings/questions.lp) --------------------
+
+
+@dataclass(frozen=True)
+class AskAgents:
+    """``Which agents are holding?``, ``How many agents are waiting to land?``:
+    the agents in one state or place now. ``state``: ``holding``,
+    ``waiting_takeoff``, ``waiting_landing``, ``in_corridor`` (``vps``: the
+    corridor's two ends), ``heading`` or ``at`` (``vps``: the vertiport);
+    ``count``: asked how many."""
+
+    state: str
+    vps: tuple[int, ...]
+    count: bool
+    span: Span
+
+
+@dataclass(frozen=True)
+class AskCoveringPlace:
+    """``Which UATM covers vp3?`` (``corridor`` None) or ``Which UATM covers
+    waypoint 9 of the corridor from vp2 to vp3?`` (``vp`` is then the
+    waypoint, ``corridor`` its corridor)."""
+
+    vp: int | None
+    waypoint: int | None
+    corridor: tuple[int, int] | None
+    span: Span
+
+
+@dataclass(frozen=True)
+class AskReach:
+    """``Which UATMs can reach agent 3?``: the UATMs covering it that the
+    speaker's UATM can reach over the links, each with its relay path."""
+
+    agent: int
+    span: Span
+
+
+@dataclass(frozen=True)
+class AskStep:
+    """``What step is it?``"""
+
+    span: Span
+
+
+@dataclass(frozen=True)
+class AskOrders:
+    """``What orders stand?``: the orders kept, numbered, with their turn."""
+
+    span: Span
+
+
+@dataclass(frozen=True)
+class AskClosed:
+    """``Which corridors are closed?`` / ``... congested?``: the corridors the
+    orders in force close (the truth ``Is the corridor ... congested?`` reads)."""
+
+    span: Span
+
+
 # --- Reports and orders (addressed to a UATM or an agent) --------------------
 
 
@@ -326,7 +386,8 @@ class FollowUp:
     span: Span
 
 
-Question = AskCovered | AskWhere | AskRoute | AskCovering | AskCorridor
+ShiftQuestion = AskAgents | AskCoveringPlace | AskReach | AskStep | AskOrders | AskClosed
+Question = AskCovered | AskWhere | AskRoute | AskCovering | AskCorridor | ShiftQuestion
 Clearance = ClearedTakeoff | ClearedLanding | Hold | Resume | ReportClear
 Order = ReportCongested | DetourVia | DetourRoute | ChangeRoute | Clearance
 Time = NextStep | RunTo | RunUntilLands | ShowMessages

@@ -59,10 +59,16 @@ from .errors import InputError
 from .language import (
     Addressee,
     AgentRef,
+    AskAgents,
+    AskClosed,
     AskCorridor,
     AskCovered,
     AskCovering,
+    AskCoveringPlace,
+    AskOrders,
+    AskReach,
     AskRoute,
+    AskStep,
     AskWhere,
     ChangeRoute,
     Clause,
@@ -592,6 +598,52 @@ class _Build(Transformer[Token, Utterance]):
 
     def ask_route(self, meta: Meta, agent: int) -> AskRoute:
         return AskRoute(agent, _span(meta))
+
+    # shift questions
+    def ask_agents(self, meta: Meta, *parts: Any) -> AskAgents:
+        count = any(p is True for p in parts)
+        state, vps = next(p for p in parts if isinstance(p, tuple))
+        return AskAgents(state, vps, count, _span(meta))
+
+    def how_many(self, meta: Meta) -> bool:
+        return True
+
+    def holding(self, meta: Meta) -> tuple[str, tuple[int, ...]]:
+        return "holding", ()
+
+    def waiting_takeoff(self, meta: Meta) -> tuple[str, tuple[int, ...]]:
+        return "waiting_takeoff", ()
+
+    def waiting_landing(self, meta: Meta) -> tuple[str, tuple[int, ...]]:
+        return "waiting_landing", ()
+
+    def in_corridor(self, meta: Meta, frm: int, to: int) -> tuple[str, tuple[int, ...]]:
+        return "in_corridor", (frm, to)
+
+    def heading_to(self, meta: Meta, vp: int) -> tuple[str, tuple[int, ...]]:
+        return "heading", (vp,)
+
+    def at_vp(self, meta: Meta, vp: int) -> tuple[str, tuple[int, ...]]:
+        return "at", (vp,)
+
+    def ask_covering_place(self, meta: Meta, *parts: Any) -> AskCoveringPlace:
+        if len(parts) == 1:
+            return AskCoveringPlace(parts[0], None, None, _span(meta))
+        waypoint, frm, to = parts
+        at = _number(waypoint, "waypoint", least=0)
+        return AskCoveringPlace(None, at, (frm, to), _span(meta))
+
+    def ask_reach(self, meta: Meta, agent: int) -> AskReach:
+        return AskReach(agent, _span(meta))
+
+    def ask_step(self, meta: Meta) -> AskStep:
+        return AskStep(_span(meta))
+
+    def ask_orders(self, meta: Meta) -> AskOrders:
+        return AskOrders(_span(meta))
+
+    def ask_closed(self, meta: Meta, closed: bool) -> AskClosed:
+        return AskClosed(_span(meta))
 
     # why questions
     def why_rerouted(self, meta: Meta, *rest: Any) -> WhyRerouted:

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 from weakref import WeakKeyDictionary
 
-from clingo import Number, Symbol
+from clingo import Function, Number, Symbol
 
 from . import english as en
 from .conversation import follow_up, help_lines
@@ -28,10 +28,16 @@ from .explain import Explainer, Explanation, numbered, tree_lines
 from .facts import InputFact, Origin, fn, order_facts, query_form, session_facts
 from .language import (
     AgentRef,
+    AskAgents,
+    AskClosed,
     AskCorridor,
     AskCovered,
     AskCovering,
+    AskCoveringPlace,
+    AskOrders,
+    AskReach,
     AskRoute,
+    AskStep,
     AskWhere,
     ChangeRoute,
     Clause,
@@ -231,6 +237,17 @@ CORRIDOR_CLAUSES = (ReportCongested, ReportClear)
 TIME_CLAUSES = (NextStep, RunTo, RunUntilLands)
 #: The most steps one sentence may advance time by.
 STEP_LIMIT = 200
+#: The shift questions (``Session._ask_shift``), each a ``query/2`` of encodings/questions.lp.
+SHIFT_CLAUSES = (AskAgents, AskCoveringPlace, AskReach, AskStep, AskOrders, AskClosed)
+#: How an ``AskAgents`` question says its state or place.
+_AGENT_STATES = {
+    "holding": "holding",
+    "waiting_takeoff": "waiting for take-off",
+    "waiting_landing": "waiting to land",
+    "in_corridor": "in the corridor from vp{} to vp{}",
+    "heading": "heading to vp{}",
+    "at": "at vp{}",
+}
 WHY_CLAUSES = (WhyRerouted, WhyCovered, WhyRelayed, WhyReached, WhyDelivered, WhyLast)
 _NO_CLOSURE = "No order has been given, so no corridor is closed: there is nothing to explain."
 #: Clauses that act: said as a question (``Utterance.asked``), they are answered instead.
@@ -385,6 +402,50 @@ def _plan(model: Model, q: int, now: int) -> tuple[list[Atom], bool]:
         0,
     )
     return [("current_plan", q, agent, ANY, ANY)], False
+
+
+def _shown(name: str, all_of: Sequence[int], none: str = "") -> Answered:
+    """What ``Why?`` explains of a shift question that reads ``name(Q, ...)``:
+    its atoms; with none, why ``name(Q, M)`` fails for each of ``all_of`` (or,
+    when that is empty, ``none``: one line)."""
+
+    def answered(model: Model, q: int, now: int) -> tuple[list[Atom], bool]:
+        arity = {"covering": 2, "current_step": 2, "standing": 3, "closed_now": 3}[name]
+        atoms: list[Atom] = [(name, *r) for r in model.rows(name, arity) if r[0] == q]
+        if atoms:
+            return sorted(atoms), True
+        if not all_of:
+            raise InputError(none or "There is nothing to explain.")
+        return [(name, q, m) for m in all_of], False
+
+    return answered
+
+
+def _reached(uatms: Sequence[int], through: int) -> Answered:
+    """What ``Why?`` explains of ``Which UATMs can reach agent A?``: each
+    ``reaches/2`` atom and the ``next_hop/3`` steps of its path; with none, why
+    ``reaches`` fails for every UATM."""
+
+    def answered(model: Model, q: int, now: int) -> tuple[list[Atom], bool]:
+        ids = sorted(r[1] for r in model.rows("reaches", 2) if r[0] == q)
+        if not ids:
+            return [("reaches", q, m) for m in uatms], False
+        atoms: list[Atom] = [("reaches", q, m) for m in ids]
+        for m in ids:
+            path = _relay_path(model, through, m)
+            atoms += [("next_hop", x, m, y) for x, y in zip(path, path[1:])]
+        return atoms, True
+
+    return answered
+
+
+def _relay_path(model: Model, frm: int, to: int) -> tuple[int, ...]:
+    """The UATMs a message from ``frm`` to ``to`` passes (``next_hop/3``), both ends included."""
+    nxt = {x: y for (x, m, y) in model.rows("next_hop", 3) if m == to}
+    path = [frm]
+    while path[-1] != to and path[-1] in nxt and len(path) <= len(nxt) + 1:
+        path.append(nxt[path[-1]])
+    return tuple(path)
 
 
 @dataclass(frozen=True)
@@ -662,6 +723,8 @@ class Session:
             return self._ask_corridor(utterance, clause)
         if isinstance(clause, AskCovering):
             return self._ask_covering(utterance, clause)
+        if isinstance(clause, SHIFT_CLAUSES):
+            return self._ask_shift(utterance, clause)
         if isinstance(clause, WHY_CLAUSES):
             return self._why(utterance, clause)
         raise InputError("I cannot act on that sentence")
@@ -896,6 +959,156 @@ class Session:
             atoms = (fn("flying", a, t),)
         self._why_next = _why_fact(reply.text, atoms, bool(ids), "")
         return reply
+
+    def _ask_shift(
+        self,
+        utterance: Utterance,
+        clause: AskAgents | AskCoveringPlace | AskReach | AskStep | AskOrders | AskClosed,
+    ) -> Reply:
+        """The shift questions: each asked as ``query(Q, Form)`` of
+        encodings/questions.lp, answered from its atoms and explained by ``Why?``
+        from them (``_why_asked``: the question asked again)."""
+        origin = Origin(self.turn + 1, utterance.text, clause.span)
+        form, answered = self._shift_form(clause)
+        q, model = self._query(form, origin)
+        text, extra, agents = self._shift_answer(clause, q, model)
+        self._commit_turn()
+        self._why_next = _why_asked(form, origin, text, answered)
+        return Reply(utterance.text, True, ANSWER, text, agents=agents, extra=extra)
+
+    def _shift_form(
+        self, clause: AskAgents | AskCoveringPlace | AskReach | AskStep | AskOrders | AskClosed
+    ) -> tuple[Symbol, Answered]:
+        """The form of a shift question's ``query/2`` and what its ``Why?`` explains."""
+        uatms = sorted(self.scenario.uatms)
+        if isinstance(clause, AskAgents):
+            return fn(clause.state, *clause.vps), _answers
+        if isinstance(clause, AskCoveringPlace):
+            if clause.corridor is not None:
+                u, v = clause.corridor
+                self._waypoint_exists(u, v, clause.waypoint or 0)
+                form = fn("covers_wp", u, v, clause.waypoint or 0)
+            else:
+                form = fn("covers_vp", clause.vp or 0)
+            return form, _shown("covering", uatms)
+        if isinstance(clause, AskReach):
+            through = self._speakers_uatm()
+            return fn("reach", through, clause.agent), _reached(uatms, through)
+        if isinstance(clause, AskStep):
+            return Function("step"), _shown("current_step", [])
+        if isinstance(clause, AskOrders):
+            return Function("orders"), _shown(
+                "standing", [], "No order stands, so there is nothing to explain."
+            )
+        return Function("closed"), _shown(
+            "closed_now", [], "No corridor is closed, so there is nothing to explain."
+        )
+
+    def _speakers_uatm(self) -> int:
+        """The UATM the speaker's words go through (an error when there is none)."""
+        if self.speaker is None:
+            raise InputError(
+                "I do not know who is speaking, so I do not know which UATM reaches out",
+                suggestion="This is the manager of vp3.",
+            )
+        through = self.uatm_of(self.speaker)
+        if through is None:
+            raise InputError(f"no UATM covers vp{self.speaker}, so none reaches out from it")
+        return through
+
+    def _waypoint_exists(self, u: int, v: int, p: int) -> None:
+        """A waypoint asked about must be one of its corridor's (``wp/3``)."""
+        points = sorted(r[2] for r in self.state_model().rows("wp", 3) if r[:2] == (u, v))
+        if p not in points:
+            raise InputError(
+                f"the corridor from vp{u} to vp{v} has no waypoint {p} "
+                f"(its waypoints: {en.ranges(points)})"
+            )
+
+    def _shift_answer(
+        self,
+        clause: AskAgents | AskCoveringPlace | AskReach | AskStep | AskOrders | AskClosed,
+        q: int,
+        model: Model,
+    ) -> tuple[str, dict[str, Any], tuple[int, ...] | None]:
+        """A shift question's answer: its text, its JSON fields and its agents."""
+        t = self.now
+
+        def of(name: str, arity: int) -> list[tuple[int, ...]]:
+            return sorted(r[1:] for r in model.rows(name, arity) if r[0] == q)
+
+        if isinstance(clause, AskAgents):
+            ids = tuple(a for (a,) in of("answer", 2))
+            where = _AGENT_STATES[clause.state].format(*clause.vps)
+            verb = "is" if len(ids) == 1 else "are"
+            if not ids:
+                text = f"No agent is {where} at step {t}."
+            elif clause.count:
+                many = f"{len(ids)} agent{'s' if len(ids) != 1 else ''}"
+                text = f"{many} {verb} {where} at step {t}: {en.agents(ids)}."
+            else:
+                text = f"{en.capital(en.agents(ids))} {verb} {where} at step {t}."
+            return text, {"count": len(ids)}, ids
+        if isinstance(clause, AskCoveringPlace):
+            ids = tuple(m for (m,) in of("covering", 2))
+            if clause.corridor is not None:
+                place = f"waypoint {clause.waypoint} of {en.corridor(*clause.corridor)}"
+            else:
+                place = f"vp{clause.vp}"
+            if ids:
+                verb = "covers" if len(ids) == 1 else "cover"
+                text = f"{en.capital(en.uatms(ids))} {verb} {place}."
+            else:
+                text = f"No UATM covers {place}."
+            return text, {"uatms": list(ids)}, None
+        if isinstance(clause, AskReach):
+            return self._reach_answer(clause.agent, [m for (m,) in of("reaches", 2)], model)
+        if isinstance(clause, AskStep):
+            step = next((s for (s,) in of("current_step", 2)), t)
+            return f"It is step {step}.", {"step": step}, None
+        if isinstance(clause, AskOrders):
+            standing: dict[int, int] = {r: t for (r, t) in of("standing", 3)}
+            kept = [o for o in self.orders if o.number in standing]
+            if not kept:
+                return "No order stands.", {"orders": []}, None
+            lines = [
+                f"{o.number}. Turn {o.turn}, at step {standing[o.number]}: {o.text.strip()}"
+                for o in kept
+            ]
+            many = "One order stands" if len(kept) == 1 else f"{len(kept)} orders stand"
+            listed = [
+                {"order": o.number, "turn": o.turn, "step": standing[o.number], "text": o.text}
+                for o in kept
+            ]
+            return f"{many}:\n" + "\n".join(lines), {"orders": listed}, None
+        corridors = of("closed_now", 3)
+        if not corridors:
+            why = "no order has been given" if not self.orders else "no order in force closes one"
+            return f"No corridor is closed; {why}.", {"closed": []}, None
+        lines = [self._corridor_state(u, v)[2] + "." for (u, v) in corridors]
+        return "\n".join(lines), {"closed": [list(c) for c in corridors]}, None
+
+    def _reach_answer(
+        self, a: int, ids: list[int], model: Model
+    ) -> tuple[str, dict[str, Any], tuple[int, ...] | None]:
+        """Who can reach agent ``a`` now and through whom: each covering UATM the
+        speaker's UATM reaches, with the path of ``next_hop/3`` to it."""
+        t, through = self.now, self._speakers_uatm()
+        paths = {m: _relay_path(model, through, m) for m in ids}
+        if ids:
+            ways = [
+                f"UATM {m} directly"
+                if m == through
+                else f"UATM {m}, relayed " + " -> ".join(f"UATM {x}" for x in paths[m])
+                for m in ids
+            ]
+            text = f"At step {t}, UATM {through} can reach agent {a}: {'; '.join(ways)}."
+        elif fn("flying", a, t) in model:
+            text = f"At step {t}, no UATM that UATM {through} can reach covers agent {a}."
+        else:
+            text = f"At step {t}, no UATM can reach agent {a}: it is not flying."
+        extra = {"uatms": ids, "paths": [list(paths[m]) for m in ids]}
+        return text, extra, None
 
     def _asked(self, utterance: Utterance) -> Reply:
         """An order, a time command or a statement said as a question
@@ -2024,6 +2237,14 @@ def names(clause: Clause) -> list[tuple[str, int]]:
         return [("vertiport", clause.frm), ("vertiport", clause.to)]
     if isinstance(clause, (RunUntilLands, AskCovering)):
         return [("agent", clause.agent)]
+    if isinstance(clause, AskAgents):
+        return [("vertiport", v) for v in clause.vps]
+    if isinstance(clause, AskCoveringPlace):
+        if clause.corridor is not None:
+            return [("vertiport", v) for v in clause.corridor]
+        return [("vertiport", clause.vp or 0)]
+    if isinstance(clause, AskReach):
+        return [("agent", clause.agent)]
     if isinstance(clause, FollowUp):
         if clause.agent is not None:
             return [("agent", clause.agent)]
@@ -2040,6 +2261,10 @@ def corridors(clause: Clause) -> list[tuple[int, int]]:
         return [(clause.frm, clause.to)]
     if isinstance(clause, (DetourRoute, ChangeRoute)):
         return list(zip(clause.route, clause.route[1:]))
+    if isinstance(clause, AskAgents) and clause.state == "in_corridor":
+        return [(clause.vps[0], clause.vps[1])]
+    if isinstance(clause, AskCoveringPlace) and clause.corridor is not None:
+        return [clause.corridor]
     return []
 
 

@@ -6,7 +6,10 @@
 % ----------------------------------------------------------------- Input
 #program base.
 % query(Q, F): question Q asks for the agents of form F: covered(M), not_covered(M),
-% covered_heading(M, G), not_covered_heading(M, G); or about one agent: where(A), route(A).
+% covered_heading(M, G), not_covered_heading(M, G), holding, waiting_takeoff,
+% waiting_landing, in_corridor(U, V), heading(G), at(V); or about one agent:
+% where(A), route(A); or the shift questions: covers_vp(V), covers_wp(U, V, P),
+% reach(S, A) (S: the speaker's UATM), step, orders, closed.
 %   text: the manager asked this
 #defined query/2.
 % asked_after(Q, L): question Q was asked when L orders had been given.
@@ -38,8 +41,52 @@ answer(q, A) :- query(q, not_covered(M)), asked_at(q, T), flying(A, T), not cove
 answer(q, A) :- query(q, covered_heading(M, G)), asked_after(q, L), asked_at(q, T), flying(A, T), target(L, A, G), covers(M, A, T).
 answer(q, A) :- query(q, not_covered_heading(M, G)), asked_after(q, L), asked_at(q, T), flying(A, T), target(L, A, G), not covers(M, A, T).
 
+% --- Shift questions: the agents in one state or place (answer/2), and the rest.
+% An agent is holding at step T when it held where it was in the move into T;
+% waiting for take-off, waiting to land and "at vpV" are the states the answer
+% to "Where is agent A?" reads (waiting/3, arrived/3, landed/3).
+answer(q, A) :- query(q, holding), asked_at(q, T), halted(A, T-1), flying(A, T).
+answer(q, A) :- query(q, waiting_takeoff), asked_at(q, T), waiting(A, T, _).
+answer(q, A) :- query(q, waiting_landing), asked_at(q, T), arrived(A, T, _).
+answer(q, A) :- query(q, in_corridor(U, V)), asked_at(q, T), pos(A, T, U, V, _).
+answer(q, A) :- query(q, heading(G)), asked_after(q, L), asked_at(q, T), flying(A, T), target(L, A, G).
+answer(q, A) :- query(q, at(V)), asked_at(q, T), waiting(A, T, V).
+answer(q, A) :- query(q, at(V)), asked_at(q, T), arrived(A, T, V).
+answer(q, A) :- query(q, at(V)), asked_at(q, T), landed(A, T, V).
+
+% covering(Q, M): for question Q, UATM M covers the vertiport or the waypoint asked about.
+%   text: UATM {M} covers the place asked about
+%   not: UATM {M} does not cover the place asked about
+covering(q, M) :- query(q, covers_vp(V)), cover(M, V).
+covering(q, M) :- query(q, covers_wp(U, V, P)), covered_wp(U, V, M, P).
+
+% reaches(Q, M): for question Q, UATM M covers the agent asked about and the
+% speaker's UATM can reach M over the links.
+%   text: the speaker's UATM can reach UATM {M}, which covers the agent asked about
+%   not: UATM {M} does not cover the agent asked about, or the speaker's UATM cannot reach it
+reaches(q, M) :- query(q, reach(S, A)), asked_at(q, T), covers(M, A, T), hops(S, M, _).
+
+% current_step(Q, T): question Q was asked at step T, the step it is.
+%   text: it is step {T}
+current_step(q, T) :- query(q, step), asked_at(q, T).
+
+% standing(Q, R, T): for question Q, order R, given at step T, stands (it is kept).
+%   text: order {R}, given at step {T}, stands
+%   not: order {R} does not stand
+standing(q, R, T) :- query(q, orders), asked_after(q, L), order_at(R, T), R <= L.
+
+% closed_now(Q, U, V): for question Q, the orders in force close corridor U->V.
+%   text: the orders in force close the corridor from vp{U} to vp{V}
+%   not: no order in force closes the corridor from vp{U} to vp{V}
+closed_now(q, U, V) :- query(q, closed), asked_after(q, L), closed(L, U, V).
+
 #program base.
 % ---------------------------------------------------------------- Display
 #show answer/2.
 #show position/5.
 #show current_plan/4.
+#show covering/2.
+#show reaches/2.
+#show current_step/2.
+#show standing/3.
+#show closed_now/3.

@@ -524,3 +524,42 @@ class Reference:
             u, v, _ = self.positions[a]
             if (u, v) in pairs(route):
                 self.received[a] = (r, route)  # delivered now; flown from the next move
+
+    # --- The shift questions (``Which agents are holding?``, ...) ------------------
+
+    def agents_in(self, state: str, vps: Sequence[int] = ()) -> set[int]:
+        """The agents of ``Which agents are <state>?`` now: ``holding`` (held
+        where they were in the last move and still flying), ``waiting_takeoff``,
+        ``waiting_landing``, ``in_corridor`` (U, V), ``heading`` (G: flying, plan
+        ending there), ``at`` (V: waiting there, over it waiting to land, or
+        landed there)."""
+        if state == "holding":
+            return self.halted & set(self.positions)
+        if state == "waiting_takeoff":
+            return set(self.waiting)
+        if state == "waiting_landing":
+            return set(self.arrived)
+        if state == "in_corridor":
+            return {a for a, (u, v, _) in self.positions.items() if (u, v) == tuple(vps)}
+        if state == "heading":
+            return {a for a in self.positions if self.target(a) == vps[0]}
+        if state == "at":
+            places = (self.waiting, self.arrived, self.landed)
+            return {a for where in places for a, v in where.items() if v == vps[0]}
+        raise ValueError(state)
+
+    def covering_vp(self, vp: int) -> set[int]:
+        """The UATMs that cover vertiport ``vp`` (``cover/2``)."""
+        return {m for m, v in self.scenario.cover if v == vp}
+
+    def covering_wp(self, u: int, v: int, p: int) -> set[int]:
+        """The UATMs that cover waypoint ``p`` of corridor ``u -> v``."""
+        return {m for m in self.scenario.uatms if self.scenario.covers_waypoint(u, v, m, p)}
+
+    def reachers(self, s: int, agent: int) -> dict[int, list[int]]:
+        """The UATMs covering ``agent`` that UATM ``s`` can reach, each with the
+        relay path from ``s`` to it (``[s]`` for ``s`` itself)."""
+        if agent not in self.positions:
+            return {}
+        reach = self.distances(s)
+        return {m: self.relay_path(s, m) for m in self.coverers(agent) if m in reach}
