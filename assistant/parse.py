@@ -1085,6 +1085,32 @@ def _word_cost(said: str, kind: str, terminal: str) -> tuple[float, bool] | None
     return _INSERT.get(terminal, 1.0), False
 
 
+def _content_keyword(token: Token) -> bool:
+    """Whether ``token`` is a keyword of the grammar that carries meaning (four
+    letters or more: ``covered``, ``holding``), which a suggestion may neither
+    leave out nor swap for a word of another stem (``lands`` for ``landed`` is
+    the same word)."""
+    word = str(token)
+    return len(word) >= 4 and word.isalpha() and token.type in _keyword_terminals()
+
+
+def _swapped_keyword(token: Token, terminal: str) -> bool:
+    """Whether writing ``terminal`` for ``token`` swaps a content keyword for a
+    word of another stem."""
+    other = (spelling(terminal) or "")[:4].lower()
+    return _content_keyword(token) and other != str(token)[:4].lower()
+
+
+@cache
+def _keyword_terminals() -> frozenset[str]:
+    """The terminals of the grammar's keywords (words of letters)."""
+    return frozenset(
+        t.name
+        for t in parser().terminals
+        if isinstance(t.pattern, PatternStr) and t.pattern.value.isalpha()
+    )
+
+
 def _number_for(pieces: tuple[_Piece, ...], names: Names | None) -> int:
     kind = NUMBER_KIND.get(pieces[-1].terminal, "") if pieces else ""
     return default_number(kind, names)
@@ -1195,15 +1221,19 @@ def _repair(
             if index == total:
                 push(cost, index, state, pieces, edits, kept, done=True)
                 continue
-            push(cost + _CUT, total, state, pieces, edits + 1, kept, done=True)
+            if not any(map(_content_keyword, tokens[index:])):
+                push(cost + _CUT, total, state, pieces, edits + 1, kept, done=True)
         if index < total:
             token = tokens[index]
-            push(cost + _DELETE, index + 1, state, pieces, edits + 1, kept)
+            if not _content_keyword(token):
+                push(cost + _DELETE, index + 1, state, pieces, edits + 1, kept)
             for terminal in sorted(accepts - {"$END"}):
                 replaced = _replacement(token, terminal)
                 after = advance(state, terminal)
                 if replaced is None or after is None:
                     continue
+                if not replaced[1] and _swapped_keyword(token, terminal):
+                    continue  # a word spelt right keeps its meaning: not "holding" for "covered"
                 if terminal == "INT":
                     value = str(token)
                     if token.type == "DECIMAL":
