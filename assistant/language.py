@@ -149,6 +149,16 @@ class AskStep:
 
 
 @dataclass(frozen=True)
+class AskWhen:
+    """``When will agent 3 land?`` (``vp`` None: at the end of its plan) /
+    ``When will agent 3 reach vp2?``: a prediction from its plan and speed."""
+
+    agent: int
+    vp: int | None
+    span: Span
+
+
+@dataclass(frozen=True)
 class AskOrders:
     """``What orders stand?``: the orders kept, numbered, with their turn."""
 
@@ -386,7 +396,7 @@ class FollowUp:
     span: Span
 
 
-ShiftQuestion = AskAgents | AskCoveringPlace | AskReach | AskStep | AskOrders | AskClosed
+ShiftQuestion = AskAgents | AskCoveringPlace | AskReach | AskStep | AskWhen | AskOrders | AskClosed
 Question = AskCovered | AskWhere | AskRoute | AskCovering | AskCorridor | ShiftQuestion
 Clearance = ClearedTakeoff | ClearedLanding | Hold | Resume | ReportClear
 Order = ReportCongested | DetourVia | DetourRoute | ChangeRoute | Clearance

@@ -69,6 +69,7 @@ from .language import (
     AskReach,
     AskRoute,
     AskStep,
+    AskWhen,
     AskWhere,
     ChangeRoute,
     Clause,
@@ -638,6 +639,9 @@ class _Build(Transformer[Token, Utterance]):
 
     def ask_step(self, meta: Meta) -> AskStep:
         return AskStep(_span(meta))
+
+    def ask_when(self, meta: Meta, agent: int, vp: int | None = None) -> AskWhen:
+        return AskWhen(agent, vp, _span(meta))
 
     def ask_orders(self, meta: Meta) -> AskOrders:
         return AskOrders(_span(meta))

@@ -38,6 +38,7 @@ from .language import (
     AskReach,
     AskRoute,
     AskStep,
+    AskWhen,
     AskWhere,
     ChangeRoute,
     Clause,
@@ -238,7 +239,9 @@ TIME_CLAUSES = (NextStep, RunTo, RunUntilLands)
 #: The most steps one sentence may advance time by.
 STEP_LIMIT = 200
 #: The shift questions (``Session._ask_shift``), each a ``query/2`` of encodings/questions.lp.
-SHIFT_CLAUSES = (AskAgents, AskCoveringPlace, AskReach, AskStep, AskOrders, AskClosed)
+SHIFT_CLAUSES = (AskAgents, AskCoveringPlace, AskReach, AskStep, AskWhen, AskOrders, AskClosed)
+#: A shift question.
+Shift = AskAgents | AskCoveringPlace | AskReach | AskStep | AskWhen | AskOrders | AskClosed
 #: How an ``AskAgents`` question says its state or place.
 _AGENT_STATES = {
     "holding": "holding",
@@ -410,7 +413,7 @@ def _shown(name: str, all_of: Sequence[int], none: str = "") -> Answered:
     when that is empty, ``none``: one line)."""
 
     def answered(model: Model, q: int, now: int) -> tuple[list[Atom], bool]:
-        arity = {"covering": 2, "current_step": 2, "standing": 3, "closed_now": 3}[name]
+        arity = {"covering": 2, "current_step": 2, "standing": 3, "closed_now": 3, "eta": 4}[name]
         atoms: list[Atom] = [(name, *r) for r in model.rows(name, arity) if r[0] == q]
         if atoms:
             return sorted(atoms), True
@@ -421,15 +424,17 @@ def _shown(name: str, all_of: Sequence[int], none: str = "") -> Answered:
     return answered
 
 
-def _reached(uatms: Sequence[int], through: int) -> Answered:
+def _reached(through: int) -> Answered:
     """What ``Why?`` explains of ``Which UATMs can reach agent A?``: each
-    ``reaches/2`` atom and the ``next_hop/3`` steps of its path; with none, why
-    ``reaches`` fails for every UATM."""
+    ``reaches/2`` atom and the ``next_hop/3`` steps of its path (with none: one
+    line)."""
 
     def answered(model: Model, q: int, now: int) -> tuple[list[Atom], bool]:
         ids = sorted(r[1] for r in model.rows("reaches", 2) if r[0] == q)
         if not ids:
-            return [("reaches", q, m) for m in uatms], False
+            # (A why-not per UATM would need the question in its words: its
+            # templates do not name it.)
+            raise InputError("No UATM can reach the agent, so there is nothing to explain.")
         atoms: list[Atom] = [("reaches", q, m) for m in ids]
         for m in ids:
             path = _relay_path(model, through, m)
@@ -963,7 +968,7 @@ class Session:
     def _ask_shift(
         self,
         utterance: Utterance,
-        clause: AskAgents | AskCoveringPlace | AskReach | AskStep | AskOrders | AskClosed,
+        clause: Shift,
     ) -> Reply:
         """The shift questions: each asked as ``query(Q, Form)`` of
         encodings/questions.lp, answered from its atoms and explained by ``Why?``
@@ -976,11 +981,8 @@ class Session:
         self._why_next = _why_asked(form, origin, text, answered)
         return Reply(utterance.text, True, ANSWER, text, agents=agents, extra=extra)
 
-    def _shift_form(
-        self, clause: AskAgents | AskCoveringPlace | AskReach | AskStep | AskOrders | AskClosed
-    ) -> tuple[Symbol, Answered]:
+    def _shift_form(self, clause: Shift) -> tuple[Symbol, Answered]:
         """The form of a shift question's ``query/2`` and what its ``Why?`` explains."""
-        uatms = sorted(self.scenario.uatms)
         if isinstance(clause, AskAgents):
             return fn(clause.state, *clause.vps), _answers
         if isinstance(clause, AskCoveringPlace):
@@ -990,12 +992,18 @@ class Session:
                 form = fn("covers_wp", u, v, clause.waypoint or 0)
             else:
                 form = fn("covers_vp", clause.vp or 0)
-            return form, _shown("covering", uatms)
+            return form, _shown(
+                "covering", [], "No UATM covers it, so there is nothing to explain."
+            )
         if isinstance(clause, AskReach):
             through = self._speakers_uatm()
-            return fn("reach", through, clause.agent), _reached(uatms, through)
+            return fn("reach", through, clause.agent), _reached(through)
         if isinstance(clause, AskStep):
             return Function("step"), _shown("current_step", [])
+        if isinstance(clause, AskWhen):
+            return fn("when", clause.agent, self._when_to(clause)), _shown(
+                "eta", [], "I made no prediction, so there is nothing to explain."
+            )
         if isinstance(clause, AskOrders):
             return Function("orders"), _shown(
                 "standing", [], "No order stands, so there is nothing to explain."
@@ -1003,6 +1011,56 @@ class Session:
         return Function("closed"), _shown(
             "closed_now", [], "No corridor is closed, so there is nothing to explain."
         )
+
+    def _when_to(self, clause: AskWhen) -> int:
+        """The vertiport ``When will agent A ...?`` asks about: the one named, or
+        the end of its plan in force (0 when it has none)."""
+        if clause.vp is not None:
+            return clause.vp
+        last = len(self.orders)
+        ends = [
+            g
+            for (r, a, g) in self.state_model().rows("target", 3)
+            if (r, a) == (last, clause.agent)
+        ]
+        return ends[0] if ends else 0
+
+    def _when_answer(
+        self, clause: AskWhen, etas: list[tuple[int, ...]], model: Model
+    ) -> tuple[str, dict[str, Any], tuple[int, ...] | None]:
+        """When agent A reaches a vertiport: a prediction (``eta/4``), or where
+        it is when none can be made (on the ground, waiting to land, landed)."""
+        a, t, v = clause.agent, self.now, self._when_to(clause)
+        land = clause.vp is None
+        extra: dict[str, Any] = {"agent": a, "vertiport": v or None, "step": None}
+        state = self._agent_state(a, t)
+        if state is not None:
+            name, at = state
+            said = {
+                "landed": f"Agent {a} has landed at vp{at}",
+                "arrived": f"Agent {a} is over vp{at}, waiting to land: it lands the step after it is cleared to land",
+                "waiting": f"Agent {a} is on the ground at vp{at}, waiting for take-off: I can predict when it arrives only once it flies",
+            }[name]
+            return said + ".", extra, None
+        if fn("flying", a, t) not in model:
+            return f"Agent {a} is not flying at step {t}.", extra, None
+        if not etas:
+            return f"Vp{v} is not on agent {a}'s remaining plan.", extra, None
+        step = etas[0][-1]
+        extra["step"] = step
+        speed = next((s for (b, s) in model.rows("speed_of", 2) if b == a), 1)
+        pace = f"{speed} waypoint{'s' if speed != 1 else ''} a step"
+        then = ", then waits there to be cleared to land" if land else ""
+        if fn("halted", a, t - 1) in model:
+            text = (
+                f"Agent {a} is holding; {step - t} step{'s' if step - t != 1 else ''} after it "
+                f"resumes, flying its plan at {pace}, it reaches vp{v}{then}."
+            )
+            extra["step"] = None
+            extra["steps_after_resume"] = step - t
+            return text, extra, None
+        text = f"If nothing holds it, agent {a} reaches vp{v} at step {step}, flying its plan at {pace}{then}."
+        return text, extra, None
 
     def _speakers_uatm(self) -> int:
         """The UATM the speaker's words go through (an error when there is none)."""
@@ -1027,7 +1085,7 @@ class Session:
 
     def _shift_answer(
         self,
-        clause: AskAgents | AskCoveringPlace | AskReach | AskStep | AskOrders | AskClosed,
+        clause: Shift,
         q: int,
         model: Model,
     ) -> tuple[str, dict[str, Any], tuple[int, ...] | None]:
@@ -1066,6 +1124,8 @@ class Session:
         if isinstance(clause, AskStep):
             step = next((s for (s,) in of("current_step", 2)), t)
             return f"It is step {step}.", {"step": step}, None
+        if isinstance(clause, AskWhen):
+            return self._when_answer(clause, [r for r in of("eta", 4)], model)
         if isinstance(clause, AskOrders):
             standing: dict[int, int] = {r: t for (r, t) in of("standing", 3)}
             kept = [o for o in self.orders if o.number in standing]
@@ -2245,6 +2305,8 @@ def names(clause: Clause) -> list[tuple[str, int]]:
         return [("vertiport", clause.vp or 0)]
     if isinstance(clause, AskReach):
         return [("agent", clause.agent)]
+    if isinstance(clause, AskWhen):
+        return [("agent", clause.agent)] + ([("vertiport", clause.vp)] if clause.vp else [])
     if isinstance(clause, FollowUp):
         if clause.agent is not None:
             return [("agent", clause.agent)]

@@ -9,7 +9,7 @@
 % covered_heading(M, G), not_covered_heading(M, G), holding, waiting_takeoff,
 % waiting_landing, in_corridor(U, V), heading(G), at(V); or about one agent:
 % where(A), route(A); or the shift questions: covers_vp(V), covers_wp(U, V, P),
-% reach(S, A) (S: the speaker's UATM), step, orders, closed.
+% reach(S, A) (S: the speaker's UATM), step, orders, closed, when(A, V).
 %   text: the manager asked this
 #defined query/2.
 % asked_after(Q, L): question Q was asked when L orders had been given.
@@ -22,6 +22,11 @@
 #defined asked_at/2.
 
 % ---------------------------------------------------------------- Define
+
+% last_wp(U, V, P): P is the last waypoint of corridor U->V.
+%   text: waypoint {P} is the last of the corridor from vp{U} to vp{V}
+%   hide
+last_wp(U, V, P) :- wp(U, V, P), not wp(U, V, P+1).
 
 #program query(q).
 
@@ -62,8 +67,8 @@ covering(q, M) :- query(q, covers_wp(U, V, P)), covered_wp(U, V, M, P).
 
 % reaches(Q, M): for question Q, UATM M covers the agent asked about and the
 % speaker's UATM can reach M over the links.
-%   text: the speaker's UATM can reach UATM {M}, which covers the agent asked about
-%   not: UATM {M} does not cover the agent asked about, or the speaker's UATM cannot reach it
+%   text: UATM {M} can reach the agent asked about for the speaker's UATM
+%   not: UATM {M} cannot reach the agent asked about for the speaker's UATM
 reaches(q, M) :- query(q, reach(S, A)), asked_at(q, T), covers(M, A, T), hops(S, M, _).
 
 % current_step(Q, T): question Q was asked at step T, the step it is.
@@ -72,13 +77,33 @@ current_step(q, T) :- query(q, step), asked_at(q, T).
 
 % standing(Q, R, T): for question Q, order R, given at step T, stands (it is kept).
 %   text: order {R}, given at step {T}, stands
-%   not: order {R} does not stand
 standing(q, R, T) :- query(q, orders), asked_after(q, L), order_at(R, T), R <= L.
 
 % closed_now(Q, U, V): for question Q, the orders in force close corridor U->V.
 %   text: the orders in force close the corridor from vp{U} to vp{V}
-%   not: no order in force closes the corridor from vp{U} to vp{V}
 closed_now(q, U, V) :- query(q, closed), asked_after(q, L), closed(L, U, V).
+
+% --- When will agent A land / reach vpV: a prediction, from the plan in force
+% and the agent's speed, if nothing holds it; time does not move.
+% togo(Q, A, V, D): for question Q, agent A, flying its plan in force, passes
+% vertiport V after D waypoint moves (from the last waypoint of a corridor, one
+% move leads into the next corridor, or past the plan's end).
+%   text: flying its plan, agent {A} reaches vp{V} after {D} waypoint move(s)
+%   not: flying its plan, agent {A} does not reach vp{V} after {D} waypoint move(s)
+togo(q, A, V, D) :-
+    query(q, when(A, _)), asked_at(q, T), asked_after(q, L), pos(A, T, U, V, P),
+    version(L, A, O), leg(O, A, U, V), last_wp(U, V, E), D = E - P + 1.
+togo(q, A, W, D) :-
+    togo(q, A, V, C), asked_after(q, L), version(L, A, O), leg(O, A, V, W),
+    first_wp(V, W, F), last_wp(V, W, E), D = C + E - F + 1.
+
+% eta(Q, A, V, T): for question Q, agent A, flying its plan in force at its
+% speed and held by nothing, reaches vertiport V at step T.
+%   text: flying its plan at its speed, agent {A} reaches vp{V} at step {T}
+%   not: flying its plan at its speed, agent {A} does not reach vp{V} at step {T}
+eta(q, A, V, E) :-
+    query(q, when(A, V)), asked_at(q, T), togo(q, A, V, D), speed_of(A, S),
+    E = T + (D + S - 1) / S.
 
 #program base.
 % ---------------------------------------------------------------- Display
@@ -90,3 +115,4 @@ closed_now(q, U, V) :- query(q, closed), asked_after(q, L), closed(L, U, V).
 #show current_step/2.
 #show standing/3.
 #show closed_now/3.
+#show eta/4.

@@ -271,9 +271,9 @@ def test_the_examples_of_the_issue() -> None:
     assert _suggestion("Agent 3, report position.") == "Where is agent 3?"
     assert isinstance(parse("Where is agent 3?").clauses[0], AskWhere)
     # a question about the future is not made a time command
-    when = _suggestion("When will agent 3 land?")
-    assert not any(isinstance(c, TIME_CLAUSES) for c in parse(when).clauses), when
-    assert isinstance(parse(when).clauses[0], Help)
+    when = parse("When will agent 3 land?")  # a question of its own (issue 18): a prediction
+    assert when.asked and not any(isinstance(c, TIME_CLAUSES) for c in when.clauses)
+    assert type(when.clauses[0]).__name__ == "AskWhen"
     # no "not" dropped
     assert _suggestion("Why not?") != "Why?"
     assert (

@@ -37,6 +37,8 @@ QUESTION_ATOMS = frozenset(
         "current_step",
         "standing",
         "closed_now",
+        "togo",
+        "eta",
     }
 )
 STATES = ("holding", "waiting_takeoff", "waiting_landing")
@@ -85,6 +87,7 @@ def shift_questions(session: Session) -> list[str]:
             if p <= max(sc.edge_length(u, v), 1):
                 out.append(f"Which UATMs cover waypoint {p} of the corridor from vp{u} to vp{v}?")
     out += [f"Which UATMs can reach agent {a}?" for a in sorted(sc.agents)]
+    out += [f"When will agent {a} land?" for a in sorted(sc.agents)[:4]]
     out += ["What step is it?", "What orders stand?", "Which corridors are closed?"]
     return out
 
@@ -125,6 +128,8 @@ def check_against_reference(session: Session, ref: Reference) -> int:
             want = ref.reachers(through or 0, a)
             got = dict(zip(reply.extra["uatms"], reply.extra["paths"]))
             assert got == want, (q, reply.text, want)
+        elif q.startswith("When will"):
+            continue  # test_when_agrees_with_time_run_on_and_moves_no_time
         elif q == "What step is it?":
             assert reply.extra["step"] == session.now == ref.now
         elif q == "What orders stand?":
@@ -266,3 +271,41 @@ def test_relays_over_several_links_on_the_trip() -> None:
             assert path[0] == session.uatm_of(3) and path[-1] == m
             if len(path) > 2:
                 assert " -> ".join(f"UATM {x}" for x in path) in reply.text
+
+
+def _passes(ref: Reference, limit: int = 120) -> dict[tuple[int, int], int]:
+    """Time run on in the reference: the first step each agent is past each
+    vertiport of its plan (on a corridor leaving it, or arrived there)."""
+    first: dict[tuple[int, int], int] = {}
+    start = {a: ref.positions[a][:2] for a in ref.positions}
+    for _ in range(limit):
+        ref.advance()
+        for a, (u, v, _) in ref.positions.items():
+            if (u, v) != start.get(a):
+                first.setdefault((a, u), ref.now)
+        for a, g in ref.arrived.items():
+            first.setdefault((a, g), ref.now)
+    return first
+
+
+@few
+@given(seed=st.integers(1, 300))
+def test_when_agrees_with_time_run_on_and_moves_no_time(seed: int, tmp_path: Path) -> None:
+    """Over a generated scenario: ``When will agent A land / reach vpV?`` for
+    every flying agent and every vertiport of its remaining plan, against the
+    step the reference's own clock, run on, has it there; no question moves time."""
+    session, ref, _ = generated(seed, tmp_path)
+    first = _passes(Reference(ref.scenario))
+    checked = 0
+    for a in sorted(ref.positions):
+        stops = ref.remaining(a)
+        for v in [None, *stops[1:]]:
+            q = f"When will agent {a} land?" if v is None else f"When will agent {a} reach vp{v}?"
+            reply = session.handle(q)
+            assert reply.ok and reply.kind == ANSWER, (q, reply.text)
+            target = stops[-1] if v is None else v
+            want = first.get((a, target))
+            assert reply.extra["step"] == want, (q, reply.text, want)
+            checked += 1
+    assert session.now == ref.now and not session.orders  # time did not move
+    assert checked >= 3

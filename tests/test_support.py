@@ -36,6 +36,17 @@ def questions(session: Session) -> list[str]:
                 f"Why did UATM {m} not reach agent {a}?",
             ]
         out.append(f"Why was the route of agent {a} delivered only at step {session.now}?")
+    # The shift questions (issue 18), each followed by the Why? that explains its answer.
+    sc = session.scenario
+    asked = ["Which agents are holding?", "Which corridors are closed?", "What orders stand?"]
+    asked += ["What step is it?", "How many agents are waiting to land?"]
+    asked += [f"Which agents are in the corridor from vp{u} to vp{v}?" for u, v in sorted(sc.edges)]
+    for v in sorted(sc.vertiports):
+        asked += [f"Which agents are at vp{v}?", f"Which UATM covers vp{v}?"]
+    for a in sorted(sc.agents):
+        asked += [f"Which UATMs can reach agent {a}?", f"When will agent {a} land?"]
+    for q in asked:
+        out += [q, "Why?"]
     return out
 
 
@@ -48,11 +59,15 @@ def check_session(session: Session, orders: list[str], detail: int = 3) -> tuple
         # As the order left the model (one not kept is explained before it is given up).
         support = Support(session.reasoner.model().atoms)
         replies.append((support, session.handle("Why?").to_json()))
-    support = Support(session.state_model().atoms)
+    asked = []
     for k, q in enumerate(questions(session)):
         if k < detail:
             q = q[:-1] + " in detail?"
-        replies.append((support, session.handle(q).to_json()))
+        asked.append(session.handle(q).to_json())
+    # The questions only add their own atoms (tests/test_shift.py checks it): one
+    # grounding of the model as it stands after them supports every reply.
+    support = Support(session.state_model().atoms)
+    replies += [(support, r) for r in asked]
     explained = [(s, r) for s, r in replies if r["ok"] and r["kind"] == "explanation"]
     began = time.perf_counter()
     steps = sum(s.check(r["steps"], r["roots"]) for s, r in explained)
