@@ -173,6 +173,33 @@ class AskClosed:
     span: Span
 
 
+@dataclass(frozen=True)
+class WhatIfCongested:
+    """``What if the corridor from vp2 to vp3 is congested?``: what the report
+    would do, reasoned and not committed."""
+
+    frm: int
+    to: int
+    span: Span
+
+
+@dataclass(frozen=True)
+class WhatIfRerouted:
+    """``What if agent 3 is rerouted via vp7?``: what a new route via vp7 would
+    do for that agent, reasoned and not committed."""
+
+    agent: int
+    via: int
+    span: Span
+
+
+@dataclass(frozen=True)
+class DoIt:
+    """``Do it.``: give the order the last what-if asked about (read back first)."""
+
+    span: Span
+
+
 # --- Reports and orders (addressed to a UATM or an agent) --------------------
 
 
@@ -401,7 +428,7 @@ Question = AskCovered | AskWhere | AskRoute | AskCovering | AskCorridor | ShiftQ
 Clearance = ClearedTakeoff | ClearedLanding | Hold | Resume | ReportClear
 Order = ReportCongested | DetourVia | DetourRoute | ChangeRoute | Clearance
 Time = NextStep | RunTo | RunUntilLands | ShowMessages
-Conversation = SayAgain | Undo | Help | Confirm | FollowUp
+Conversation = SayAgain | Undo | Help | Confirm | FollowUp | DoIt
 Why = WhyRerouted | WhyCovered | WhyRelayed | WhyReached | WhyDelivered | WhyLast
 Clause = Identify | Question | Order | Why | Clearance | Time | Conversation
 

@@ -78,6 +78,7 @@ from .language import (
     Confirm,
     DetourRoute,
     DetourVia,
+    DoIt,
     FollowUp,
     Help,
     Hold,
@@ -94,6 +95,8 @@ from .language import (
     UatmRef,
     Undo,
     Utterance,
+    WhatIfCongested,
+    WhatIfRerouted,
     WhyCovered,
     WhyDelivered,
     WhyLast,
@@ -642,6 +645,18 @@ class _Build(Transformer[Token, Utterance]):
 
     def ask_when(self, meta: Meta, agent: int, vp: int | None = None) -> AskWhen:
         return AskWhen(agent, vp, _span(meta))
+
+    def what_if(self, meta: Meta, clause: Clause) -> Clause:
+        return clause
+
+    def what_if_congested(self, meta: Meta, frm: int, to: int) -> WhatIfCongested:
+        return WhatIfCongested(frm, to, _span(meta))
+
+    def what_if_rerouted(self, meta: Meta, agent: int, via: int) -> WhatIfRerouted:
+        return WhatIfRerouted(agent, via, _span(meta))
+
+    def do_it(self, meta: Meta) -> DoIt:
+        return DoIt(_span(meta))
 
     def ask_orders(self, meta: Meta) -> AskOrders:
         return AskOrders(_span(meta))

@@ -47,6 +47,7 @@ from .language import (
     Confirm,
     DetourRoute,
     DetourVia,
+    DoIt,
     FollowUp,
     Help,
     Hold,
@@ -64,6 +65,8 @@ from .language import (
     UatmRef,
     Undo,
     Utterance,
+    WhatIfCongested,
+    WhatIfRerouted,
     WhyCovered,
     WhyDelivered,
     WhyLast,
@@ -254,7 +257,7 @@ _AGENT_STATES = {
 WHY_CLAUSES = (WhyRerouted, WhyCovered, WhyRelayed, WhyReached, WhyDelivered, WhyLast)
 _NO_CLOSURE = "No order has been given, so no corridor is closed: there is nothing to explain."
 #: Clauses that act: said as a question (``Utterance.asked``), they are answered instead.
-ACTING_CLAUSES = (*ORDER_CLAUSES, *TIME_CLAUSES, Identify, Undo, Confirm)
+ACTING_CLAUSES = (*ORDER_CLAUSES, *TIME_CLAUSES, Identify, Undo, Confirm, DoIt)
 
 
 #: What ``Why?`` says of a reply: a function of the session that makes its
@@ -542,6 +545,8 @@ class Session:
     _said_why: WhyOf | None = None
     _not_given_text: str = ""
     _why_next: WhyOf | None = None
+    #: The order the last what-if reasoned about, as a statement: what ``Do it.`` gives.
+    _what_if: str | None = None
     #: A run of time to stop after this step, for this reason (``interrupt`` or
     #: ``limit``, and the words): a journaled run that stopped, replayed as it
     #: stopped (``assistant.journal.rebuild``). Used by the next run, then cleared.
@@ -697,6 +702,10 @@ class Session:
             self._check_names(again)
             reply = self._dispatch(again)
             return replace(reply, input=utterance.text)
+        if isinstance(first, DoIt):
+            return self._do_it(utterance)
+        if isinstance(first, (WhatIfCongested, WhatIfRerouted)):
+            return self._what_if_reply(utterance, first)
         if isinstance(first, TIME_CLAUSES):
             if len(clauses) != 1:
                 raise InputError("one step of time at a time, please")
@@ -1170,6 +1179,89 @@ class Session:
         extra = {"uatms": ids, "paths": [list(paths[m]) for m in ids]}
         return text, extra, None
 
+    def _what_if_order(self, clause: WhatIfCongested | WhatIfRerouted) -> str:
+        """The order a what-if asks about, as the statement that gives it: the
+        report to the speaker's UATM, or the agent's new route via the vertiport
+        (its corridor, the shortest path on to the vertiport, then to its
+        target, avoiding the corridors closed: as a detour via a vertiport)."""
+        if self.speaker is None:
+            raise InputError(
+                "I do not know who is speaking, so I cannot say what your order would do",
+                suggestion="This is the manager of vp3.",
+            )
+        through = self._speakers_uatm()
+        if isinstance(clause, WhatIfCongested):
+            return f"UATM {through}, {instruction(ReportCongested(clause.frm, clause.to, clause.span))}."
+        a, w, model = clause.agent, clause.via, self.state_model()
+        where = [r for r in model.rows("pos", 5) if r[0] == a and r[1] == self.now]
+        if not where:
+            raise InputError(f"agent {a} is not flying, so it cannot be rerouted")
+        _, _, u, v, _ = where[0]
+        last = len(self.orders)
+        ends = [g for (r, b, g) in model.rows("target", 3) if (r, b) == (last, a)]
+        if not ends:
+            raise InputError(f"agent {a} has no plan, so it cannot be rerouted")
+        closed = frozenset((x, y) for (r, x, y) in model.rows("closed", 3) if r == last)
+        route = plan_route(self.network, (u, v), ends[0], closed, None if w == ends[0] else w)
+        if route is None:
+            raise InputError(
+                f"Unable: no route for agent {a} from {en.corridor(u, v)} via vp{w} to vp{ends[0]}"
+                " avoids the closed corridors"
+            )
+        change = ChangeRoute(route, clause.span)
+        return f"Agent {a}, {instruction(change)}."
+
+    def _what_if_reply(
+        self, utterance: Utterance, clause: WhatIfCongested | WhatIfRerouted
+    ) -> Reply:
+        """``What if ...?``: the order reasoned as a readback would (``_order``,
+        which decides without committing), then given up: nothing changes.
+        ``Why?`` explains the decision; ``Do it.`` gives the order."""
+        statement = self._what_if_order(clause)
+        hypothetical = parse(statement)
+        order_clauses = [c for c in hypothetical.clauses if isinstance(c, ORDER_CLAUSES)]
+        self._check_names(hypothetical)
+        confirming, self._confirming = self._confirming, True
+        try:
+            reply = self._order(hypothetical, order_clauses)
+        finally:
+            self._confirming = confirming
+        why = self._why_next
+        lead = f"If you said {statement!r}:"
+        # Explained now, while the control holds the order; it is then given up.
+        if callable(why):
+            try:
+                said, expl = why(self)
+                self._why_next = lambda _: (f"{lead} {said}", expl)
+            except InputError as error:
+                self._why_next = error.message
+        if self.pending is not None:
+            decided = self.pending[1]
+            self.pending = self._readback = None
+        else:  # refused, or it would change nothing: not kept either
+            decided = reply
+        self._dirty = True
+        self._what_if = statement if decided.ok else None
+        self._commit_turn()
+        then = " Say Do it. to give it (it is read back first)." if decided.ok else ""
+        text = f"{lead} {decided.text}\nNothing was done.{then}"
+        extra = {**decided.extra, "what_if": statement, "asked": True, "pending": False}
+        return replace(decided, input=utterance.text, kind=ANSWER, text=text, extra=extra)
+
+    def _do_it(self, utterance: Utterance) -> Reply:
+        """``Do it.``: the order of the last what-if, read back first."""
+        if self._what_if is None:
+            raise InputError(
+                "there is no what-if to do: ask one first",
+                suggestion="What if the corridor from vp2 to vp3 is congested?",
+            )
+        statement, self._what_if = self._what_if, None
+        order = parse(statement)
+        clauses = [c for c in order.clauses if isinstance(c, ORDER_CLAUSES)]
+        self._confirming = True  # read back first, whatever the mode
+        reply = self._order(order, clauses)
+        return replace(reply, input=utterance.text)
+
     def _asked(self, utterance: Utterance) -> Reply:
         """An order, a time command or a statement said as a question
         (``Utterance.asked``): nothing is done; answered where it can be, with the
@@ -1192,6 +1284,12 @@ class Session:
                 answers.append(f"Order {self.pending[0].number} waits for your readback")
             elif isinstance(c, Confirm):
                 answers.append("No order waits for a readback")
+            elif isinstance(c, DoIt):
+                answers.append(
+                    f"The last what-if was: {self._what_if}"
+                    if self._what_if
+                    else "No what-if has been asked"
+                )
             elif isinstance(c, Undo):
                 answers.append(
                     f"The last order kept is order {self.orders[-1].number}"
@@ -1210,6 +1308,8 @@ class Session:
             how = "To say who you are"
         elif isinstance(first, Confirm):
             how = "To answer a readback"
+        elif isinstance(first, DoIt):
+            how = "To give the order asked about"
         else:
             how = "To take back the last order"
         said = "".join(f" {en.capital(a)}." for a in dict.fromkeys(answers))
@@ -1336,6 +1436,7 @@ class Session:
             )
         self._commit_turn()
         self._state = None
+        self._what_if = None  # time moved: a what-if asked before is asked again
         reports = [report for report, _, _ in done]
         lines: list[str] = []
         waits = ("requests_takeoff", "requests_landing")
@@ -2307,6 +2408,10 @@ def names(clause: Clause) -> list[tuple[str, int]]:
         return [("agent", clause.agent)]
     if isinstance(clause, AskWhen):
         return [("agent", clause.agent)] + ([("vertiport", clause.vp)] if clause.vp else [])
+    if isinstance(clause, WhatIfCongested):
+        return [("vertiport", clause.frm), ("vertiport", clause.to)]
+    if isinstance(clause, WhatIfRerouted):
+        return [("agent", clause.agent), ("vertiport", clause.via)]
     if isinstance(clause, FollowUp):
         if clause.agent is not None:
             return [("agent", clause.agent)]
@@ -2323,6 +2428,8 @@ def corridors(clause: Clause) -> list[tuple[int, int]]:
         return [(clause.frm, clause.to)]
     if isinstance(clause, (DetourRoute, ChangeRoute)):
         return list(zip(clause.route, clause.route[1:]))
+    if isinstance(clause, WhatIfCongested):
+        return [(clause.frm, clause.to)]
     if isinstance(clause, AskAgents) and clause.state == "in_corridor":
         return [(clause.vps[0], clause.vps[1])]
     if isinstance(clause, AskCoveringPlace) and clause.corridor is not None:

@@ -18,7 +18,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from reference import Reference
 
-from assistant.reply import ANSWER, ERROR, EXPLANATION
+from assistant.reply import ANSWER, ERROR, EXPLANATION, Reply
 from assistant.resources import default_scenario, encoding_path
 from assistant.scenario import load_scenario
 from assistant.session import Session
@@ -309,3 +309,94 @@ def test_when_agrees_with_time_run_on_and_moves_no_time(seed: int, tmp_path: Pat
             checked += 1
     assert session.now == ref.now and not session.orders  # time did not move
     assert checked >= 3
+
+
+# --- What if ... ? ---------------------------------------------------------------
+
+
+def _outcome(reply: Reply) -> tuple[object, ...]:
+    """What an order decides, as its reply lists it."""
+    return (
+        tuple(r.to_json()["agent"] for r in reply.reroutes or ()),
+        tuple(tuple(r.route) for r in reply.reroutes or ()),
+        tuple(tuple(r.via) for r in reply.reroutes or ()),
+        tuple(reply.unreachable or ()),
+        tuple((u.agent, u.reason) for u in reply.unable or ()),
+    )
+
+
+def _what_ifs(session: Session) -> list[str]:
+    sc, speaker = session.scenario, session.speaker or 0
+    out = [
+        f"What if the corridor from vp{u} to vp{v} is congested?"
+        for u, v in sorted(sc.edges)
+        if speaker in (u, v)
+    ][:2]
+    for a in sorted(sc.agents)[:3]:
+        out += [f"What if agent {a} is rerouted via vp{w}?" for w in sorted(sc.vertiports)[:2]]
+    return out
+
+
+def check_what_ifs(session: Session, ref: Reference | None = None) -> int:
+    """Each what-if changes nothing, is explained by ``Why?``, and says what the
+    order ``Do it.`` then gives (read back, then confirmed) does; the order is
+    then taken back, and the next what-if asked."""
+    checked = 0
+    for q in _what_ifs(session):
+        before = state(session)
+        asked = session.handle(q)
+        assert state(session) == before, q
+        if asked.kind == ERROR:
+            assert "\n" not in asked.text.strip(), asked.text
+            continue
+        assert asked.kind == ANSWER and "Nothing was done." in asked.text, (q, asked.text)
+        why = session.handle("Why?")
+        assert state(session) == before, (q, "Why?")
+        assert why.kind == EXPLANATION or "nothing to explain" in why.text, why.text
+        if ref is not None and q.startswith("What if the corridor"):
+            u, v = (int(w[2:]) for w in q.split() if w.startswith("vp"))
+            speaker = session.speaker or 0
+            result = Reference(ref.scenario).order(speaker, [("congested", u, v)])
+            agents = tuple(r["agent"] for r in result.reroutes)
+            assert _outcome(asked)[0] == agents, (q, asked.text, result)
+            assert _outcome(asked)[1] == tuple(tuple(r["route"]) for r in result.reroutes)
+        if not asked.ok:
+            assert session.handle("Do it.").kind == ERROR  # nothing to do
+            continue
+        read = session.handle("Do it.")
+        assert read.extra.get("pending") and not session.orders, read.text
+        assert read.text.endswith("Correct?"), read.text
+        done = session.handle("correct")
+        assert len(session.orders) == 1 and _outcome(done) == _outcome(asked), (q, done.text)
+        session.handle("Undo.")
+        assert state(session) == before
+        checked += 1
+    return checked
+
+
+def test_what_if_on_the_paper_and_the_trip() -> None:
+    session = _paper()
+    before = state(session)
+    no = session.handle("Do it.")
+    assert no.kind == ERROR and "no what-if" in no.text and state(session) == before
+    asked = session.handle("What if the corridor from vp2 to vp3 is congested?")
+    assert asked.text.startswith(
+        "If you said 'UATM 1, the corridor from vp2 to vp3 is congested.': UATM 1: the corridor"
+    )
+    assert [r.agent for r in asked.reroutes or ()] == [1, 2, 3, 4, 5, 6]
+    assert state(session) == before
+    why = session.handle("Why?")
+    assert why.kind == EXPLANATION and "reroutes agent 3" in why.text
+    assert session.handle("What orders stand?").text == "No order stands."
+    assert check_what_ifs(_paper()) >= 3
+    assert check_what_ifs(_trip()) >= 2
+    # a what-if said with the order's addressee is the order asked about (issue 16)
+    asked = session.handle("What if UATM 1, the corridor from vp2 to vp3 is congested?")
+    assert asked.text.startswith("I read that as a question") and state(session) == before
+
+
+@few
+@given(seed=st.integers(1, 300))
+def test_what_if_agrees_with_the_order_and_the_reference(seed: int, tmp_path: Path) -> None:
+    session, ref, _ = generated(seed, tmp_path)
+    check_what_ifs(session, ref)
