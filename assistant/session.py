@@ -1243,13 +1243,15 @@ class Session:
         self._dirty = True
         self._what_if = statement if decided.ok else None
         self._commit_turn()
-        then = " Say Do it. to give it (it is read back first)." if decided.ok else ""
+        then = " Say Do it. to give it." if decided.ok else ""
         text = f"{lead} {decided.text}\nNothing was done.{then}"
         extra = {**decided.extra, "what_if": statement, "asked": True, "pending": False}
         return replace(decided, input=utterance.text, kind=ANSWER, text=text, extra=extra)
 
     def _do_it(self, utterance: Utterance) -> Reply:
-        """``Do it.``: the order of the last what-if, read back first."""
+        """``Do it.``: the order of the last what-if, given as if said as a
+        statement: read back first where a person types (``confirm``: the chat,
+        ``uatm ask --confirm``), committed with its readback shown otherwise."""
         if self._what_if is None:
             raise InputError(
                 "there is no what-if to do: ask one first",
@@ -1258,7 +1260,6 @@ class Session:
         statement, self._what_if = self._what_if, None
         order = parse(statement)
         clauses = [c for c in order.clauses if isinstance(c, ORDER_CLAUSES)]
-        self._confirming = True  # read back first, whatever the mode
         reply = self._order(order, clauses)
         return replace(reply, input=utterance.text)
 

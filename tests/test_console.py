@@ -151,8 +151,8 @@ def test_completion_spells_words_as_typed() -> None:
     words = [c.text for c in found]
     assert partial == "" and {"Which", "Where", "UATM", "Agent", "Help", "And"} <= set(words)
     assert not [w for w in words if w.startswith("_") or w.isupper() and w != "UATM"]
-    assert [c.text for c in candidates("wh", names)[1]] == ["what", "where", "which", "why"]
-    assert [c.text for c in candidates("Wh", names)[1]] == ["What", "Where", "Which", "Why"]
+    assert [c.text for c in candidates("wh", names)[1]] == ["what", "when", "where", "which", "why"]
+    assert [c.text for c in candidates("Wh", names)[1]] == ["What", "When", "Where", "Which", "Why"]
     assert [c.text for c in candidates("Agent 5, cleared for take-", names)[1]] == ["take-off"]
     assert [c.text for c in candidates("What'", names)[1]] == ["'s"]
     assert candidates("Where is agent 3? ", names)[1] == ()  # nothing comes after the end
@@ -226,15 +226,15 @@ def test_error_with_a_caret_in_the_chat(paper: Scenario) -> None:
     assert out[1:5] == [
         "  Whre is agent 3?",
         '  ^^^^ I did not understand "Whre" here',
-        '  expected "affirm", "agent", "can", "cancel", "correct", "help", "how", "is", '
+        '  expected "affirm", "agent", "can", "cancel", "correct", "do", "help", "how", "is", '
         '"negative", "next", "no", "run", "say", "show", "this", "UATM", "undo", "what", '
-        '"where", "which", "why", "wilco", "will", "yes", "and" or "please"',
+        '"when", "where", "which", "why", "wilco", "will", "yes", "and" or "please"',
         "  did you mean: Where is agent 3?",
     ]
     assert out[5:] == [
         "  Which agents are coverd by UATM 1?",
         '                   ^^^^^^ I did not understand "coverd" here',
-        '  expected "covered" or "not"',
+        '  expected "at", "covered", "heading", "holding", "in", "not" or "waiting"',
         "  did you mean: Which agents are covered by UATM 1?",
     ]
 

@@ -363,7 +363,7 @@ def check_what_ifs(session: Session, ref: Reference | None = None) -> int:
         if not asked.ok:
             assert session.handle("Do it.").kind == ERROR  # nothing to do
             continue
-        read = session.handle("Do it.")
+        read = session.handle("Do it.", confirm=True)  # as in the chat: read back first
         assert read.extra.get("pending") and not session.orders, read.text
         assert read.text.endswith("Correct?"), read.text
         done = session.handle("correct")

@@ -296,7 +296,7 @@ def test_errors_transcript_replies(capsys: pytest.CaptureFixture[str]) -> None:
     assert by_input["Where is agent 42?"]["error"]["column"] == 16
     assert by_input["Where is agent 99999999999999999999?"]["error"]["column"] == 16
     assert by_input["Whre is agent 3?"]["error"]["suggestion"] == "Where is agent 3?"
-    assert by_input["Which agents are coverd by UATM 1?"]["error"]["expected"][0] == "covered"
+    assert "covered" in by_input["Which agents are coverd by UATM 1?"]["error"]["expected"]
     first = by_input["UATM 1, the corridor from vp2 to vp3 is congested."]
     assert first["kind"] == "error" and "reroutes" not in first
     assert replies[-1]["agents"] == [1, 2, 4, 5]
