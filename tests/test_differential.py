@@ -610,6 +610,21 @@ class Matrix:
                     got = set(self.ask(s).get("agents") or [])
                     if got != want:
                         self.bad(s, f"{sorted(got)}; covered {sorted(covered[m])}, heading {group}")
+            # The shift questions (issue 18) about the same facts.
+            s = f"Which agents are heading to vp{g}?"
+            got = set(self.ask(s).get("agents") or [])
+            if got != {a for a, h in heads.items() if h == g}:
+                self.bad(s, f"{sorted(got)}; heading {heads}")
+        for a in sorted(sc.agents):
+            s = f"Which UATMs can reach agent {a}?"
+            reach = self.ask(s).get("uatms") or []
+            if any(a not in covered[m] for m in reach):
+                self.bad(s, f"{reach}, but coverage: {covered}")
+        closed = {tuple(c) for c in self.ask("Which corridors are closed?").get("closed") or []}
+        for u, v in sorted(sc.corridors())[:6]:
+            s = f"Is the corridor from vp{u} to vp{v} still congested?"
+            if self.ask(s).get("closed") != ((u, v) in closed):
+                self.bad(s, f"the corridors closed: {sorted(closed)}")
         for a in sorted(sc.agents):
             self.about(a, covered, now)
 
