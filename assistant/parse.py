@@ -71,10 +71,17 @@ from .language import (
     Acknowledge,
     Addressee,
     AgentRef,
+    AskAgents,
+    AskClosed,
     AskCorridor,
     AskCovered,
     AskCovering,
+    AskCoveringPlace,
+    AskOrders,
+    AskReach,
     AskRoute,
+    AskStep,
+    AskWhen,
     AskWhere,
     ChangeRoute,
     Clause,
@@ -83,6 +90,7 @@ from .language import (
     Confirm,
     DetourRoute,
     DetourVia,
+    DoIt,
     FollowUp,
     Help,
     Hold,
@@ -99,6 +107,8 @@ from .language import (
     UatmRef,
     Undo,
     Utterance,
+    WhatIfCongested,
+    WhatIfRerouted,
     WhyCovered,
     WhyDelivered,
     WhyLast,
@@ -633,6 +643,67 @@ class _Build(Transformer[Token, Utterance]):
     def ask_route(self, meta: Meta, agent: int) -> AskRoute:
         return AskRoute(agent, _span(meta))
 
+    # shift questions
+    def ask_agents(self, meta: Meta, *parts: Any) -> AskAgents:
+        count = any(p is True for p in parts)
+        state, vps = next(p for p in parts if isinstance(p, tuple))
+        return AskAgents(state, vps, count, _span(meta))
+
+    def how_many(self, meta: Meta) -> bool:
+        return True
+
+    def holding(self, meta: Meta) -> tuple[str, tuple[int, ...]]:
+        return "holding", ()
+
+    def waiting_takeoff(self, meta: Meta) -> tuple[str, tuple[int, ...]]:
+        return "waiting_takeoff", ()
+
+    def waiting_landing(self, meta: Meta) -> tuple[str, tuple[int, ...]]:
+        return "waiting_landing", ()
+
+    def in_corridor(self, meta: Meta, frm: int, to: int) -> tuple[str, tuple[int, ...]]:
+        return "in_corridor", (frm, to)
+
+    def heading_to(self, meta: Meta, vp: int) -> tuple[str, tuple[int, ...]]:
+        return "heading", (vp,)
+
+    def at_vp(self, meta: Meta, vp: int) -> tuple[str, tuple[int, ...]]:
+        return "at", (vp,)
+
+    def ask_covering_place(self, meta: Meta, *parts: Any) -> AskCoveringPlace:
+        if len(parts) == 1:
+            return AskCoveringPlace(parts[0], None, None, _span(meta))
+        waypoint, frm, to = parts
+        at = _number(waypoint, "waypoint", least=0)
+        return AskCoveringPlace(None, at, (frm, to), _span(meta))
+
+    def ask_reach(self, meta: Meta, agent: int) -> AskReach:
+        return AskReach(agent, _span(meta))
+
+    def ask_step(self, meta: Meta) -> AskStep:
+        return AskStep(_span(meta))
+
+    def ask_when(self, meta: Meta, agent: int, vp: int | None = None) -> AskWhen:
+        return AskWhen(agent, vp, _span(meta))
+
+    def what_if(self, meta: Meta, clause: Clause) -> Clause:
+        return clause
+
+    def what_if_congested(self, meta: Meta, frm: int, to: int) -> WhatIfCongested:
+        return WhatIfCongested(frm, to, _span(meta))
+
+    def what_if_rerouted(self, meta: Meta, agent: int, via: int) -> WhatIfRerouted:
+        return WhatIfRerouted(agent, via, _span(meta))
+
+    def do_it(self, meta: Meta) -> DoIt:
+        return DoIt(_span(meta))
+
+    def ask_orders(self, meta: Meta) -> AskOrders:
+        return AskOrders(_span(meta))
+
+    def ask_closed(self, meta: Meta, closed: bool) -> AskClosed:
+        return AskClosed(_span(meta))
+
     # why questions
     def why_rerouted(self, meta: Meta, *rest: Any) -> WhyRerouted:
         (agent,), negated = _negated(rest[:-1])
@@ -1110,6 +1181,32 @@ def _word_cost(said: str, kind: str, terminal: str) -> tuple[float, bool] | None
     return _INSERT.get(terminal, 1.0), False
 
 
+def _content_keyword(token: Token) -> bool:
+    """Whether ``token`` is a keyword of the grammar that carries meaning (four
+    letters or more: ``covered``, ``holding``), which a suggestion may neither
+    leave out nor swap for a word of another stem (``lands`` for ``landed`` is
+    the same word)."""
+    word = str(token)
+    return len(word) >= 4 and word.isalpha() and token.type in _keyword_terminals()
+
+
+def _swapped_keyword(token: Token, terminal: str) -> bool:
+    """Whether writing ``terminal`` for ``token`` swaps a content keyword for a
+    word of another stem."""
+    other = (spelling(terminal) or "")[:4].lower()
+    return _content_keyword(token) and other != str(token)[:4].lower()
+
+
+@cache
+def _keyword_terminals() -> frozenset[str]:
+    """The terminals of the grammar's keywords (words of letters)."""
+    return frozenset(
+        t.name
+        for t in parser().terminals
+        if isinstance(t.pattern, PatternStr) and t.pattern.value.isalpha()
+    )
+
+
 def _number_for(pieces: tuple[_Piece, ...], names: Names | None) -> int:
     kind = NUMBER_KIND.get(pieces[-1].terminal, "") if pieces else ""
     return default_number(kind, names)
@@ -1220,15 +1317,19 @@ def _repair(
             if index == total:
                 push(cost, index, state, pieces, edits, kept, done=True)
                 continue
-            push(cost + _CUT, total, state, pieces, edits + 1, kept, done=True)
+            if not any(map(_content_keyword, tokens[index:])):
+                push(cost + _CUT, total, state, pieces, edits + 1, kept, done=True)
         if index < total:
             token = tokens[index]
-            push(cost + _DELETE, index + 1, state, pieces, edits + 1, kept)
+            if not _content_keyword(token):
+                push(cost + _DELETE, index + 1, state, pieces, edits + 1, kept)
             for terminal in sorted(accepts - {"$END"}):
                 replaced = _replacement(token, terminal)
                 after = advance(state, terminal)
                 if replaced is None or after is None:
                     continue
+                if not replaced[1] and _swapped_keyword(token, terminal):
+                    continue  # a word spelt right keeps its meaning: not "holding" for "covered"
                 if terminal == "INT":
                     value = str(token)
                     if token.type == "DECIMAL":

@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import Any
 from weakref import WeakKeyDictionary
 
-from clingo import Number, Symbol
+from clingo import Function, Number, Symbol
 
 from . import english as en
 from .conversation import follow_up, help_lines
@@ -29,10 +29,17 @@ from .facts import InputFact, Origin, fn, order_facts, query_form, session_facts
 from .language import (
     Acknowledge,
     AgentRef,
+    AskAgents,
+    AskClosed,
     AskCorridor,
     AskCovered,
     AskCovering,
+    AskCoveringPlace,
+    AskOrders,
+    AskReach,
     AskRoute,
+    AskStep,
+    AskWhen,
     AskWhere,
     ChangeRoute,
     Clause,
@@ -41,6 +48,7 @@ from .language import (
     Confirm,
     DetourRoute,
     DetourVia,
+    DoIt,
     FollowUp,
     Help,
     Hold,
@@ -58,6 +66,8 @@ from .language import (
     UatmRef,
     Undo,
     Utterance,
+    WhatIfCongested,
+    WhatIfRerouted,
     WhyCovered,
     WhyDelivered,
     WhyLast,
@@ -232,10 +242,23 @@ CORRIDOR_CLAUSES = (ReportCongested, ReportClear)
 TIME_CLAUSES = (NextStep, RunTo, RunUntilLands)
 #: The most steps one sentence may advance time by.
 STEP_LIMIT = 200
+#: The shift questions (``Session._ask_shift``), each a ``query/2`` of encodings/questions.lp.
+SHIFT_CLAUSES = (AskAgents, AskCoveringPlace, AskReach, AskStep, AskWhen, AskOrders, AskClosed)
+#: A shift question.
+Shift = AskAgents | AskCoveringPlace | AskReach | AskStep | AskWhen | AskOrders | AskClosed
+#: How an ``AskAgents`` question says its state or place.
+_AGENT_STATES = {
+    "holding": "holding",
+    "waiting_takeoff": "waiting for take-off",
+    "waiting_landing": "waiting to land",
+    "in_corridor": "in the corridor from vp{} to vp{}",
+    "heading": "heading to vp{}",
+    "at": "at vp{}",
+}
 WHY_CLAUSES = (WhyRerouted, WhyCovered, WhyRelayed, WhyReached, WhyDelivered, WhyLast)
 _NO_CLOSURE = "No order has been given, so no corridor is closed: there is nothing to explain."
 #: Clauses that act: said as a question (``Utterance.asked``), they are answered instead.
-ACTING_CLAUSES = (*ORDER_CLAUSES, *TIME_CLAUSES, Identify, Undo, Confirm)
+ACTING_CLAUSES = (*ORDER_CLAUSES, *TIME_CLAUSES, Identify, Undo, Confirm, DoIt)
 
 
 #: What ``Why?`` says of a reply: a function of the session that makes its
@@ -388,6 +411,52 @@ def _plan(model: Model, q: int, now: int) -> tuple[list[Atom], bool]:
     return [("current_plan", q, agent, ANY, ANY)], False
 
 
+def _shown(name: str, all_of: Sequence[int], none: str = "") -> Answered:
+    """What ``Why?`` explains of a shift question that reads ``name(Q, ...)``:
+    its atoms; with none, why ``name(Q, M)`` fails for each of ``all_of`` (or,
+    when that is empty, ``none``: one line)."""
+
+    def answered(model: Model, q: int, now: int) -> tuple[list[Atom], bool]:
+        arity = {"covering": 2, "current_step": 2, "standing": 3, "closed_now": 3, "eta": 4}[name]
+        atoms: list[Atom] = [(name, *r) for r in model.rows(name, arity) if r[0] == q]
+        if atoms:
+            return sorted(atoms), True
+        if not all_of:
+            raise InputError(none or "There is nothing to explain.")
+        return [(name, q, m) for m in all_of], False
+
+    return answered
+
+
+def _reached(through: int) -> Answered:
+    """What ``Why?`` explains of ``Which UATMs can reach agent A?``: each
+    ``reaches/2`` atom and the ``next_hop/3`` steps of its path (with none: one
+    line)."""
+
+    def answered(model: Model, q: int, now: int) -> tuple[list[Atom], bool]:
+        ids = sorted(r[1] for r in model.rows("reaches", 2) if r[0] == q)
+        if not ids:
+            # (A why-not per UATM would need the question in its words: its
+            # templates do not name it.)
+            raise InputError("No UATM can reach the agent, so there is nothing to explain.")
+        atoms: list[Atom] = [("reaches", q, m) for m in ids]
+        for m in ids:
+            path = _relay_path(model, through, m)
+            atoms += [("next_hop", x, m, y) for x, y in zip(path, path[1:])]
+        return atoms, True
+
+    return answered
+
+
+def _relay_path(model: Model, frm: int, to: int) -> tuple[int, ...]:
+    """The UATMs a message from ``frm`` to ``to`` passes (``next_hop/3``), both ends included."""
+    nxt = {x: y for (x, m, y) in model.rows("next_hop", 3) if m == to}
+    path = [frm]
+    while path[-1] != to and path[-1] in nxt and len(path) <= len(nxt) + 1:
+        path.append(nxt[path[-1]])
+    return tuple(path)
+
+
 @dataclass(frozen=True)
 class Decision:
     """What one order did, read from the answer set."""
@@ -477,6 +546,8 @@ class Session:
     _said_why: WhyOf | None = None
     _not_given_text: str = ""
     _why_next: WhyOf | None = None
+    #: The order the last what-if reasoned about, as a statement: what ``Do it.`` gives.
+    _what_if: str | None = None
     #: A run of time to stop after this step, for this reason (``interrupt`` or
     #: ``limit``, and the words): a journaled run that stopped, replayed as it
     #: stopped (``assistant.journal.rebuild``). Used by the next run, then cleared.
@@ -648,6 +719,10 @@ class Session:
             self._check_names(again)
             reply = self._dispatch(again)
             return replace(reply, input=utterance.text)
+        if isinstance(first, DoIt):
+            return self._do_it(utterance)
+        if isinstance(first, (WhatIfCongested, WhatIfRerouted)):
+            return self._what_if_reply(utterance, first)
         if isinstance(first, TIME_CLAUSES):
             if len(clauses) != 1:
                 raise InputError("one step of time at a time, please")
@@ -679,6 +754,8 @@ class Session:
             return self._ask_corridor(utterance, clause)
         if isinstance(clause, AskCovering):
             return self._ask_covering(utterance, clause)
+        if isinstance(clause, SHIFT_CLAUSES):
+            return self._ask_shift(utterance, clause)
         if isinstance(clause, WHY_CLAUSES):
             return self._why(utterance, clause)
         raise InputError("I cannot act on that sentence")
@@ -914,6 +991,295 @@ class Session:
         self._why_next = _why_fact(reply.text, atoms, bool(ids), "")
         return reply
 
+    def _ask_shift(
+        self,
+        utterance: Utterance,
+        clause: Shift,
+    ) -> Reply:
+        """The shift questions: each asked as ``query(Q, Form)`` of
+        encodings/questions.lp, answered from its atoms and explained by ``Why?``
+        from them (``_why_asked``: the question asked again)."""
+        origin = Origin(self.turn + 1, utterance.text, clause.span)
+        form, answered = self._shift_form(clause)
+        q, model = self._query(form, origin)
+        text, extra, agents = self._shift_answer(clause, q, model)
+        self._commit_turn()
+        self._why_next = _why_asked(form, origin, text, answered)
+        return Reply(utterance.text, True, ANSWER, text, agents=agents, extra=extra)
+
+    def _shift_form(self, clause: Shift) -> tuple[Symbol, Answered]:
+        """The form of a shift question's ``query/2`` and what its ``Why?`` explains."""
+        if isinstance(clause, AskAgents):
+            return fn(clause.state, *clause.vps), _answers
+        if isinstance(clause, AskCoveringPlace):
+            if clause.corridor is not None:
+                u, v = clause.corridor
+                self._waypoint_exists(u, v, clause.waypoint or 0)
+                form = fn("covers_wp", u, v, clause.waypoint or 0)
+            else:
+                form = fn("covers_vp", clause.vp or 0)
+            return form, _shown(
+                "covering", [], "No UATM covers it, so there is nothing to explain."
+            )
+        if isinstance(clause, AskReach):
+            through = self._speakers_uatm()
+            return fn("reach", through, clause.agent), _reached(through)
+        if isinstance(clause, AskStep):
+            return Function("step"), _shown("current_step", [])
+        if isinstance(clause, AskWhen):
+            return fn("when", clause.agent, self._when_to(clause)), _shown(
+                "eta", [], "I made no prediction, so there is nothing to explain."
+            )
+        if isinstance(clause, AskOrders):
+            return Function("orders"), _shown(
+                "standing", [], "No order stands, so there is nothing to explain."
+            )
+        return Function("closed"), _shown(
+            "closed_now", [], "No corridor is closed, so there is nothing to explain."
+        )
+
+    def _when_to(self, clause: AskWhen) -> int:
+        """The vertiport ``When will agent A ...?`` asks about: the one named, or
+        the end of its plan in force (0 when it has none)."""
+        if clause.vp is not None:
+            return clause.vp
+        last = len(self.orders)
+        ends = [
+            g
+            for (r, a, g) in self.state_model().rows("target", 3)
+            if (r, a) == (last, clause.agent)
+        ]
+        return ends[0] if ends else 0
+
+    def _when_answer(
+        self, clause: AskWhen, etas: list[tuple[int, ...]], model: Model
+    ) -> tuple[str, dict[str, Any], tuple[int, ...] | None]:
+        """When agent A reaches a vertiport: a prediction (``eta/4``), or where
+        it is when none can be made (on the ground, waiting to land, landed)."""
+        a, t, v = clause.agent, self.now, self._when_to(clause)
+        land = clause.vp is None
+        extra: dict[str, Any] = {"agent": a, "vertiport": v or None, "step": None}
+        state = self._agent_state(a, t)
+        if state is not None:
+            name, at = state
+            said = {
+                "landed": f"Agent {a} has landed at vp{at}",
+                "arrived": f"Agent {a} is over vp{at}, waiting to land: it lands the step after it is cleared to land",
+                "waiting": f"Agent {a} is on the ground at vp{at}, waiting for take-off: I can predict when it arrives only once it flies",
+            }[name]
+            return said + ".", extra, None
+        if fn("flying", a, t) not in model:
+            return f"Agent {a} is not flying at step {t}.", extra, None
+        if not etas:
+            return f"Vp{v} is not on agent {a}'s remaining plan.", extra, None
+        step = etas[0][-1]
+        extra["step"] = step
+        speed = next((s for (b, s) in model.rows("speed_of", 2) if b == a), 1)
+        pace = f"{speed} waypoint{'s' if speed != 1 else ''} a step"
+        then = ", then waits there to be cleared to land" if land else ""
+        if fn("halted", a, t - 1) in model:
+            text = (
+                f"Agent {a} is holding; {step - t} step{'s' if step - t != 1 else ''} after it "
+                f"resumes, flying its plan at {pace}, it reaches vp{v}{then}."
+            )
+            extra["step"] = None
+            extra["steps_after_resume"] = step - t
+            return text, extra, None
+        text = f"If nothing holds it, agent {a} reaches vp{v} at step {step}, flying its plan at {pace}{then}."
+        return text, extra, None
+
+    def _speakers_uatm(self) -> int:
+        """The UATM the speaker's words go through (an error when there is none)."""
+        if self.speaker is None:
+            raise InputError(
+                "I do not know who is speaking, so I do not know which UATM reaches out",
+                suggestion="This is the manager of vp3.",
+            )
+        through = self.uatm_of(self.speaker)
+        if through is None:
+            raise InputError(f"no UATM covers vp{self.speaker}, so none reaches out from it")
+        return through
+
+    def _waypoint_exists(self, u: int, v: int, p: int) -> None:
+        """A waypoint asked about must be one of its corridor's (``wp/3``)."""
+        points = sorted(r[2] for r in self.state_model().rows("wp", 3) if r[:2] == (u, v))
+        if p not in points:
+            raise InputError(
+                f"the corridor from vp{u} to vp{v} has no waypoint {p} "
+                f"(its waypoints: {en.ranges(points)})"
+            )
+
+    def _shift_answer(
+        self,
+        clause: Shift,
+        q: int,
+        model: Model,
+    ) -> tuple[str, dict[str, Any], tuple[int, ...] | None]:
+        """A shift question's answer: its text, its JSON fields and its agents."""
+        t = self.now
+
+        def of(name: str, arity: int) -> list[tuple[int, ...]]:
+            return sorted(r[1:] for r in model.rows(name, arity) if r[0] == q)
+
+        if isinstance(clause, AskAgents):
+            ids = tuple(a for (a,) in of("answer", 2))
+            where = _AGENT_STATES[clause.state].format(*clause.vps)
+            verb = "is" if len(ids) == 1 else "are"
+            if not ids:
+                text = f"No agent is {where} at step {t}."
+            elif clause.count:
+                many = f"{len(ids)} agent{'s' if len(ids) != 1 else ''}"
+                text = f"{many} {verb} {where} at step {t}: {en.agents(ids)}."
+            else:
+                text = f"{en.capital(en.agents(ids))} {verb} {where} at step {t}."
+            return text, {"count": len(ids)}, ids
+        if isinstance(clause, AskCoveringPlace):
+            ids = tuple(m for (m,) in of("covering", 2))
+            if clause.corridor is not None:
+                place = f"waypoint {clause.waypoint} of {en.corridor(*clause.corridor)}"
+            else:
+                place = f"vp{clause.vp}"
+            if ids:
+                verb = "covers" if len(ids) == 1 else "cover"
+                text = f"{en.capital(en.uatms(ids))} {verb} {place}."
+            else:
+                text = f"No UATM covers {place}."
+            return text, {"uatms": list(ids)}, None
+        if isinstance(clause, AskReach):
+            return self._reach_answer(clause.agent, [m for (m,) in of("reaches", 2)], model)
+        if isinstance(clause, AskStep):
+            step = next((s for (s,) in of("current_step", 2)), t)
+            return f"It is step {step}.", {"step": step}, None
+        if isinstance(clause, AskWhen):
+            return self._when_answer(clause, [r for r in of("eta", 4)], model)
+        if isinstance(clause, AskOrders):
+            standing: dict[int, int] = {r: t for (r, t) in of("standing", 3)}
+            kept = [o for o in self.orders if o.number in standing]
+            if not kept:
+                return "No order stands.", {"orders": []}, None
+            lines = [
+                f"{o.number}. Turn {o.turn}, at step {standing[o.number]}: {o.text.strip()}"
+                for o in kept
+            ]
+            many = "One order stands" if len(kept) == 1 else f"{len(kept)} orders stand"
+            listed = [
+                {"order": o.number, "turn": o.turn, "step": standing[o.number], "text": o.text}
+                for o in kept
+            ]
+            return f"{many}:\n" + "\n".join(lines), {"orders": listed}, None
+        corridors = of("closed_now", 3)
+        if not corridors:
+            why = "no order has been given" if not self.orders else "no order in force closes one"
+            return f"No corridor is closed; {why}.", {"closed": []}, None
+        lines = [self._corridor_state(u, v)[2] + "." for (u, v) in corridors]
+        return "\n".join(lines), {"closed": [list(c) for c in corridors]}, None
+
+    def _reach_answer(
+        self, a: int, ids: list[int], model: Model
+    ) -> tuple[str, dict[str, Any], tuple[int, ...] | None]:
+        """Who can reach agent ``a`` now and through whom: each covering UATM the
+        speaker's UATM reaches, with the path of ``next_hop/3`` to it."""
+        t, through = self.now, self._speakers_uatm()
+        paths = {m: _relay_path(model, through, m) for m in ids}
+        if ids:
+            ways = [
+                f"UATM {m} directly"
+                if m == through
+                else f"UATM {m}, relayed " + " -> ".join(f"UATM {x}" for x in paths[m])
+                for m in ids
+            ]
+            text = f"At step {t}, UATM {through} can reach agent {a}: {'; '.join(ways)}."
+        elif fn("flying", a, t) in model:
+            text = f"At step {t}, no UATM that UATM {through} can reach covers agent {a}."
+        else:
+            text = f"At step {t}, no UATM can reach agent {a}: it is not flying."
+        extra = {"uatms": ids, "paths": [list(paths[m]) for m in ids]}
+        return text, extra, None
+
+    def _what_if_order(self, clause: WhatIfCongested | WhatIfRerouted) -> str:
+        """The order a what-if asks about, as the statement that gives it: the
+        report to the speaker's UATM, or the agent's new route via the vertiport
+        (its corridor, the shortest path on to the vertiport, then to its
+        target, avoiding the corridors closed: as a detour via a vertiport)."""
+        if self.speaker is None:
+            raise InputError(
+                "I do not know who is speaking, so I cannot say what your order would do",
+                suggestion="This is the manager of vp3.",
+            )
+        through = self._speakers_uatm()
+        if isinstance(clause, WhatIfCongested):
+            return f"UATM {through}, {instruction(ReportCongested(clause.frm, clause.to, clause.span))}."
+        a, w, model = clause.agent, clause.via, self.state_model()
+        where = [r for r in model.rows("pos", 5) if r[0] == a and r[1] == self.now]
+        if not where:
+            raise InputError(f"agent {a} is not flying, so it cannot be rerouted")
+        _, _, u, v, _ = where[0]
+        last = len(self.orders)
+        ends = [g for (r, b, g) in model.rows("target", 3) if (r, b) == (last, a)]
+        if not ends:
+            raise InputError(f"agent {a} has no plan, so it cannot be rerouted")
+        closed = frozenset((x, y) for (r, x, y) in model.rows("closed", 3) if r == last)
+        route = plan_route(self.network, (u, v), ends[0], closed, None if w == ends[0] else w)
+        if route is None:
+            raise InputError(
+                f"Unable: no route for agent {a} from {en.corridor(u, v)} via vp{w} to vp{ends[0]}"
+                " avoids the closed corridors"
+            )
+        change = ChangeRoute(route, clause.span)
+        return f"Agent {a}, {instruction(change)}."
+
+    def _what_if_reply(
+        self, utterance: Utterance, clause: WhatIfCongested | WhatIfRerouted
+    ) -> Reply:
+        """``What if ...?``: the order reasoned as a readback would (``_order``,
+        which decides without committing), then given up: nothing changes.
+        ``Why?`` explains the decision; ``Do it.`` gives the order."""
+        statement = self._what_if_order(clause)
+        hypothetical = parse(statement)
+        order_clauses = [c for c in hypothetical.clauses if isinstance(c, ORDER_CLAUSES)]
+        self._check_names(hypothetical)
+        confirming, self._confirming = self._confirming, True
+        try:
+            reply = self._order(hypothetical, order_clauses)
+        finally:
+            self._confirming = confirming
+        why = self._why_next
+        lead = f"If you said {statement!r}:"
+        # Explained now, while the control holds the order; it is then given up.
+        if callable(why):
+            try:
+                said, expl = why(self)
+                self._why_next = lambda _: (f"{lead} {said}", expl)
+            except InputError as error:
+                self._why_next = error.message
+        if self.pending is not None:
+            decided = self.pending[1]
+            self.pending = self._readback = None
+        else:  # refused, or it would change nothing: not kept either
+            decided = reply
+        self._dirty = True
+        self._what_if = statement if decided.ok else None
+        self._commit_turn()
+        then = " Say Do it. to give it." if decided.ok else ""
+        text = f"{lead} {decided.text}\nNothing was done.{then}"
+        extra = {**decided.extra, "what_if": statement, "asked": True, "pending": False}
+        return replace(decided, input=utterance.text, kind=ANSWER, text=text, extra=extra)
+
+    def _do_it(self, utterance: Utterance) -> Reply:
+        """``Do it.``: the order of the last what-if, given as if said as a
+        statement: read back first where a person types (``confirm``: the chat,
+        ``uatm ask --confirm``), committed with its readback shown otherwise."""
+        if self._what_if is None:
+            raise InputError(
+                "there is no what-if to do: ask one first",
+                suggestion="What if the corridor from vp2 to vp3 is congested?",
+            )
+        statement, self._what_if = self._what_if, None
+        order = parse(statement)
+        clauses = [c for c in order.clauses if isinstance(c, ORDER_CLAUSES)]
+        reply = self._order(order, clauses)
+        return replace(reply, input=utterance.text)
+
     def _asked(self, utterance: Utterance) -> Reply:
         """An order, a time command or a statement said as a question
         (``Utterance.asked``): nothing is done; answered where it can be, with the
@@ -936,6 +1302,12 @@ class Session:
                 answers.append(f"Order {self.pending[0].number} waits for your readback")
             elif isinstance(c, Confirm):
                 answers.append("No order waits for a readback")
+            elif isinstance(c, DoIt):
+                answers.append(
+                    f"The last what-if was: {self._what_if}"
+                    if self._what_if
+                    else "No what-if has been asked"
+                )
             elif isinstance(c, Undo):
                 answers.append(
                     f"The last order kept is order {self.orders[-1].number}"
@@ -954,6 +1326,8 @@ class Session:
             how = "To say who you are"
         elif isinstance(first, Confirm):
             how = "To answer a readback"
+        elif isinstance(first, DoIt):
+            how = "To give the order asked about"
         else:
             how = "To take back the last order"
         said = "".join(f" {en.capital(a)}." for a in dict.fromkeys(answers))
@@ -1080,6 +1454,7 @@ class Session:
             )
         self._commit_turn()
         self._state = None
+        self._what_if = None  # time moved: a what-if asked before is asked again
         reports = [report for report, _, _ in done]
         lines: list[str] = []
         waits = ("requests_takeoff", "requests_landing")
@@ -2046,6 +2421,20 @@ def names(clause: Clause) -> list[tuple[str, int]]:
         return [("vertiport", clause.frm), ("vertiport", clause.to)]
     if isinstance(clause, (RunUntilLands, AskCovering)):
         return [("agent", clause.agent)]
+    if isinstance(clause, AskAgents):
+        return [("vertiport", v) for v in clause.vps]
+    if isinstance(clause, AskCoveringPlace):
+        if clause.corridor is not None:
+            return [("vertiport", v) for v in clause.corridor]
+        return [("vertiport", clause.vp or 0)]
+    if isinstance(clause, AskReach):
+        return [("agent", clause.agent)]
+    if isinstance(clause, AskWhen):
+        return [("agent", clause.agent)] + ([("vertiport", clause.vp)] if clause.vp else [])
+    if isinstance(clause, WhatIfCongested):
+        return [("vertiport", clause.frm), ("vertiport", clause.to)]
+    if isinstance(clause, WhatIfRerouted):
+        return [("agent", clause.agent), ("vertiport", clause.via)]
     if isinstance(clause, FollowUp):
         if clause.agent is not None:
             return [("agent", clause.agent)]
@@ -2062,6 +2451,12 @@ def corridors(clause: Clause) -> list[tuple[int, int]]:
         return [(clause.frm, clause.to)]
     if isinstance(clause, (DetourRoute, ChangeRoute)):
         return list(zip(clause.route, clause.route[1:]))
+    if isinstance(clause, WhatIfCongested):
+        return [(clause.frm, clause.to)]
+    if isinstance(clause, AskAgents) and clause.state == "in_corridor":
+        return [(clause.vps[0], clause.vps[1])]
+    if isinstance(clause, AskCoveringPlace) and clause.corridor is not None:
+        return [clause.corridor]
     return []
 
 

@@ -6,7 +6,10 @@
 % ----------------------------------------------------------------- Input
 #program base.
 % query(Q, F): question Q asks for the agents of form F: covered(M), not_covered(M),
-% covered_heading(M, G), not_covered_heading(M, G); or about one agent: where(A), route(A).
+% covered_heading(M, G), not_covered_heading(M, G), holding, waiting_takeoff,
+% waiting_landing, in_corridor(U, V), heading(G), at(V); or about one agent:
+% where(A), route(A); or the shift questions: covers_vp(V), covers_wp(U, V, P),
+% reach(S, A) (S: the speaker's UATM), step, orders, closed, when(A, V).
 %   text: the manager asked this
 #defined query/2.
 % asked_after(Q, L): question Q was asked when L orders had been given.
@@ -19,6 +22,11 @@
 #defined asked_at/2.
 
 % ---------------------------------------------------------------- Define
+
+% last_wp(U, V, P): P is the last waypoint of corridor U->V.
+%   text: waypoint {P} is the last of the corridor from vp{U} to vp{V}
+%   hide
+last_wp(U, V, P) :- wp(U, V, P), not wp(U, V, P+1).
 
 #program query(q).
 
@@ -38,8 +46,73 @@ answer(q, A) :- query(q, not_covered(M)), asked_at(q, T), flying(A, T), not cove
 answer(q, A) :- query(q, covered_heading(M, G)), asked_after(q, L), asked_at(q, T), flying(A, T), target(L, A, G), covers(M, A, T).
 answer(q, A) :- query(q, not_covered_heading(M, G)), asked_after(q, L), asked_at(q, T), flying(A, T), target(L, A, G), not covers(M, A, T).
 
+% --- Shift questions: the agents in one state or place (answer/2), and the rest.
+% An agent is holding at step T when it held where it was in the move into T;
+% waiting for take-off, waiting to land and "at vpV" are the states the answer
+% to "Where is agent A?" reads (waiting/3, arrived/3, landed/3).
+answer(q, A) :- query(q, holding), asked_at(q, T), halted(A, T-1), flying(A, T).
+answer(q, A) :- query(q, waiting_takeoff), asked_at(q, T), waiting(A, T, _).
+answer(q, A) :- query(q, waiting_landing), asked_at(q, T), arrived(A, T, _).
+answer(q, A) :- query(q, in_corridor(U, V)), asked_at(q, T), pos(A, T, U, V, _).
+answer(q, A) :- query(q, heading(G)), asked_after(q, L), asked_at(q, T), flying(A, T), target(L, A, G).
+answer(q, A) :- query(q, at(V)), asked_at(q, T), waiting(A, T, V).
+answer(q, A) :- query(q, at(V)), asked_at(q, T), arrived(A, T, V).
+answer(q, A) :- query(q, at(V)), asked_at(q, T), landed(A, T, V).
+
+% covering(Q, M): for question Q, UATM M covers the vertiport or the waypoint asked about.
+%   text: UATM {M} covers the place asked about
+%   not: UATM {M} does not cover the place asked about
+covering(q, M) :- query(q, covers_vp(V)), cover(M, V).
+covering(q, M) :- query(q, covers_wp(U, V, P)), covered_wp(U, V, M, P).
+
+% reaches(Q, M): for question Q, UATM M covers the agent asked about and the
+% speaker's UATM can reach M over the links.
+%   text: UATM {M} can reach the agent asked about for the speaker's UATM
+%   not: UATM {M} cannot reach the agent asked about for the speaker's UATM
+reaches(q, M) :- query(q, reach(S, A)), asked_at(q, T), covers(M, A, T), hops(S, M, _).
+
+% current_step(Q, T): question Q was asked at step T, the step it is.
+%   text: it is step {T}
+current_step(q, T) :- query(q, step), asked_at(q, T).
+
+% standing(Q, R, T): for question Q, order R, given at step T, stands (it is kept).
+%   text: order {R}, given at step {T}, stands
+standing(q, R, T) :- query(q, orders), asked_after(q, L), order_at(R, T), R <= L.
+
+% closed_now(Q, U, V): for question Q, the orders in force close corridor U->V.
+%   text: the orders in force close the corridor from vp{U} to vp{V}
+closed_now(q, U, V) :- query(q, closed), asked_after(q, L), closed(L, U, V).
+
+% --- When will agent A land / reach vpV: a prediction, from the plan in force
+% and the agent's speed, if nothing holds it; time does not move.
+% togo(Q, A, V, D): for question Q, agent A, flying its plan in force, passes
+% vertiport V after D waypoint moves (from the last waypoint of a corridor, one
+% move leads into the next corridor, or past the plan's end).
+%   text: flying its plan, agent {A} reaches vp{V} after {D} waypoint move(s)
+%   not: flying its plan, agent {A} does not reach vp{V} after {D} waypoint move(s)
+togo(q, A, V, D) :-
+    query(q, when(A, _)), asked_at(q, T), asked_after(q, L), pos(A, T, U, V, P),
+    version(L, A, O), leg(O, A, U, V), last_wp(U, V, E), D = E - P + 1.
+togo(q, A, W, D) :-
+    togo(q, A, V, C), asked_after(q, L), version(L, A, O), leg(O, A, V, W),
+    first_wp(V, W, F), last_wp(V, W, E), D = C + E - F + 1.
+
+% eta(Q, A, V, T): for question Q, agent A, flying its plan in force at its
+% speed and held by nothing, reaches vertiport V at step T.
+%   text: flying its plan at its speed, agent {A} reaches vp{V} at step {T}
+%   not: flying its plan at its speed, agent {A} does not reach vp{V} at step {T}
+eta(q, A, V, E) :-
+    query(q, when(A, V)), asked_at(q, T), togo(q, A, V, D), speed_of(A, S),
+    E = T + (D + S - 1) / S.
+
 #program base.
 % ---------------------------------------------------------------- Display
 #show answer/2.
 #show position/5.
 #show current_plan/4.
+#show covering/2.
+#show reaches/2.
+#show current_step/2.
+#show standing/3.
+#show closed_now/3.
+#show eta/4.
