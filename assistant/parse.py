@@ -1190,6 +1190,13 @@ def _content_keyword(token: Token) -> bool:
     return len(word) >= 4 and word.isalpha() and token.type in _keyword_terminals()
 
 
+def _said_before(token: Token, pieces: tuple[_Piece, ...]) -> bool:
+    """Whether the suggestion already has the word ``token`` says (a word said
+    twice, ``rerouted rerouted``: leaving the second out keeps the meaning)."""
+    word = str(token).lower()
+    return any(p.text.lower() == word for p in pieces)
+
+
 def _swapped_keyword(token: Token, terminal: str) -> bool:
     """Whether writing ``terminal`` for ``token`` swaps a content keyword for a
     word of another stem."""
@@ -1317,11 +1324,11 @@ def _repair(
             if index == total:
                 push(cost, index, state, pieces, edits, kept, done=True)
                 continue
-            if not any(map(_content_keyword, tokens[index:])):
+            if not any(_content_keyword(t) and not _said_before(t, pieces) for t in tokens[index:]):
                 push(cost + _CUT, total, state, pieces, edits + 1, kept, done=True)
         if index < total:
             token = tokens[index]
-            if not _content_keyword(token):
+            if not _content_keyword(token) or _said_before(token, pieces):
                 push(cost + _DELETE, index + 1, state, pieces, edits + 1, kept)
             for terminal in sorted(accepts - {"$END"}):
                 replaced = _replacement(token, terminal)
