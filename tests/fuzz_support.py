@@ -391,7 +391,9 @@ class Grammar:
             return text
         if name == "INT":
             before = words[-1].lower() if words else ""
-            kind = {"agent": "agent", "uatm": "uatm", "vp": "vp", "vertiport": "vp"}.get(before)
+            kinds = {"agent": "agent", "uatm": "uatm", "vp": "vp", "vertiport": "vp", "port": "vp"}
+            kinds |= {"drone": "agent", "aircraft": "agent", "vehicle": "agent", "uav": "agent"}
+            kind = kinds.get(before)
             pool = ids.get(kind or "step", [1, 2, 3, 5, 8, 20])
             if rng.random() < self.edge:
                 return str(rng.choice([0, 99, MAX_ID, MAX_ID + 1, 2**63, 10**40]))
@@ -400,6 +402,19 @@ class Grammar:
             return rng.choice(["please", ", please", "PLEASE"])
         if name == "_AND":
             return rng.choice(["and", ", and", "AND"])
+        if name == "SPOKEN":  # digit by digit: kept below the largest id however many
+            spoken = {"one", "two", "three", "niner", "twelve"}
+            if words and words[-1].lower() in spoken:
+                return "one"
+            if self.edge and rng.random() < self.edge:
+                return rng.choice(["three", "niner", "TWELVE"])
+            return rng.choice(["one", "two", "Two", "ONE"])
+        if name == "CONTRACTION":
+            return rng.choice(["wasn't", "isn't", "didn't", "WASNT", "aren't"])
+        if name == "_FOR_VP":
+            return "for"  # before a vertiport, as the pattern's look-ahead asks
+        if name == "_CALLSIGN":
+            return ","  # before the callsign at the end of an order
         raise ValueError(f"the grammar has a terminal the generator does not know: {name}")
 
 

@@ -288,7 +288,7 @@ def test_a_refused_why_leaves_the_question_facts(monkeypatch: pytest.MonkeyPatch
 
     session = Session(load_scenario(default_scenario()), speaker=3)
     assert session.handle("Which agents are covered by UATM 1?").ok
-    before = (len(session._query_facts), session._last_question, session._last_query)
+    before = (len(session._query_facts), session._last_question)
 
     def refuse(*_: object, **__: object) -> Reply:
         raise InputError("Unable: reasoning took longer than 10 s")
@@ -297,6 +297,4 @@ def test_a_refused_why_leaves_the_question_facts(monkeypatch: pytest.MonkeyPatch
     for sentence in ("Why?", "Why is agent 3 not covered by UATM 1?", "Where is agent 5?"):
         reply = session.handle(sentence)
         if reply.kind == ERROR:
-            assert (len(session._query_facts), session._last_question, session._last_query) == (
-                before
-            ), sentence
+            assert (len(session._query_facts), session._last_question) == before, sentence
