@@ -597,7 +597,11 @@ class Session:
             self.reasoner.begin()
             reply = self._dispatch(utterance)
         except InputError as error:
-            del self._query_facts[asked:]
+            if len(self._query_facts) > asked:
+                # A question grounded for the refused sentence: its facts go, and
+                # the control is made again without it (so the two agree).
+                del self._query_facts[asked:]
+                self._dirty = True
             self._last_question = last_question
             if not_given is not None and _confirms(error.suggestion):
                 # Not "correct" now: the order is not waiting any more; say it again.
