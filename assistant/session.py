@@ -366,11 +366,14 @@ def _why_asked(form: Symbol, origin: Origin, lead: str, answered: Answered) -> W
     return why
 
 
+_NO_ANSWER = "No agent answered that question, so there is nothing to explain."
+
+
 def _answers(model: Model, q: int, now: int) -> tuple[list[Atom], bool]:
     """The agents a coverage question found (none: nothing to explain)."""
     atoms: list[Atom] = [("answer", *r) for r in model.rows("answer", 2) if r[0] == q]
     if not atoms:
-        raise InputError("No agent answered that question, so there is nothing to explain.")
+        raise InputError(_NO_ANSWER)
     return atoms, True
 
 
@@ -597,11 +600,7 @@ class Session:
             self.reasoner.begin()
             reply = self._dispatch(utterance)
         except InputError as error:
-            if len(self._query_facts) > asked:
-                # A question grounded for the refused sentence: its facts go, and
-                # the control is made again without it (so the two agree).
-                del self._query_facts[asked:]
-                self._dirty = True
+            del self._query_facts[asked:]
             self._last_question = last_question
             if not_given is not None and _confirms(error.suggestion):
                 # Not "correct" now: the order is not waiting any more; say it again.
@@ -826,6 +825,7 @@ class Session:
                 reasoner.advance()
             self._dirty = False
             self._state = None
+            self._explainer = None  # of the control before: its version may come again
         return reasoner
 
     def _query(self, form: Symbol, origin: Origin | None) -> tuple[int, Model]:
@@ -866,7 +866,8 @@ class Session:
             text = f"Of the agents{group}, UATM {m} covers {en.agents(ids)}."
         else:
             text = f"UATM {m} covers {en.agents(ids)}."
-        self._why_next = _why_asked(form, origin, text, _answers)
+        # No agent answered: nothing to explain, said without asking again.
+        self._why_next = _why_asked(form, origin, text, _answers) if ids else _NO_ANSWER
         return Reply(input=utterance.text, ok=True, kind=ANSWER, text=text, agents=ids)
 
     def _any_flying(self, model: Model, heading_to: int | None) -> bool:
