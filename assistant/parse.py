@@ -1585,6 +1585,8 @@ def _kind(token: Token, numbered: bool) -> str | None:
     if token.type in NUMBER_KIND:
         return NUMBER_KIND[token.type]
     word = str(token).lower()
+    if numbered and word.isalpha() and word.endswith("s") and word[:-1] in _KIND_WORDS:
+        return _KIND_WORDS[word[:-1]]  # a plural before a number still names one ("agents 1")
     if numbered and token.type == "WORD" and word.isalpha():
         for spelled, kind in _KIND_WORDS.items():
             if word == spelled or (len(spelled) >= 4 and _close(word, (spelled,))):

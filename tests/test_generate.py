@@ -108,7 +108,9 @@ def test_loads_with_the_sizes_asked(
     g = generate_scenario(
         1, vertiports=n_vp, agents=n_agents, uatms=n_uatms, steps=n_steps, coverage_as=coverage
     )
-    sc = load_scenario(write(tmp_path, g))
+    # The sizes, not the speed: a budget a loaded machine cannot miss (the default
+    # budget has a test of its own, test_the_generated_xl_tier_fits_the_default_budget).
+    sc = load_scenario(write(tmp_path, g), time_budget=60.0)
     assert sc.warnings == ()
     assert sc.vertiports == frozenset(range(1, n_vp + 1))
     assert sc.agents == frozenset(range(1, n_agents + 1))
