@@ -1093,16 +1093,22 @@ class Session:
         text = f"If nothing holds it, agent {a} reaches vp{v} at step {step}, flying its plan at {pace}{then}."
         return text, extra, None
 
-    def _speakers_uatm(self) -> int:
-        """The UATM the speaker's words go through (an error when there is none)."""
+    def _speakers_uatm(
+        self,
+        unknown: str = "I do not know which UATM reaches out",
+        uncovered: str = "none reaches out from it",
+    ) -> int:
+        """The UATM the speaker's words go through; with none, an error whose
+        words end in ``unknown`` (no speaker) or ``uncovered`` (no UATM covers
+        the speaker's vertiport)."""
         if self.speaker is None:
             raise InputError(
-                "I do not know who is speaking, so I do not know which UATM reaches out",
+                f"I do not know who is speaking, so {unknown}",
                 suggestion="This is the manager of vp3.",
             )
         through = self.uatm_of(self.speaker)
         if through is None:
-            raise InputError(f"no UATM covers vp{self.speaker}, so none reaches out from it")
+            raise InputError(f"no UATM covers vp{self.speaker}, so {uncovered}")
         return through
 
     def _waypoint_exists(self, u: int, v: int, p: int) -> None:
@@ -1903,14 +1909,8 @@ class Session:
     # ----------------------------------------------------------------- orders
 
     def _order(self, utterance: Utterance, clauses: list[Order]) -> Reply:
-        if self.speaker is None:
-            raise InputError(
-                "I do not know who is speaking, so I cannot send an order",
-                suggestion="This is the manager of vp3.",
-            )
-        through = self.uatm_of(self.speaker)
-        if through is None:
-            raise InputError(f"no UATM covers vp{self.speaker}, so no order can be sent from it")
+        through = self._speakers_uatm("I cannot send an order", "no order can be sent from it")
+        assert self.speaker is not None  # (a sentence without one was refused just above)
         agent = self._order_addressee(utterance, clauses, through)
         self._addressed = agent
         number = len(self.orders) + 1
