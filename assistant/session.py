@@ -1898,9 +1898,14 @@ class Session:
             raise InputError(
                 "There is no reply to explain yet.", suggestion="Why was agent 3 rerouted?"
             )
-        if isinstance(why, str):
-            raise InputError(why)
-        lead, expl = why(self)
+        try:
+            if isinstance(why, str):
+                raise InputError(why)
+            lead, expl = why(self)
+        except InputError as nothing:
+            if waiting:  # nothing to explain of the readback: it still waits all the same
+                nothing.message += " The readback waits: correct or negative?"
+            raise
         reply = self._explained(utterance, clause, expl, lead, turn=not waiting)
         if waiting:  # a question about the readback: it still waits
             reply = replace(reply, text=reply.text + "\nThe readback waits: correct or negative?")
