@@ -1147,7 +1147,7 @@ def lenient_terminals() -> frozenset[str]:
 _NEVER_INSERTED = {"_PLEASE", "_AND", "$END", "__ANON_0", "SEMICOLON"}  # __ANON_0: 's
 _NEVER_TAKEN = {"WORD", "DECIMAL"}  # tokens no rule uses
 _MAX_EDITS = 6
-_MAX_POPS = 1_200
+_MAX_POPS = 300
 
 
 def _replacement(token: Token, terminal: str) -> tuple[float, bool] | None:
@@ -1179,6 +1179,43 @@ def _word_cost(said: str, kind: str, terminal: str) -> tuple[float, bool] | None
         # is never swapped for another ("your" for "the" makes another order)
         return None
     return _INSERT.get(terminal, 1.0), False
+
+
+def _keepable(token: Token) -> bool:
+    """Whether a suggestion could keep ``token``'s word: the parser takes it as it
+    is, or some terminal is spelt close to it (``_word_cost``)."""
+    if token.type not in _NEVER_TAKEN:
+        return True
+    return _close_to_some(str(token).lower(), token.type)
+
+
+@lru_cache(maxsize=16_384)
+def _close_to_some(said: str, kind: str) -> bool:
+    """Whether ``_word_cost`` finds some terminal close to ``said``: what it
+    checks, with the spellings looked at first by length."""
+    if kind == "DECIMAL" or said in _NUMBER_WORDS or said in _SYNONYMS:
+        return True
+    if not any(c.isalnum() for c in said):
+        return False
+    for target in _word_spellings():
+        bound = max(1, len(target) // 3)
+        near = abs(len(target) - len(said)) <= bound
+        if near and DamerauLevenshtein.distance(said, target, score_cutoff=bound) <= bound:
+            return True
+    return False
+
+
+@cache
+def _every_terminal() -> tuple[str, ...]:
+    """Every terminal a word may be replaced by (the grammar's, and numbers)."""
+    return tuple(sorted({t.name for t in parser().terminals} | {"INT"}))
+
+
+@cache
+def _word_spellings() -> tuple[str, ...]:
+    """The spellings of the terminals that end in a letter or digit, lower case."""
+    found = {spelling(name) for name in _every_terminal()}
+    return tuple(sorted(w.lower() for w in found if w and w[-1].isalnum()))
 
 
 def _content_keyword(token: Token) -> bool:
@@ -1276,11 +1313,17 @@ def _repair(
     pieces0 = tuple(_Piece(t.type, str(t), i) for i, t in enumerate(tokens[: failure.index]))
     total = len(tokens)
     wordy = [any(c.isalnum() for c in str(t)) for t in tokens]
-    left = [sum(wordy[i:]) for i in range(total + 1)]  # words from each index on
+    words = sum(wordy)
+    # the words from each index on that a suggestion could keep: a word of the
+    # grammar, or one spelt close to one; the search needs half of all words kept
+    keepable = [w and _keepable(t) for w, t in zip(wordy, tokens, strict=True)]
+    left = [sum(keepable[i:]) for i in range(total + 1)]
+    if 2 * left[0] < words:
+        return None
     # (cost, order, done, index, state, pieces, edits, kept)
     Node = tuple[float, int, bool, int, State, tuple[_Piece, ...], int, int]
     heap: list[Node] = [(0.0, 0, False, failure.index, failure.state, pieces0, 0, 0)]
-    heap[0] = (*heap[0][:7], left[0] - left[failure.index])
+    heap[0] = (*heap[0][:7], sum(wordy[: failure.index]))
     best: dict[tuple[int, State], float] = {}
     counter = 0
     pops = 0
@@ -1295,7 +1338,7 @@ def _repair(
         done: bool = False,
     ) -> None:
         nonlocal counter
-        if edits > _MAX_EDITS or 2 * (kept + left[index]) < left[0]:
+        if edits > _MAX_EDITS or 2 * (kept + left[index]) < words:
             return  # too many edits, or too few of the manager's words left
         if not done:
             key = (index, state)
@@ -1646,6 +1689,8 @@ def features(text: str) -> Features:
         kind = _kind(words[0], True) or ""
         addressee = (kind, _entity_number(words[1], kind))
     first = str(words[0]).lower() if words else ""
+    if words and words[0].type == "WORD":
+        first = first.split("'")[0] or first  # "is't", "who'd": the word before the mark
     opener = tuple(t.type for t in words[:2])
     modal = first in _MODALS or opener == ("WHAT", "IF")
     moods: frozenset[str]

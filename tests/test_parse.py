@@ -25,6 +25,7 @@ from hypothesis import strategies as st
 from lark import Lark, Token, Tree
 
 from assistant import language
+from assistant import parse as parse_module
 from assistant.errors import InputError
 from assistant.language import (
     Acknowledge,
@@ -947,3 +948,29 @@ def test_meaning_of_is_the_corpus_format() -> None:
     assert meaning_of(utterance) == (
         "UatmRef(id=1): ReportClear(frm=2, to=3); DetourRoute(target=3, route=(1, 2))"
     )
+
+
+# --- The repair search's bound (issue 17: the fuzz rate) ----------------------------
+
+
+@settings(max_examples=400, deadline=None)
+@given(
+    st.one_of(
+        st.text(alphabet="abcdefghijklmnopqrstuvwxyz-'", min_size=1, max_size=14),
+        st.sampled_from(sorted(parse_module._keywords()))
+        .flatmap(
+            lambda w: st.tuples(st.just(w), st.integers(0, len(w)), st.sampled_from("aeiouxz"))
+        )
+        .map(lambda t: t[0][: t[1]] + t[2] + t[0][t[1] + 1 :]),
+        st.sampled_from(["3", "3.5", "three", "niner", ",", "?", "vp"]),
+    ),
+    st.sampled_from(["WORD", "DECIMAL", "INT"]),
+)
+def test_a_word_is_close_to_some_terminal_just_when_the_cost_says_so(said: str, kind: str) -> None:
+    """The quick check the repair search prunes by agrees with ``_word_cost``
+    over every terminal: the bound never cuts a repair the search could find."""
+    slow = any(
+        (cost := parse_module._word_cost(said, kind, terminal)) is not None and cost[1]
+        for terminal in parse_module._every_terminal()
+    )
+    assert parse_module._close_to_some(said, kind) == slow
