@@ -62,8 +62,13 @@ has_range(U, V) :- edge_range(U, V, _).
 has_loc(A) :- loc(A, _, _, _, _).
 has_loc(A) :- ready(A, _, _).
 
-% first_loc(A, T, L): L = (U, V, P) is the smallest loc of agent A at step T.
-first_loc(A, T, L) :- loc(A, T, _, _, _), L = #min { (U, V, P) : loc(A, T, U, V, P) }.
+% first_loc(A, T, L): L = (U, V, P) is the smallest loc of the known agent A at step T
+% (a loc of an unknown agent is an error of its own; an aggregate for each of them
+% made a scenario of 600,000 such locs take seconds to check).
+first_loc(A, T, L) :- known_loc(A, T), L = #min { (U, V, P) : loc(A, T, U, V, P), agent(A) }.
+
+% known_loc(A, T): the known agent A has a loc at step T.
+known_loc(A, T) :- loc(A, T, _, _, _), agent(A).
 
 % first_plan(A, P): P = (T, U, V) is the smallest plan atom plan(A, T, U, V) of agent A.
 first_plan(A, P) :- plan(A, _, _, _), P = #min { (T, U, V) : plan(A, T, U, V) }.
