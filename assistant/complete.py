@@ -5,7 +5,8 @@ the LALR parse table (``assistant.parse.advance``), and the terminals the parser
 accepts next (``accepted``, what lark's ``InteractiveParser.accepts()`` says)
 are spelled as a manager types them (``which``, ``UATM``, ``vp3``).  A number
 is offered only as the scenario's own names: after ``agent`` its agents, after
-``UATM`` its UATMs, after ``vp`` its vertiports.  Only the canonical words are
+``UATM`` its UATMs, after ``vp`` its vertiports (the first ``LISTED_NAMES`` of
+those that start with what is typed).  Only the canonical words are
 offered: the lenient surface of the lexicon (``drones``, ``port 2``, spoken
 numbers, a callsign last: ``assistant.parse.lenient_terminals``) is understood
 but never proposed, so what completion writes is the README's form.
@@ -54,6 +55,10 @@ _PARTIAL = re.compile(r"(?:[A-Za-z0-9]+(?:-[A-Za-z]*)*|'[A-Za-z]*)$")
 _OPTIONAL = frozenset({"_PLEASE", "_AND", "DOT", "QMARK", "BANG", "$END", "SEMICOLON"})
 _NO_SPACE_BEFORE = {",", ";", ".", "?", "!", "'s"}
 _HINT_WORDS = 8  # at most this many words in a grey hint
+#: At most this many of the scenario's names are listed at once, the smallest
+#: first (``agent 1`` lists 1, 10, 11, ...): a menu of 10,000 agents helps nobody,
+#: and building it cost more than a keystroke may (``benchmarks/parse.py``).
+LISTED_NAMES = 100
 _META = {"agent": "agent", "uatm": "UATM", "vp": "vertiport", "step": "step"}
 
 
@@ -122,14 +127,23 @@ def candidates(text: str, names: Names) -> tuple[str, tuple[Candidate, ...]]:
         return partial, ()
     state, last, count = found
     every = _candidates(state, last, count == 0, names)
+    # the words come first in ``every``, then the names: all words, the first names
+    listed = _word_count(state, last, count == 0, names) + LISTED_NAMES
     if not partial:
-        return partial, every
+        return partial, every[:listed]
     keys, order = _by_text(state, last, count == 0, names)
     lowered = partial.lower()
     # the words that start so: a range of the sorted texts, in the order of ``every``
     start, end = bisect_left(keys, lowered), bisect_left(keys, lowered + "\U0010ffff")
-    matching = [every[i] for i in sorted(order[start:end])]
+    matching = [every[i] for i in sorted(order[start:end])[:listed]]
     return partial, tuple(_cased_like(c, partial) for c in matching)
+
+
+@lru_cache(maxsize=4_096)
+def _word_count(state: State, last: str, at_start: bool, names: Names) -> int:
+    """How many of ``_candidates`` are words, not names (they come first)."""
+    every = _candidates(state, last, at_start, names)
+    return sum(1 for c in every if "INT" not in c.terminals)
 
 
 @lru_cache(maxsize=4_096)

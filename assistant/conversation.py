@@ -11,7 +11,8 @@ parses every example into its rule, so the help cannot drift from what parses.
 ``follow_up(previous, follow)`` turns ``And agent 4?`` / ``What about UATM 2?``
 / ``And vp5?`` into the last question with its subject replaced: the agent of a
 question about an agent, the UATM of a coverage question, the vertiport of
-``heading to``.  The question comes back as the sentence it stands for
+``heading to``, of ``at``, of ``Which UATM covers vp3?`` or of ``When will agent
+3 reach vp5?``.  The question comes back as the sentence it stands for
 (``Where is agent 4?``), parsed, so its spans are those of that sentence.
 """
 
@@ -23,14 +24,19 @@ from lark import Token
 
 from .errors import InputError
 from .language import (
+    AskAgents,
     AskCovered,
     AskCovering,
+    AskCoveringPlace,
+    AskReach,
     AskRoute,
+    AskWhen,
     AskWhere,
     Clause,
     FollowUp,
     Utterance,
     WhyCovered,
+    WhyDelivered,
     WhyReached,
     WhyRelayed,
     WhyRerouted,
@@ -49,6 +55,11 @@ QUESTIONS = (
     WhyCovered,
     WhyRelayed,
     WhyReached,
+    WhyDelivered,
+    AskReach,
+    AskWhen,
+    AskCoveringPlace,
+    AskAgents,
 )
 
 # The field of a question that each kind of subject replaces, and the words before it.
@@ -56,7 +67,7 @@ _FIELD = {"agent": "agent", "uatm": "uatm", "vp": "heading_to"}
 _LEADS: dict[str, tuple[tuple[str, ...], ...]] = {
     "agent": (("AGENT",),),
     "uatm": (("UATM",),),
-    "vp": (("HEADING", "TO", "VP"), ("HEADING", "TO", "VERTIPORT")),
+    "vp": (("HEADING", "TO", "VP"), ("HEADING", "TO", "VERTIPORT"), ("VP",), ("VERTIPORT",)),
 }
 _NAMED = {"agent": "agent {}", "uatm": "UATM {}", "vp": "vp{}"}
 
@@ -108,14 +119,32 @@ def _subject(follow: FollowUp) -> tuple[str, int]:
     raise InputError("a follow-up names an agent, a UATM or a vertiport", suggestion="And agent 4?")
 
 
+def _field_of(clause: Clause, kind: str) -> str | None:
+    """The field of ``clause`` that names its subject of ``kind``, or None: an
+    agent's or a UATM's number; a vertiport's as ``heading_to``, as ``vp`` (which
+    UATM covers it, when an agent reaches it) or as the place of ``AskAgents``
+    (heading to it, at it)."""
+    if kind == "vp":
+        for name in ("heading_to", "vp"):
+            if getattr(clause, name, None) is not None:
+                return name
+        if isinstance(clause, AskAgents) and clause.state in ("heading", "at"):
+            return "vps"
+        return None
+    name = _FIELD[kind]
+    return name if getattr(clause, name, None) is not None else None
+
+
 def _instead(kind: str, number: int, clause: Clause | None) -> str:
-    """A whole question about the new subject, when the last one cannot be reused."""
+    """A whole question about the new subject, when the last one cannot be reused
+    (it names nothing the manager did not: no UATM is put in)."""
     if kind == "agent":
         return f"Where is agent {number}?"
     if kind == "uatm":
         return f"Which agents are covered by UATM {number}?"
-    uatm = clause.uatm if isinstance(clause, AskCovered | WhyCovered) else 1
-    return f"Which agents heading to vp{number} are covered by UATM {uatm}?"
+    if isinstance(clause, AskCovered | WhyCovered):
+        return f"Which agents heading to vp{number} are covered by UATM {clause.uatm}?"
+    return f"Which agents are heading to vp{number}?"
 
 
 def _rewritten(previous: Utterance, clause: Clause, kind: str, number: int) -> str | None:
@@ -161,18 +190,15 @@ def follow_up(previous: Utterance | None, follow: FollowUp) -> Utterance:
             f"the last sentence was no question to ask again about {named}",
             suggestion=_instead(kind, number, clause),
         )
-    name = _FIELD[kind]
-    if not hasattr(clause, name) or (name == "heading_to" and getattr(clause, name) is None):
-        about = {
-            "agent": "an agent",
-            "uatm": "a UATM",
-            "vp": "agents heading to a vertiport",
-        }[kind]
+    name = _field_of(clause, kind)
+    if name is None:
+        about = {"agent": "an agent", "uatm": "a UATM", "vp": "a vertiport"}[kind]
         raise InputError(
             f'the last question, "{previous.text.strip()}", is not about {about}',
             suggestion=_instead(kind, number, clause),
         )
-    wanted: Clause = replace(clause, **{name: number})  # type: ignore[arg-type]
+    value: object = (number,) if name == "vps" else number
+    wanted: Clause = replace(clause, **{name: value})  # type: ignore[arg-type]
     text = _rewritten(previous, clause, kind, number)
     if text is not None:
         try:

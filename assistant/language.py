@@ -101,6 +101,8 @@ class AskCorridor:
     to: int
     closed: bool
     span: Span
+    #: said ``between vp2 and vp3``: which way is the scenario's (the session decides)
+    either_way: bool = False
 
 
 # --- Shift questions (answered by encodings/questions.lp) --------------------
@@ -118,6 +120,8 @@ class AskAgents:
     vps: tuple[int, ...]
     count: bool
     span: Span
+    #: said ``between vp2 and vp3``: which way is the scenario's (the session decides)
+    either_way: bool = False
 
 
 @dataclass(frozen=True)
@@ -181,6 +185,8 @@ class WhatIfCongested:
     frm: int
     to: int
     span: Span
+    #: said ``between vp2 and vp3``: which way is the scenario's (the session decides)
+    either_way: bool = False
 
 
 @dataclass(frozen=True)
@@ -211,6 +217,8 @@ class ReportCongested:
     frm: int
     to: int
     span: Span
+    #: said ``between vp2 and vp3``: which way is the scenario's (the session decides)
+    either_way: bool = False
 
 
 @dataclass(frozen=True)
@@ -229,6 +237,27 @@ class DetourRoute:
 
     target: int
     route: tuple[int, ...]
+    span: Span
+
+
+@dataclass(frozen=True)
+class DirectTo:
+    """``Agent 3, proceed direct vp7.``: a new route from the agent's corridor
+    straight to vp7 and on to where it is heading; the session turns it into the
+    ``ChangeRoute`` it reads back."""
+
+    vp: int
+    span: Span
+
+
+@dataclass(frozen=True)
+class Expect:
+    """``Agent 2, expect landing at vp3.``: advice in ATC phraseology, which
+    clears nothing. ``what``: ``landing`` (``vp`` where, if said), ``takeoff``,
+    ``route`` or ``clearance``."""
+
+    what: str
+    vp: int | None
     span: Span
 
 
@@ -343,6 +372,8 @@ class ReportClear:
     frm: int
     to: int
     span: Span
+    #: said ``between vp2 and vp3``: which way is the scenario's (the session decides)
+    either_way: bool = False
 
 
 # --- Time --------------------------------------------------------------------
@@ -437,9 +468,9 @@ Question = AskCovered | AskWhere | AskRoute | AskCovering | AskCorridor | ShiftQ
 Clearance = ClearedTakeoff | ClearedLanding | Hold | Resume | ReportClear
 Order = ReportCongested | DetourVia | DetourRoute | ChangeRoute | Clearance
 Time = NextStep | RunTo | RunUntilLands | ShowMessages
-Conversation = SayAgain | Undo | Help | Confirm | FollowUp | Acknowledge | DoIt
+Conversation = SayAgain | Undo | Help | Confirm | FollowUp | Acknowledge | DoIt | Expect
 Why = WhyRerouted | WhyCovered | WhyRelayed | WhyReached | WhyDelivered | WhyLast
-Clause = Identify | Question | Order | Why | Clearance | Time | Conversation
+Clause = Identify | Question | Order | DirectTo | Why | Clearance | Time | Conversation
 
 
 @dataclass(frozen=True)

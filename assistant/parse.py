@@ -90,7 +90,9 @@ from .language import (
     Confirm,
     DetourRoute,
     DetourVia,
+    DirectTo,
     DoIt,
+    Expect,
     FollowUp,
     Help,
     Hold,
@@ -536,6 +538,22 @@ def _number(token: Token, kind: str, least: int = 1) -> int:
     return int(digits or "0")
 
 
+@dataclass(frozen=True)
+class _Between:
+    """``between vp2 and vp3``: a corridor named without its direction."""
+
+    one: int
+    other: int
+
+
+def _corridor_of(parts: tuple[Any, ...]) -> tuple[tuple[int, int, bool], tuple[Any, ...]]:
+    """The corridor that opens ``parts`` (two vertiports, or a ``_Between``):
+    from, to, and whether it was named either way; then the parts after it."""
+    if isinstance(parts[0], _Between):
+        return (parts[0].one, parts[0].other, True), parts[1:]
+    return (parts[0], parts[1], False), parts[2:]
+
+
 def _negated(children: tuple[Any, ...]) -> tuple[tuple[int, ...], bool]:
     """The ids among a rule's children, in order, and whether a NOT is among them
     (before or after its subject: ``_agent_not`` in the grammar)."""
@@ -628,8 +646,12 @@ class _Build(Transformer[Token, Utterance]):
     def ask_covering(self, meta: Meta, agent: int) -> AskCovering:
         return AskCovering(agent, _span(meta))
 
-    def ask_corridor(self, meta: Meta, frm: int, to: int, closed: bool) -> AskCorridor:
-        return AskCorridor(frm, to, closed, _span(meta))
+    def between(self, meta: Meta, one: int, other: int) -> _Between:
+        return _Between(one, other)
+
+    def ask_corridor(self, meta: Meta, *parts: Any) -> AskCorridor:
+        (frm, to, either), (closed,) = _corridor_of(parts)
+        return AskCorridor(frm, to, closed, _span(meta), either)
 
     def closed_word(self, meta: Meta) -> bool:
         return True
@@ -647,6 +669,8 @@ class _Build(Transformer[Token, Utterance]):
     def ask_agents(self, meta: Meta, *parts: Any) -> AskAgents:
         count = any(p is True for p in parts)
         state, vps = next(p for p in parts if isinstance(p, tuple))
+        if state == "in_corridor_either_way":
+            return AskAgents("in_corridor", vps, count, _span(meta), True)
         return AskAgents(state, vps, count, _span(meta))
 
     def how_many(self, meta: Meta) -> bool:
@@ -661,8 +685,9 @@ class _Build(Transformer[Token, Utterance]):
     def waiting_landing(self, meta: Meta) -> tuple[str, tuple[int, ...]]:
         return "waiting_landing", ()
 
-    def in_corridor(self, meta: Meta, frm: int, to: int) -> tuple[str, tuple[int, ...]]:
-        return "in_corridor", (frm, to)
+    def in_corridor(self, meta: Meta, *parts: Any) -> tuple[str, tuple[int, ...]]:
+        (frm, to, either), _ = _corridor_of(parts)
+        return ("in_corridor_either_way" if either else "in_corridor"), (frm, to)
 
     def heading_to(self, meta: Meta, vp: int) -> tuple[str, tuple[int, ...]]:
         return "heading", (vp,)
@@ -689,8 +714,9 @@ class _Build(Transformer[Token, Utterance]):
     def what_if(self, meta: Meta, clause: Clause) -> Clause:
         return clause
 
-    def what_if_congested(self, meta: Meta, frm: int, to: int) -> WhatIfCongested:
-        return WhatIfCongested(frm, to, _span(meta))
+    def what_if_congested(self, meta: Meta, *parts: Any) -> WhatIfCongested:
+        (frm, to, either), _ = _corridor_of(parts)
+        return WhatIfCongested(frm, to, _span(meta), either)
 
     def what_if_rerouted(self, meta: Meta, agent: int, via: int) -> WhatIfRerouted:
         return WhatIfRerouted(agent, via, _span(meta))
@@ -747,11 +773,13 @@ class _Build(Transformer[Token, Utterance]):
         (agent,) = (c for c in children if isinstance(c, int))
         return AgentRef(agent), tuple(c for c in children if not isinstance(c, int))
 
-    def report_congested(self, meta: Meta, frm: int, to: int) -> ReportCongested:
-        return ReportCongested(frm, to, _span(meta))
+    def report_congested(self, meta: Meta, *parts: Any) -> ReportCongested:
+        (frm, to, either), _ = _corridor_of(parts)
+        return ReportCongested(frm, to, _span(meta), either)
 
-    def report_clear(self, meta: Meta, frm: int, to: int) -> ReportClear:
-        return ReportClear(frm, to, _span(meta))
+    def report_clear(self, meta: Meta, *parts: Any) -> ReportClear:
+        (frm, to, either), _ = _corridor_of(parts)
+        return ReportClear(frm, to, _span(meta), either)
 
     def detour(self, meta: Meta, target: int, via: int, *more: int) -> DetourVia | DetourRoute:
         if more:
@@ -760,6 +788,24 @@ class _Build(Transformer[Token, Utterance]):
 
     def change_route(self, meta: Meta, route: tuple[int, ...]) -> ChangeRoute:
         return ChangeRoute(route, _span(meta))
+
+    def direct_to(self, meta: Meta, vp: int) -> DirectTo:
+        return DirectTo(vp, _span(meta))
+
+    def expect(self, meta: Meta, what: tuple[str, int | None]) -> Expect:
+        return Expect(what[0], what[1], _span(meta))
+
+    def expect_landing(self, meta: Meta, vp: int | None) -> tuple[str, int | None]:
+        return "landing", vp
+
+    def expect_takeoff(self, meta: Meta) -> tuple[str, int | None]:
+        return "takeoff", None
+
+    def expect_route(self, meta: Meta) -> tuple[str, int | None]:
+        return "route", None
+
+    def expect_clearance(self, meta: Meta) -> tuple[str, int | None]:
+        return "clearance", None
 
     def cleared_takeoff(self, meta: Meta) -> ClearedTakeoff:
         return ClearedTakeoff(_span(meta))
@@ -1147,7 +1193,7 @@ def lenient_terminals() -> frozenset[str]:
 _NEVER_INSERTED = {"_PLEASE", "_AND", "$END", "__ANON_0", "SEMICOLON"}  # __ANON_0: 's
 _NEVER_TAKEN = {"WORD", "DECIMAL"}  # tokens no rule uses
 _MAX_EDITS = 6
-_MAX_POPS = 300
+_MAX_POPS = 200
 
 
 def _replacement(token: Token, terminal: str) -> tuple[float, bool] | None:
@@ -1555,6 +1601,7 @@ _ACTS = {
     },
     **{w: w for w in ["undo", "negative", "cancel", "correct", "affirm", "yes", "no", "help"]},
     **{"take": "takeoff", "takeoff": "takeoff", "take-off": "takeoff", "landing": "land"},
+    **{"proceed": "direct", "direct": "direct", "expect": "expect"},
 }
 #: Words a manager may use for an act (``_SYNONYMS``), but "roger", which only
 #: says the readback was heard: a suggestion never makes it a confirmation.
@@ -1734,6 +1781,8 @@ def keeps_meaning(said: Features, suggested: Features) -> bool:
         return False
     if not suggested.moods <= said.moods or not suggested.acts <= said.acts:
         return False
+    if "expect" in said.acts and "expect" not in suggested.acts:
+        return False  # advice is never made a clearance or an order
     need = Counter(said.entities)
     have = Counter(e for e in suggested.entities if e[1] is not None)
     common = need & have

@@ -22,7 +22,7 @@ from weakref import WeakKeyDictionary
 from clingo import Function, Number, Symbol
 
 from . import english as en
-from .conversation import follow_up, help_lines
+from .conversation import QUESTIONS, follow_up, help_lines
 from .errors import InputError
 from .explain import Explainer, Explanation, numbered, tree_lines
 from .facts import InputFact, Origin, fn, order_facts, query_form, session_facts
@@ -48,7 +48,9 @@ from .language import (
     Confirm,
     DetourRoute,
     DetourVia,
+    DirectTo,
     DoIt,
+    Expect,
     FollowUp,
     Help,
     Hold,
@@ -258,7 +260,7 @@ _AGENT_STATES = {
 WHY_CLAUSES = (WhyRerouted, WhyCovered, WhyRelayed, WhyReached, WhyDelivered, WhyLast)
 _NO_CLOSURE = "No order has been given, so no corridor is closed: there is nothing to explain."
 #: Clauses that act: said as a question (``Utterance.asked``), they are answered instead.
-ACTING_CLAUSES = (*ORDER_CLAUSES, *TIME_CLAUSES, Identify, Undo, Confirm, DoIt)
+ACTING_CLAUSES = (*ORDER_CLAUSES, *TIME_CLAUSES, DirectTo, Identify, Undo, Confirm, DoIt)
 
 
 #: What ``Why?`` says of a reply: a function of the session that makes its
@@ -530,6 +532,7 @@ class Session:
     _query_facts: list[InputFact] = field(default_factory=list)
     _dirty: bool = True
     _last_question: Utterance | None = None
+    _follows: Utterance | None = None
     _explainer: tuple[int, Explainer] | None = None
     pending: tuple[CommittedOrder, Reply] | None = None
     #: Called after every sentence, before its reply is shown: (session, reply,
@@ -596,6 +599,7 @@ class Session:
                 if self.pending is not None and not _answers_readback(utterance):
                     not_given = self._give_up(utterance is not None and utterance.correction)
             self._check_names(utterance)
+            utterance = self._resolve(utterance)
             self._confirming = confirm
             self.reasoner.begin()
             reply = self._dispatch(utterance)
@@ -620,6 +624,7 @@ class Session:
             self._confirming = False
             self.reasoner.deadline = None
         first = utterance.clauses[0]
+        self._last_question = self._next_question(utterance)
         if isinstance(first, SayAgain):
             self._last_why = self._why_next  # what the reply said again was
         else:
@@ -630,6 +635,22 @@ class Session:
         for observe in self.observers:
             observe(self, reply, utterance)
         return reply
+
+    def _next_question(self, utterance: Utterance) -> Utterance | None:
+        """The question ``And agent 4?`` asks again after ``utterance`` was
+        answered: that question itself, the one a follow-up stood for, the last
+        one still after ``Why?``, ``Help``, ``Say again``, ``Roger`` or a
+        readback answer, and none after anything else (an order, time, a
+        statement): a follow-up never reaches back past them to an older question."""
+        clauses = utterance.clauses
+        first = clauses[0]
+        if isinstance(first, FollowUp):
+            return self._follows
+        if isinstance(first, (WhyLast, Help, SayAgain, Acknowledge, Confirm)):
+            return self._last_question
+        if utterance.addressee is None and len(clauses) == 1 and isinstance(first, QUESTIONS):
+            return utterance
+        return None
 
     def _give_up(self, corrected: bool = False) -> str:
         """The order read back was not confirmed: it is dropped, and said so
@@ -661,6 +682,7 @@ class Session:
         try:
             utterance = parse(sentence)
             self._check_names(utterance)
+            utterance = self._resolve(utterance)
         except InputError:
             return False
         first = utterance.clauses[0]
@@ -717,10 +739,13 @@ class Session:
                 "The last reply listed the sentence forms: there is nothing to explain."
             )
             return Reply(utterance.text, True, ANSWER, text)
+        if any(isinstance(c, Expect) for c in clauses):
+            return self._expect(utterance)
         if isinstance(first, FollowUp):
             again = follow_up(self._last_question, first)
             self._check_names(again)
             reply = self._dispatch(again)
+            self._follows = again  # a follow-up of this one asks it again
             return replace(reply, input=utterance.text)
         if isinstance(first, DoIt):
             return self._do_it(utterance)
@@ -737,8 +762,6 @@ class Session:
         if len(clauses) != 1:
             raise InputError("one question or statement at a time, please")
         clause = clauses[0]
-        if isinstance(clause, (AskCovered, AskWhere, AskRoute, AskCovering)):
-            self._last_question = utterance
         if isinstance(clause, Identify):
             return self._identify(utterance, clause)
         if isinstance(clause, AskCovered):
@@ -762,6 +785,47 @@ class Session:
         if isinstance(clause, WHY_CLAUSES):
             return self._why(utterance, clause)
         raise InputError("I cannot act on that sentence")
+
+    def _expect(self, utterance: Utterance) -> Reply:
+        """``Agent 2, expect landing at vp3.``: advice, which clears nothing and
+        is sent to nobody; said so, with the sentence that would clear it. Said
+        with orders (``Agent 4, hold; expect further clearance.``), the orders are
+        given as they would be without it, and the reply says the same of it."""
+        advice = [c for c in utterance.clauses if isinstance(c, Expect)]
+        others = [c for c in utterance.clauses if not isinstance(c, Expect)]
+        a = utterance.addressee.id if isinstance(utterance.addressee, AgentRef) else None
+        said = en.join([f'"{utterance.text[c.span.start : c.span.end]}"' for c in advice])
+        note = f"{said} is advice, which clears nothing"
+        if others:
+            if not all(isinstance(c, ORDER_CLAUSES) for c in others):
+                raise InputError("one question or statement at a time, please")
+            reply = self._order(utterance, [c for c in others if isinstance(c, ORDER_CLAUSES)])
+            return replace(reply, text=f"{reply.text} ({note}: nothing is sent for it.)")
+        ways = [self._clearing(a, c) for c in advice]
+        self._why_next = (
+            "The last reply said that advice clears nothing: there is nothing to explain."
+        )
+        text = " ".join([f"Nothing sent: {note}.", *(w for w in ways if w)])
+        return Reply(utterance.text, True, ANSWER, text, extra={"sent": False})
+
+    def _clearing(self, a: int | None, advice: Expect) -> str:
+        """The sentence that gives what ``advice`` says to expect, if there is one."""
+        if a is None:
+            return ""
+        if advice.what == "landing":
+            vp = advice.vp
+            if vp is None:
+                last = len(self.orders)
+                rows = self.state_model().rows("target", 3)
+                vp = next((g for (r, b, g) in rows if (r, b) == (last, a)), None)
+            return f"To clear it: Agent {a}, cleared to land at vp{vp}." if vp else ""
+        if advice.what == "takeoff":
+            return f"To clear it: Agent {a}, cleared for take-off."
+        if advice.what == "route":
+            return (
+                f"To give it one: Agent {a}, change your route to ... (or: proceed direct vp...)."
+            )
+        return ""
 
     def _commit_turn(self) -> int:
         self.turn += 1
@@ -1220,7 +1284,14 @@ class Session:
         through = self._speakers_uatm()
         if isinstance(clause, WhatIfCongested):
             return f"UATM {through}, {instruction(ReportCongested(clause.frm, clause.to, clause.span))}."
-        a, w, model = clause.agent, clause.via, self.state_model()
+        change = ChangeRoute(self._route_via(clause.agent, clause.via), clause.span)
+        return f"Agent {clause.agent}, {instruction(change)}."
+
+    def _route_via(self, a: int, w: int) -> tuple[int, ...]:
+        """Agent ``a``'s new route via vertiport ``w``: its corridor, the shortest
+        path on to ``w``, then on to its target, avoiding the corridors closed (as
+        a detour via a vertiport plans it)."""
+        model = self.state_model()
         where = [r for r in model.rows("pos", 5) if r[0] == a and r[1] == self.now]
         if not where:
             raise InputError(f"agent {a} is not flying, so it cannot be rerouted")
@@ -1236,8 +1307,48 @@ class Session:
                 f"Unable: no route for agent {a} from {en.corridor(u, v)} via vp{w} to vp{ends[0]}"
                 " avoids the closed corridors"
             )
-        change = ChangeRoute(route, clause.span)
-        return f"Agent {a}, {instruction(change)}."
+        return route
+
+    def _resolve(self, utterance: Utterance) -> Utterance:
+        """What the scenario decides of the manager's words, before anything is
+        done: a corridor named ``between`` two vertiports is the one corridor
+        between them (with two, the manager is asked which; with none, told so),
+        and ``proceed direct vp7`` the ``ChangeRoute`` it makes (``_route_via``),
+        which is what the readback says."""
+        clauses: list[Clause] = []
+        for c in utterance.clauses:
+            if getattr(c, "either_way", False):
+                c = self._one_way(c)
+            if isinstance(c, DirectTo) and isinstance(utterance.addressee, AgentRef):
+                c = ChangeRoute(self._route_via(utterance.addressee.id, c.vp), c.span)
+            clauses.append(c)
+        if tuple(clauses) == utterance.clauses:
+            return utterance
+        return replace(utterance, clauses=tuple(clauses))
+
+    def _one_way(self, clause: Clause) -> Clause:
+        """The clause with its corridor named ``between`` two vertiports made the
+        scenario's corridor between them."""
+        if isinstance(clause, AskAgents):
+            a, b = clause.vps
+        elif isinstance(clause, (ReportCongested, ReportClear, AskCorridor, WhatIfCongested)):
+            a, b = clause.frm, clause.to
+        else:
+            return clause
+        edges = self.scenario.edges
+        ways = [(x, y) for (x, y) in ((a, b), (b, a)) if (x, y) in edges]
+        if not ways:
+            raise InputError(f"There is no corridor between vp{a} and vp{b}.")
+        if len(ways) == 2:
+            raise InputError(
+                f"There are two corridors between vp{a} and vp{b}: {en.corridor(a, b)} and "
+                f"{en.corridor(b, a)}. Which one? Say it with from and to, as in "
+                f'"{en.corridor(a, b)}".'
+            )
+        ((frm, to),) = ways
+        if isinstance(clause, AskAgents):
+            return replace(clause, vps=(frm, to), either_way=False)
+        return replace(clause, frm=frm, to=to, either_way=False)
 
     def _what_if_reply(
         self, utterance: Utterance, clause: WhatIfCongested | WhatIfRerouted
@@ -2367,8 +2478,10 @@ def readback(d: Decision, clauses: Sequence[Order]) -> str:
             else f"{en.agents(ids)} through {en.uatms(via[1:])}"
             for via, ids in sorted(ways.items(), key=lambda kv: (len(kv[0]), kv[0]))
         ]
+        get = "gets" if sum(map(len, ways.values())) == 1 else "get"
         parts.append(
-            f"{en.join(hows)} get the route {en.route(stops)} at step {d.step}, rest of route unchanged"
+            f"{en.join(hows)} {get} the route {en.route(stops)} at step {d.step}, "
+            "rest of route unchanged"
         )
     if d.pending:
         them = "it" if len(d.pending) == 1 else "them"
@@ -2456,7 +2569,10 @@ def names(clause: Clause) -> list[tuple[str, int]]:
 
 
 def corridors(clause: Clause) -> list[tuple[int, int]]:
-    """The corridors a clause names: reported, asked about, or legs of a route given."""
+    """The corridors a clause names: reported, asked about, or legs of a route given
+    (not one named ``between`` two vertiports: ``Session._one_way`` finds it)."""
+    if getattr(clause, "either_way", False):
+        return []
     if isinstance(clause, (ReportCongested, ReportClear, AskCorridor)):
         return [(clause.frm, clause.to)]
     if isinstance(clause, (DetourRoute, ChangeRoute)):

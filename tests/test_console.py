@@ -25,10 +25,24 @@ from prompt_toolkit.output import ColorDepth, DummyOutput, Output
 from prompt_toolkit.output.vt100 import Vt100_Output
 
 from assistant import repl
-from assistant.complete import NextWordsSuggest, SentenceCompleter, candidates, hint
+from assistant.complete import LISTED_NAMES, NextWordsSuggest, SentenceCompleter, candidates, hint
 from assistant.conversation import follow_up, forms_table, help_lines, readme_with_forms
 from assistant.errors import InputError
-from assistant.language import AskCovered, AskRoute, AskWhere, FollowUp, Help, Span, WhyRelayed
+from assistant.language import (
+    AskAgents,
+    AskCovered,
+    AskCoveringPlace,
+    AskReach,
+    AskRoute,
+    AskWhen,
+    AskWhere,
+    FollowUp,
+    Help,
+    Span,
+    WhyDelivered,
+    WhyRelayed,
+    WhyRerouted,
+)
 from assistant.parse import EXAMPLES, Names, forms, parse, parser, topics
 from assistant.render import console
 from assistant.resources import default_scenario, grammar_path
@@ -145,6 +159,18 @@ def test_completer_offers_exactly_the_scenario_names(paper: Scenario, tiny: Path
     ]
 
 
+@pytest.mark.parametrize("typed", ["", "1", "12", "99", "7"])
+def test_a_long_list_of_names_is_the_first_ones_that_fit(typed: str) -> None:
+    """With 10,000 agents, after ``agent`` the completer lists the words that fit and
+    the smallest ``LISTED_NAMES`` agent numbers that start with what is typed."""
+    names = Names.of(range(1, 10_001), range(1, 8), range(1, 4), range(1, 10))
+    _, found = candidates(f"Where is agent {typed}", names)
+    fitting = [str(n) for n in range(1, 10_001) if str(n).startswith(typed)]
+    assert [c.text for c in found] == fitting[:LISTED_NAMES]
+    _, few = candidates("Which agents are covered by UATM ", names)
+    assert [c.text for c in few] == ["1", "2", "3"]
+
+
 def test_completion_spells_words_as_typed() -> None:
     names = Names.of(range(1, 4), range(1, 4), range(1, 3))
     partial, found = candidates("", names)
@@ -227,9 +253,10 @@ def test_error_with_a_caret_in_the_chat(paper: Scenario) -> None:
     assert out[1:5] == [
         "  Whre is agent 3?",
         '  ^^^^ I did not understand "Whre" here',
-        '  expected "affirm", "agent", "can", "cancel", "change", "cleared", "correct", '
-        '"corridor", "detour", "help", "hold", "how", "is", "negative", "next", "no", '
-        '"reroute", "resume", "route", "run", "say", "show", "the", "this", "UATM", "undo", '
+        '  expected "affirm", "agent", "between", "can", "cancel", "change", "cleared", '
+        '"correct", "corridor", "detour", "direct", "expect", "help", "hold", "how", "is", '
+        '"negative", "next", "no", "proceed", "reroute", "resume", "route", "run", "say", '
+        '"show", "the", "this", "UATM", "undo", '
         '"what", "when", "where", "which", "why", "wilco", "will", "yes", "your", "vp<number>", '
         '"and" or "please"',
         "  did you mean: Where is agent 3?",
@@ -419,6 +446,49 @@ def _follow(text: str) -> FollowUp:
             "Why did UATM 2 relay the new route to agent 6 in detail?",
             WhyRelayed(2, 6, True, S),
         ),
+        (
+            "Why wasn't agent 8 rerouted?",
+            "And agent 9?",
+            "Why wasn't agent 9 rerouted?",
+            WhyRerouted(9, True, False, S),
+        ),
+        (
+            "Why was the route of agent 4 delivered only at step 5?",
+            "And agent 3?",
+            "Why was the route of agent 3 delivered only at step 5?",
+            WhyDelivered(3, 5, False, S),
+        ),
+        (
+            "Which UATMs can reach agent 3?",
+            "And agent 4?",
+            "Which UATMs can reach agent 4?",
+            AskReach(4, S),
+        ),
+        ("When will agent 3 land?", "And agent 5?", "When will agent 5 land?", AskWhen(5, None, S)),
+        (
+            "When will agent 3 reach vp7?",
+            "And vp5?",
+            "When will agent 3 reach vp5?",
+            AskWhen(3, 5, S),
+        ),
+        (
+            "Which UATM covers vp3?",
+            "And vp5?",
+            "Which UATM covers vp5?",
+            AskCoveringPlace(5, None, None, S),
+        ),
+        (
+            "Which agents are heading to vp3?",
+            "What about vp7?",
+            "Which agents are heading to vp7?",
+            AskAgents("heading", (7,), False, S),
+        ),
+        (
+            "How many agents are at vp1?",
+            "And vp2?",
+            "How many agents are at vp2?",
+            AskAgents("at", (2,), True, S),
+        ),
     ],
 )
 def test_follow_up(previous: str, follow: str, text: str, clause: object) -> None:
@@ -444,9 +514,16 @@ def test_follow_up(previous: str, follow: str, text: str, clause: object) -> Non
         (
             "Which agents are covered by UATM 1?",
             "And vp5?",
-            "is not about agents heading to a vertiport",
+            "is not about a vertiport",
             "Which agents heading to vp5 are covered by UATM 1?",
         ),
+        (
+            "Which agents are holding?",
+            "And vp5?",
+            "is not about a vertiport",
+            "Which agents are heading to vp5?",
+        ),
+        ("Which agents are holding?", "And agent 2?", "is not about an agent", "Where is agent 2?"),
         ("Where is agent 3?", "What about UATM 2?", "is not about a UATM", None),
         ("Why?", "And agent 5?", "the last sentence was no question", "Where is agent 5?"),
         ("This is the manager of vp3.", "And vp4?", "was no question", None),
@@ -464,3 +541,28 @@ def test_follow_up_that_does_not_apply(
     assert parse(caught.value.suggestion).clauses
     if suggestion is not None:
         assert caught.value.suggestion == suggestion
+
+
+def test_a_follow_up_asks_the_last_question_and_never_an_older_one(paper: Scenario) -> None:
+    """``And agent 4?`` asks again the question just answered (a why, a shift
+    question), keeps it across ``Why?`` and ``Roger``, and after an order, a
+    step or a statement has no question to ask again (never an older one)."""
+    s = Session(paper, speaker=3)
+    s.handle(CONGESTED)
+    for question, subject in (
+        ("Which UATM covers agent 3?", "UATM"),
+        ("Why did UATM 1 not reach agent 10?", "reached agent 4"),
+        ("Which UATMs can reach agent 3?", "can reach agent 4"),
+        ("When will agent 3 land?", "agent 4 reaches"),
+    ):
+        assert s.handle(question).ok
+        again = s.handle("And agent 4?")
+        assert again.ok and subject in again.text, (question, again.text)
+        s.handle("Why?")  # an explanation, or an error saying there is nothing to explain
+        assert s.handle("Roger.").ok
+        assert subject in s.handle("And agent 4?").text
+    for other in ("Next step.", "This is the manager of vp3.", "Agent 4, hold."):
+        assert s.handle("Where is agent 3?").ok
+        assert s.handle(other).ok, other
+        after = s.handle("And agent 5?")
+        assert not after.ok and "no question to ask again" in after.text, (other, after.text)

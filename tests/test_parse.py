@@ -50,7 +50,9 @@ from assistant.language import (
     Confirm,
     DetourRoute,
     DetourVia,
+    DirectTo,
     DoIt,
+    Expect,
     FollowUp,
     Help,
     Hold,
@@ -661,6 +663,8 @@ CLAUSE_RULES: dict[str, tuple[type, ...]] = {
     "report_clear": (ReportClear,),
     "detour": (DetourVia, DetourRoute),
     "change_route": (ChangeRoute,),
+    "direct_to": (DirectTo,),
+    "expect": (Expect,),
     "cleared_takeoff": (ClearedTakeoff,),
     "cleared_landing": (ClearedLanding,),
     "hold": (Hold,),
@@ -895,7 +899,13 @@ def _expected(block: list[str]) -> Expected:
 
 
 def _clause_repr(clause: Clause) -> str:
-    fields = [f for f in dataclasses.fields(clause) if f.name != "span"]
+    """The clause's fields but its span, and but those at their default
+    (``either_way``, said of a corridor named ``between`` two vertiports)."""
+    fields = [
+        f
+        for f in dataclasses.fields(clause)
+        if f.name != "span" and not (f.name == "either_way" and not getattr(clause, f.name))
+    ]
     shown = ", ".join(f"{f.name}={getattr(clause, f.name)!r}" for f in fields)
     return f"{type(clause).__name__}({shown})"
 
