@@ -27,7 +27,7 @@ lint: $(STAMP)
 
 # The table of sentence forms in README.md, from the grammar (tests/test_console.py compares it).
 readme: $(STAMP)
-	$(BIN)/python -c "from pathlib import Path; from assistant.conversation import readme_with_forms as f; p = Path('README.md'); p.write_text(f(p.read_text()))"
+	$(BIN)/python -c "from pathlib import Path; from assistant.dialogue.conversation import readme_with_forms as f; p = Path('README.md'); p.write_text(f(p.read_text()))"
 
 clean:
 	rm -rf $(VENV) build dist

@@ -48,11 +48,11 @@ def child_journal(n: int, scenario: str, journal: str, old: str = "") -> dict[st
     (``old``: by the old package, in that folder)."""
     if old:
         sys.path.insert(0, old)
-    from assistant import journal as jmod
+    from assistant.audit import journal as jmod
 
     assert not old or jmod.__file__.startswith(old), jmod.__file__
-    from assistant.scenario import load_scenario
-    from assistant.session import Session
+    from assistant.dialogue.session import Session
+    from assistant.world.scenario import load_scenario
 
     Path(scenario).write_text(paper_scenario(n), encoding="utf-8")
     Path(journal).unlink(missing_ok=True)
@@ -71,7 +71,7 @@ def child_report(journal: str, out: str, old: str) -> dict[str, Any]:
     package's folder, first on the path)."""
     if old:
         sys.path.insert(0, old)
-    from assistant import audit
+    from assistant.audit import commands as audit
 
     assert not old or audit.__file__.startswith(old), audit.__file__
     args = argparse.Namespace(journal=Path(journal), output=Path(out))

@@ -165,7 +165,7 @@ def scenario_file(tier: Tier, work: Path) -> Path:
                 return path
     work.mkdir(parents=True, exist_ok=True)
     uatm = Path(sys.executable).with_name("uatm")
-    cmd = [str(uatm)] if uatm.exists() else [sys.executable, "-m", "assistant.cli"]
+    cmd = [str(uatm)] if uatm.exists() else [sys.executable, "-m", "assistant.interfaces.cli"]
     subprocess.run([*cmd, *tier.command(path)], check=True, cwd=ROOT, capture_output=True)
     return path
 
@@ -332,14 +332,14 @@ def warm_calls(path: str) -> str:
 
 
 def _loaded(scenario: str) -> Any:
-    from assistant.parse import parse
-    from assistant.scenario import load_scenario
+    from assistant.language.parse import parse
+    from assistant.world.scenario import load_scenario
 
     loaded = load_scenario(scenario, time_budget=3600)
     parse(COVERAGE)  # the grammar is built once per process
     try:  # and the encodings' rules for explanations (cached once per process)
-        from assistant.reason import ENCODINGS
-        from assistant.rules import load_program
+        from assistant.world.reason import ENCODINGS
+        from assistant.world.rules import load_program
 
         load_program(ENCODINGS)
     except (ImportError, TypeError):
@@ -348,7 +348,7 @@ def _loaded(scenario: str) -> Any:
 
 
 def _session(loaded: Any, speaker: int) -> Any:
-    from assistant.session import Session
+    from assistant.dialogue.session import Session
 
     return Session(loaded, speaker=speaker, time_limit=3600)
 
@@ -366,7 +366,7 @@ def _runs(runs: int, budget: float, once: Callable[[int], None]) -> int:
 
 
 def child_load(scenario: str, runs: int, budget: float) -> dict[str, Any]:
-    from assistant.scenario import load_scenario
+    from assistant.world.scenario import load_scenario
 
     start = _rss_now_mb()
     times: list[float] = []
@@ -556,7 +556,7 @@ def child_bare_load(scenario: str, runs: int, budget: float) -> dict[str, Any]:
     """clingo alone on what loading grounds: the scenario and ``check.lp``."""
     import clingo
 
-    from assistant.resources import encoding_path
+    from assistant.core.resources import encoding_path
 
     text = Path(scenario).read_text(encoding="utf-8")
     check = encoding_path("check.lp").read_text(encoding="utf-8")
@@ -648,7 +648,7 @@ def child_profile(
     """A cProfile of one measurement, split into clingo grounding (less the Python
     callbacks clingo makes while grounding), clingo solving, clingo parsing and
     the rest (Python); and the five functions with most time of their own."""
-    from assistant.scenario import load_scenario
+    from assistant.world.scenario import load_scenario
 
     profiler = cProfile.Profile()
     if kind == "load":
@@ -765,8 +765,8 @@ def xclingo_program(calls_file: str, show: str) -> str:
     import clingo
     import clingo.ast as cast
 
-    from assistant.reason import ENCODINGS, encoding_text
-    from assistant.scenario import VOCABULARY
+    from assistant.world.reason import ENCODINGS, encoding_text
+    from assistant.world.scenario import VOCABULARY
 
     spec = json.loads(Path(calls_file).read_text(encoding="utf-8"))
     parts: dict[str, tuple[list[str], list[Any]]] = {}

@@ -117,7 +117,7 @@ Calls = list[tuple[list[tuple[str, list[Any]]], list[Any]]]
 def recorder() -> Calls:
     """Record every ground call of the session's reasoner (its parts and facts):
     what the bare baseline does again, and the program xclingo gets."""
-    from assistant import reason
+    from assistant.world import reason
 
     log: Calls = []
     original = reason.Reasoner._ground
@@ -167,7 +167,7 @@ class BareCalls:
     def __init__(self, calls_file: str) -> None:
         import clingo
 
-        from assistant.reason import ENCODINGS, encoding_text
+        from assistant.world.reason import ENCODINGS, encoding_text
 
         spec = json.loads(Path(calls_file).read_text(encoding="utf-8"))
         self.spec = spec

@@ -28,9 +28,9 @@ from prompt_toolkit.buffer import Buffer
 from prompt_toolkit.completion import CompleteEvent
 from prompt_toolkit.document import Document
 
-from assistant import complete, parse
-from assistant.complete import NextWordsSuggest, SentenceCompleter
-from assistant.parse import EXAMPLES, parser
+from assistant.language import complete, parse
+from assistant.language.complete import NextWordsSuggest, SentenceCompleter
+from assistant.language.parse import EXAMPLES, parser
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -27,7 +27,7 @@ few runs:
   agent's again on the same explainer;
 - every reroute explained: ``why_each`` over the rerouted agents on one
   explainer (an agent interchangeable with one explained before gets that
-  explanation renamed, ``assistant/symmetry.py``; the row says how many were
+  explanation renamed, ``assistant/explain/symmetry.py``; the row says how many were
   searched for);
 - xclingo 2 explaining ``detour_request(A, 2)`` of the same relayed agent, and
   every ``detour_request``, on the paper's Code 7 scaled the same way, with trace
@@ -155,11 +155,11 @@ def child_plain(program: str, runs: int) -> dict[str, Any]:
 
 def _session(scenario: str) -> tuple[Any, Callable[[], Any]]:
     """The loaded scenario and a factory of sessions of the manager of vp3."""
-    from assistant.parse import parse
-    from assistant.reason import ENCODINGS
-    from assistant.rules import load_program
-    from assistant.scenario import load_scenario
-    from assistant.session import Session
+    from assistant.dialogue.session import Session
+    from assistant.language.parse import parse
+    from assistant.world.reason import ENCODINGS
+    from assistant.world.rules import load_program
+    from assistant.world.scenario import load_scenario
 
     loaded = load_scenario(scenario, time_budget=600)
     parse(SENTENCE)  # the grammar is built once per process

@@ -26,9 +26,9 @@ from prompt_toolkit.buffer import Buffer
 from prompt_toolkit.completion import CompleteEvent
 from prompt_toolkit.document import Document
 
-from assistant.complete import NextWordsSuggest, SentenceCompleter
-from assistant.errors import InputError
-from assistant.parse import parse, parser
+from assistant.core.errors import InputError
+from assistant.language.complete import NextWordsSuggest, SentenceCompleter
+from assistant.language.parse import parse, parser
 
 ROOT = Path(__file__).resolve().parent.parent
 AGENTS = 10_000

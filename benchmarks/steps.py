@@ -29,11 +29,11 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from assistant.facts import session_facts  # noqa: E402
-from assistant.generate import generate_scenario  # noqa: E402
-from assistant.reason import Reasoner, resident_bytes  # noqa: E402
-from assistant.scenario import load_scenario  # noqa: E402
-from assistant.session import Session  # noqa: E402
+from assistant.dialogue.session import Session  # noqa: E402
+from assistant.world.facts import session_facts  # noqa: E402
+from assistant.world.generate import generate_scenario  # noqa: E402
+from assistant.world.reason import Reasoner, resident_bytes  # noqa: E402
+from assistant.world.scenario import load_scenario  # noqa: E402
 
 
 def scenario_file(agents: int, vertiports: int, steps: int) -> Path:

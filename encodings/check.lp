@@ -1,12 +1,12 @@
 % check.lp -- is a scenario consistent?
 %
 % Instance: the atoms of a scenario's (unique) model, in the paper's vocabulary
-% (docs/semantics.md). assistant/scenario.py runs this encoding over them.
+% (docs/semantics.md). assistant/world/scenario.py runs this encoding over them.
 %
 % Output, in the style of asprilo's checker: err(Kind, Atom) for every scenario
 % atom Atom that makes no sense (the scenario is refused, at Atom's file and
 % line), and warn(Kind, Atom) for what is odd but allowed. The message for each
-% Kind is written in assistant/scenario.py.
+% Kind is written in assistant/world/scenario.py.
 
 % ----------------------------------------------------------------- Input
 % vp(V): vertiport V exists.

@@ -1,7 +1,7 @@
 % domain.lp -- positions, coverage and plans, before and after each order.
 %
 % Instance: a scenario in the paper's vocabulary (encodings/scenarios/*.lp) and
-% the session's facts (made by assistant/facts.py from the manager's sentences).
+% the session's facts (made by assistant/world/facts.py from the manager's sentences).
 % No number of the paper's scenario appears here.
 %
 % Each predicate has a doc comment: its meaning, then English templates used by
@@ -78,7 +78,7 @@
 
 % ---------------------------------------------------------------- Define
 %
-% Program parts, grounded in this order by assistant/reason.py: base, the
+% Program parts, grounded in this order by assistant/world/reason.py: base, the
 % network layers (network.lp), state(0) and step(T0) for the first step T0;
 % then for each order r given at step T: order(r) with send(r, T), then
 % decide(r), state(r) and sent(r, T); when time advances to step T + 1:

@@ -4,7 +4,7 @@
 % ready/3) and the session's orders (take-off and landing clearances, holds).
 % See docs/semantics.md, "Time".
 %
-% Program parts, grounded by assistant/reason.py: step(t) for the first step;
+% Program parts, grounded by assistant/world/reason.py: step(t) for the first step;
 % then, each time the manager advances time from step t - 1 to t, settle(t - 1)
 % (the state after every order of step t - 1) and step(t) (the move into t and
 % what holds at t). An order given at step t - 1 takes effect in the move into t.

@@ -3,7 +3,7 @@
 % Instance: the scenario's uatm/1 and optional uatm_link/2 facts. Links are
 % two-way; a scenario with no uatm_link at all links every pair of UATMs.
 %
-% Program parts, grounded by assistant/reason.py: base; then hop(d) and near(d)
+% Program parts, grounded by assistant/world/reason.py: base; then hop(d) and near(d)
 % for d = 1, 2, ... until a layer adds no hops(_, _, d); then lanes. Each layer
 % only reads the layers before it, so every hop count is a fact.
 

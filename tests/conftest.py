@@ -58,9 +58,9 @@ class Run:
 
 
 def uatm_command() -> list[str]:
-    """The installed ``uatm`` console script beside this Python, else ``-m assistant.cli``."""
+    """The installed ``uatm`` console script beside this Python, else ``-m assistant.interfaces.cli``."""
     script = Path(sys.executable).parent / "uatm"
-    return [str(script)] if script.exists() else [sys.executable, "-m", "assistant.cli"]
+    return [str(script)] if script.exists() else [sys.executable, "-m", "assistant.interfaces.cli"]
 
 
 def clean_env(tmp: Path) -> dict[str, str]:

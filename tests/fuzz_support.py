@@ -7,7 +7,7 @@ draw from the same inputs:
 
 - ``random_text``: characters from ASCII, punctuation, control characters,
   Unicode spaces and look-alikes, and anything else;
-- ``mutate``: a valid sentence (``SEEDS``: ``assistant.parse.EXAMPLES`` and the
+- ``mutate``: a valid sentence (``SEEDS``: ``assistant.language.parse.EXAMPLES`` and the
   manager's lines of ``transcripts/*.txt``) with words dropped, swapped or
   repeated, typos, Unicode look-alikes, control characters, ASP fragments;
 - ``asp_input``: ASP look-alikes (``ASP``), alone or inside a sentence;
@@ -28,7 +28,7 @@ own, or an answer), when ``handle`` raised, when a file outside the project and
 Python was opened during ``handle`` (an audit hook, ``sys.addaudithook``), or
 when the state changed after an error.  The state is a ``Snapshot``: the orders
 (decisions), the step, the speaker, the turn, the query facts, the pending order,
-the last reply and question; and the journal (``assistant.journal.attach``),
+the last reply and question; and the journal (``assistant.audit.journal.attach``),
 which an error leaves byte for byte as it was.
 """
 
@@ -50,13 +50,13 @@ from lark import Lark
 from lark.grammar import NonTerminal, Rule, Terminal
 from lark.lexer import PatternStr
 
-from assistant import journal
-from assistant.errors import InputError, ScenarioError
-from assistant.parse import EXAMPLES, MAX_ID
-from assistant.reply import ANSWER, ERROR, EXPLANATION, ORDER, STEP, Reply
-from assistant.resources import default_scenario, grammar_path
-from assistant.scenario import Scenario, load_scenario
-from assistant.session import Session
+from assistant.audit import journal
+from assistant.core.errors import InputError, ScenarioError
+from assistant.core.resources import default_scenario, grammar_path
+from assistant.dialogue.reply import ANSWER, ERROR, EXPLANATION, ORDER, STEP, Reply
+from assistant.dialogue.session import Session
+from assistant.language.parse import EXAMPLES, MAX_ID
+from assistant.world.scenario import Scenario, load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -9,7 +9,7 @@ overlaps and leaves gaps, and agents flying simple-path plans, some of them idle
 paper's own scenario.
 
 ``GeneratedScenario``, ``make_scenario`` and the ASP writer live in
-``assistant/generate.py`` and are shared with the product's generator
+``assistant/world/generate.py`` and are shared with the product's generator
 (``generate_scenario``, behind ``uatm scenario generate``), which builds large
 scenarios of the same kind; ``generate`` here builds the small, irregular ones
 (idle agents, corridors without waypoints, plans that are not shortest) that the
@@ -27,7 +27,7 @@ from itertools import pairwise
 
 # The data model and the writer are the product's (``uatm scenario generate``);
 # this module keeps the small generator whose scenarios the tests are tuned to.
-from assistant.generate import (
+from assistant.world.generate import (
     FIRST_STEP,
     Corridor,
     GeneratedScenario,

@@ -6,7 +6,7 @@
 ones without an anonymous variable, and ``G`` the guard ``part(name, X...)`` of
 a rule of a ``#program name(x...)`` part, whose parameters become the variables
 ``X...`` (a session grounds ``part(name, x...).`` with each instance of a part
-it grounds: assistant/reason.py). Grounded with the answer set's atoms as facts,
+it grounds: assistant/world/reason.py). Grounded with the answer set's atoms as facts,
 each ``support`` atom is a ground instance of a rule whose body is true. It
 reads nothing of ``assistant`` but the encodings' files, and ``check`` compares
 an explanation's steps with it:
@@ -38,8 +38,8 @@ import clingo
 import clingo.ast as ast
 from clingo import Function, Symbol, SymbolType, parse_term
 
-from assistant.reason import ENCODINGS
-from assistant.resources import encoding_path
+from assistant.core.resources import encoding_path
+from assistant.world.reason import ENCODINGS
 
 #: An argument a why-not leaves open (written ``_`` in a step's atom).
 OPEN = Function("any__")

@@ -25,7 +25,7 @@ from conftest import ROOT, Run, clean_env, uatm_command
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from assistant.journal import encode_line, read_journal
+from assistant.audit.journal import encode_line, read_journal
 
 REROUTED = [1, 2, 3, 4, 5, 6]
 EXAMPLE = ROOT / "docs" / "examples" / "paper-audit.md"
@@ -337,12 +337,12 @@ def test_report_of_a_broken_chain_is_marked(copy: Callable[[], Path], tmp_path: 
 
 
 def test_report_of_undone_and_confirmed_orders(tmp_path: Path) -> None:
-    from assistant import journal
-    from assistant.audit import audit_data
-    from assistant.report_md import markdown_report
-    from assistant.resources import default_scenario
-    from assistant.scenario import load_scenario
-    from assistant.session import Session
+    from assistant.audit import journal
+    from assistant.audit.commands import audit_data
+    from assistant.audit.report_md import markdown_report
+    from assistant.core.resources import default_scenario
+    from assistant.dialogue.session import Session
+    from assistant.world.scenario import load_scenario
 
     path = tmp_path / "j.jsonl"
     s = Session(load_scenario(default_scenario()), speaker=3)
@@ -531,12 +531,12 @@ def test_report_groups_explanations_by_shape(tmp_path: Path, seed: int) -> None:
     same as the explainer's own ``why`` of that agent alone."""
     import argparse
 
-    from assistant import journal
-    from assistant.audit_model import agent_justification, audit_data, sub_explanation
-    from assistant.explain import numbered
-    from assistant.facts import fn
-    from assistant.scenario import load_scenario
-    from assistant.session import Session
+    from assistant.audit import journal
+    from assistant.audit.model import agent_justification, audit_data, sub_explanation
+    from assistant.dialogue.session import Session
+    from assistant.explain.explainer import numbered
+    from assistant.world.facts import fn
+    from assistant.world.scenario import load_scenario
 
     scenario = tmp_path / "crowded.lp"
     scenario.write_text(crowded(200, seed), encoding="utf-8")
@@ -602,9 +602,9 @@ def test_report_groups_explanations_by_shape(tmp_path: Path, seed: int) -> None:
 def test_cut_and_renamed_find_the_same_numbers(text: str, agent: int, other: int) -> None:
     """A shape cuts the agent's number where it stands alone, and an explanation is
     renamed at those places, no other: inside a longer number it stays."""
-    from assistant.audit_model import renamed
-    from assistant.explain import Explanation, Step
-    from assistant.shapes import cut
+    from assistant.audit.model import renamed
+    from assistant.explain.explainer import Explanation, Step
+    from assistant.explain.shapes import cut
 
     pieces = cut(text, agent)
     assert str(agent).join(pieces) == text
@@ -613,23 +613,3 @@ def test_cut_and_renamed_find_the_same_numbers(text: str, agent: int, other: int
     assert again.text == again.atom == str(other).join(pieces)
     for piece, after in zip(pieces, pieces[1:]):
         assert not piece[-1:].isdigit() and not after[:1].isdigit()
-
-
-def test_reports_import_the_model_only() -> None:
-    """The audit stages in order: the model imports no report and not the commands,
-    a report imports the model and no other report."""
-    import ast
-
-    def imported(name: str) -> set[str]:
-        tree = ast.parse((ROOT / "assistant" / f"{name}.py").read_text(encoding="utf-8"))
-        return {
-            node.module or ""
-            for node in ast.walk(tree)
-            if isinstance(node, ast.ImportFrom) and node.level == 1
-        }
-
-    audit = {"audit", "report_md", "report_html"}
-    assert not imported("audit_model") & audit and not imported("shapes")
-    for report in ("report_md", "report_html"):
-        assert "audit_model" in imported(report) and not imported(report) & audit
-    assert {"report_md", "report_html", "audit_model"} <= imported("audit")

@@ -15,9 +15,9 @@ import pytest
 from clingo import Symbol
 from generator import generate
 
-from assistant.resources import encoding_path
-from assistant.scenario import Scenario, load_scenario
-from assistant.session import Session
+from assistant.core.resources import encoding_path
+from assistant.dialogue.session import Session
+from assistant.world.scenario import Scenario, load_scenario
 
 PAPER = encoding_path("scenarios/paper.lp")
 TRIP = encoding_path("scenarios/trip.lp")

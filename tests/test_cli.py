@@ -1,6 +1,6 @@
 """The ``uatm`` command: ``ask --json`` fields, exit statuses, scenarios, no tracebacks.
 
-Most tests call ``assistant.cli.main`` in this process (its output captured); a
+Most tests call ``assistant.interfaces.cli.main`` in this process (its output captured); a
 few run the real ``uatm`` console script in a child process.
 """
 
@@ -16,9 +16,9 @@ from typing import Any
 import pytest
 from conftest import Run, clean_env, uatm_command
 
-from assistant import cli
-from assistant.resources import default_scenario
-from assistant.session import Session
+from assistant.core.resources import default_scenario
+from assistant.dialogue.session import Session
+from assistant.interfaces import cli
 
 COVERED = "Which agents are covered by UATM 1?"
 CONGESTED = "UATM 1, the corridor from vp2 to vp3 is congested."
@@ -315,7 +315,7 @@ def test_console_script_exit_codes(uatm: Callable[..., Run], tmp_path: Path) -> 
 
 def test_module_entry_point(tmp_path: Path) -> None:
     done = subprocess.run(
-        [sys.executable, "-m", "assistant.cli", "ask", "--json", COVERED],
+        [sys.executable, "-m", "assistant.interfaces.cli", "ask", "--json", COVERED],
         capture_output=True,
         text=True,
         env=clean_env(tmp_path),

@@ -1,6 +1,6 @@
 """The console a vertiport manager uses: the prompt_toolkit chat driven through a pipe
 input, with what it prints checked; completion and grey hints; errors with a caret;
-readback before commit; ``Help`` and follow-up questions (``assistant.conversation``).
+readback before commit; ``Help`` and follow-up questions (``assistant.dialogue.conversation``).
 
 Tests that need the screen (the completion list, colours) render the prompt on a
 VT100 output written into a string, as a terminal would receive it.
@@ -24,11 +24,13 @@ from prompt_toolkit.input import create_pipe_input
 from prompt_toolkit.output import ColorDepth, DummyOutput, Output
 from prompt_toolkit.output.vt100 import Vt100_Output
 
-from assistant import repl
-from assistant.complete import LISTED_NAMES, NextWordsSuggest, SentenceCompleter, candidates, hint
-from assistant.conversation import follow_up, forms_table, help_lines, readme_with_forms
-from assistant.errors import InputError
-from assistant.language import (
+from assistant.core.errors import InputError
+from assistant.core.resources import default_scenario, grammar_path
+from assistant.dialogue.conversation import follow_up, forms_table, help_lines, readme_with_forms
+from assistant.dialogue.session import Session
+from assistant.interfaces import repl
+from assistant.interfaces.render import console
+from assistant.language.clauses import (
     AskAgents,
     AskCovered,
     AskCoveringPlace,
@@ -43,11 +45,15 @@ from assistant.language import (
     WhyRelayed,
     WhyRerouted,
 )
-from assistant.parse import EXAMPLES, Names, forms, parse, parser, topics
-from assistant.render import console
-from assistant.resources import default_scenario, grammar_path
-from assistant.scenario import Scenario, load_scenario
-from assistant.session import Session
+from assistant.language.complete import (
+    LISTED_NAMES,
+    NextWordsSuggest,
+    SentenceCompleter,
+    candidates,
+    hint,
+)
+from assistant.language.parse import EXAMPLES, Names, forms, parse, parser, topics
+from assistant.world.scenario import Scenario, load_scenario
 
 CTRL_C, CTRL_D, ENTER, TAB, RIGHT = "\x03", "\x04", "\r", "\t", "\x1b[C"
 COVERED = "Which agents are covered by UATM 1?"

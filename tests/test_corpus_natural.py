@@ -21,11 +21,11 @@ from pathlib import Path
 import pytest
 from lark import Lark
 
-from assistant.errors import InputError
-from assistant.language import Clause, Utterance
-from assistant.parse import EXAMPLES, features, keeps_meaning, normalized, parse, postlex
-from assistant.resources import grammar_path
-from assistant.session import ACTING_CLAUSES
+from assistant.core.errors import InputError
+from assistant.core.resources import grammar_path
+from assistant.dialogue.session import ACTING_CLAUSES
+from assistant.language.clauses import Clause, Utterance
+from assistant.language.parse import EXAMPLES, features, keeps_meaning, normalized, parse, postlex
 
 ROOT = Path(__file__).resolve().parent.parent
 CORPUS = ROOT / "tests" / "corpus"

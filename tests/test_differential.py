@@ -49,8 +49,8 @@ from reference import Clause, Interpretation, Motion, OrderResult, Reference, pa
 #: The documented reading; the reference can also run the others, for exploring.
 READINGS: tuple[Interpretation, ...] = (Interpretation(),)
 
-session_mod = pytest.importorskip("assistant.session")
-scenario_mod = pytest.importorskip("assistant.scenario")
+session_mod = pytest.importorskip("assistant.dialogue.session")
+scenario_mod = pytest.importorskip("assistant.world.scenario")
 
 SEEDS = [pytest.param(s) for s in range(50)] + [
     pytest.param(s, marks=pytest.mark.slow) for s in range(50, 100)
@@ -718,8 +718,8 @@ class Matrix:
     # --- The audit report ---------------------------------------------------------------
 
     def audit(self, journal: Path) -> None:
-        from assistant.audit import audit_data
-        from assistant.journal import read_journal
+        from assistant.audit.commands import audit_data
+        from assistant.audit.journal import read_journal
 
         data = audit_data(read_journal(journal))
         orders = {int(o["order"]): o for o in data["orders"]}
@@ -809,7 +809,7 @@ def paper_matrix() -> Matrix:
     """The paper's scenario: a report on the corridor every agent is already in,
     from vp1 (the closure concerns none of them, and every reply says so), then
     the paper's report from vp3, and a detour from vp3; every question after each."""
-    journal_mod = pytest.importorskip("assistant.journal")
+    journal_mod = pytest.importorskip("assistant.audit.journal")
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "paper.lp"
         scenario = paper()
@@ -852,7 +852,7 @@ def test_explanations_agree_with_coverage() -> None:
 
 
 def test_consistency_matrix() -> None:
-    journal_mod = pytest.importorskip("assistant.journal")
+    journal_mod = pytest.importorskip("assistant.audit.journal")
     tally = {"replies": 0, "states": 0, "scenarios": 0, "sentences": 0}
     said: list[str] = []
     seen: dict[tuple[str, bool], int] = {}

@@ -15,15 +15,15 @@ import pytest
 from clingo import Function, Number, Symbol, SymbolType, parse_term
 from generator import generate
 
-from assistant.errors import ScenarioError
-from assistant.explain import Explanation, numbered
-from assistant.match import evaluate, unify
-from assistant.reason import ENCODINGS, Model
-from assistant.resources import default_scenario
-from assistant.rules import Cmp, Lit, Rule, load_program
-from assistant.scenario import load_scenario
-from assistant.session import Session
-from assistant.values import atom_of, to_symbol
+from assistant.core.errors import ScenarioError
+from assistant.core.resources import default_scenario
+from assistant.core.values import atom_of, to_symbol
+from assistant.dialogue.session import Session
+from assistant.explain.explainer import Explanation, numbered
+from assistant.explain.match import evaluate, unify
+from assistant.world.reason import ENCODINGS, Model
+from assistant.world.rules import Cmp, Lit, Rule, load_program
+from assistant.world.scenario import load_scenario
 
 PROGRAM = load_program(ENCODINGS)
 RULES: dict[str, Rule] = {r.where: r for r in PROGRAM.rules}
@@ -300,7 +300,7 @@ def test_reading_derived_predicates_changes_no_explanation(
     on a small model, or only those with no atom, when first asked about) explains
     every atom as one that derives them top-down from the facts (never reading
     them): same steps, same text, same roots."""
-    import assistant.session as session_module
+    import assistant.dialogue.session as session_module
 
     session = generated_session(seed, tmp_path)
     model = session.state_model()
@@ -374,7 +374,7 @@ def test_numbers_are_general() -> None:
     numbers: set[int] = set()
 
     def walk(term: Any) -> None:
-        from assistant.rules import Const, Fn, Op, Var
+        from assistant.world.rules import Const, Fn, Op, Var
 
         if isinstance(term, Const) and isinstance(term.value, int):
             numbers.add(term.value)
@@ -407,7 +407,16 @@ def test_explanations_do_not_depend_on_hashing() -> None:
     outputs = set()
     for seed in ("1", "2", "3"):
         done = subprocess.run(
-            [sys.executable, "-m", "assistant.cli", "ask", "--as", "vp3", "--json", *sentences],
+            [
+                sys.executable,
+                "-m",
+                "assistant.interfaces.cli",
+                "ask",
+                "--as",
+                "vp3",
+                "--json",
+                *sentences,
+            ],
             capture_output=True,
             text=True,
             env={**__import__("os").environ, "PYTHONHASHSEED": seed},
@@ -437,7 +446,7 @@ def atoms_of_model(model: Model, name: str, arity: int) -> list[tuple[Any, ...]]
 def test_given_facts_are_clingos_on_the_transcripts() -> None:
     """Over the shipped transcripts (orders, questions, movement over many steps
     and windows, refusals, errors), after every few sentences."""
-    from assistant.transcript import read_transcript
+    from assistant.interfaces.transcript import read_transcript
 
     root = Path(__file__).resolve().parent.parent / "transcripts"
     for name in ("paper.txt", "trip.txt", "errors.txt"):

@@ -27,11 +27,11 @@ from fuzz_support import ASP, SEEDS, Harness, asp_input, huge_line, mutate, rand
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from assistant.parse import MAX_ID
-from assistant.reply import ERROR, Reply
-from assistant.resources import default_scenario
-from assistant.scenario import load_scenario
-from assistant.session import Session
+from assistant.core.resources import default_scenario
+from assistant.dialogue.reply import ERROR, Reply
+from assistant.dialogue.session import Session
+from assistant.language.parse import MAX_ID
+from assistant.world.scenario import load_scenario
 
 EXAMPLES = int(os.environ.get("UATM_FUZZ_EXAMPLES", "150"))
 
@@ -202,7 +202,7 @@ def test_the_grammar_generator_takes_every_rule_and_says_valid_sentences() -> No
     grammar is generated too.  Every sentence (ids of the scenario) is understood."""
     from fuzz_support import Grammar, scenario_ids
 
-    from assistant.parse import parse
+    from assistant.language.parse import parse
 
     grammar = Grammar(edge=0.0)
     ids = scenario_ids(load_scenario(default_scenario()))
@@ -284,7 +284,7 @@ _FILES = _Files()
 def test_a_refused_why_leaves_the_question_facts(monkeypatch: pytest.MonkeyPatch) -> None:
     """An explanation refused after its question was grounded (the fuzz found
     ``Why?`` growing the session's question facts) leaves them as they were."""
-    from assistant.errors import InputError
+    from assistant.core.errors import InputError
 
     session = Session(load_scenario(default_scenario()), speaker=3)
     assert session.handle("Which agents are covered by UATM 1?").ok

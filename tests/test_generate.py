@@ -17,10 +17,10 @@ from pathlib import Path
 
 import pytest
 
-from assistant.cli import main
-from assistant.generate import GeneratedScenario, generate_scenario
-from assistant.scenario import load_scenario
-from assistant.session import Session
+from assistant.dialogue.session import Session
+from assistant.interfaces.cli import main
+from assistant.world.generate import GeneratedScenario, generate_scenario
+from assistant.world.scenario import load_scenario
 
 SIZES = [
     # vertiports, agents, uatms, steps

@@ -19,15 +19,23 @@ from typing import Any
 import pytest
 from conftest import ROOT, clean_env, uatm_command
 
-from assistant import cli, journal
-from assistant.audit import explanation_of
-from assistant.errors import InputError
-from assistant.explain import numbered
-from assistant.journal import comparable, encode_line, line_sha256, read_journal, rebuild, verify
-from assistant.reply import Reply
-from assistant.resources import default_scenario
-from assistant.scenario import load_scenario
-from assistant.session import Session
+from assistant.audit import journal
+from assistant.audit.commands import explanation_of
+from assistant.audit.journal import (
+    comparable,
+    encode_line,
+    line_sha256,
+    read_journal,
+    rebuild,
+    verify,
+)
+from assistant.core.errors import InputError
+from assistant.core.resources import default_scenario
+from assistant.dialogue.reply import Reply
+from assistant.dialogue.session import Session
+from assistant.explain.explainer import numbered
+from assistant.interfaces import cli
+from assistant.world.scenario import load_scenario
 
 CONGESTED = "UATM 1, the corridor from vp2 to vp3 is congested."
 DETOUR = "UATM 1, detour all agents heading to vp3 via vp7."

@@ -9,11 +9,11 @@ from typing import Any
 
 import pytest
 
-from assistant.errors import ScenarioError
-from assistant.limits import MEMORY_SLACK
-from assistant.resources import encoding_path
-from assistant.scenario import load_scenario
-from assistant.session import Session
+from assistant.core.errors import ScenarioError
+from assistant.core.limits import MEMORY_SLACK
+from assistant.core.resources import encoding_path
+from assistant.dialogue.session import Session
+from assistant.world.scenario import load_scenario
 
 TRIP = encoding_path("scenarios/trip.lp")
 BAD = Path(__file__).resolve().parent / "scenarios" / "bad"
@@ -78,7 +78,7 @@ def test_an_order_past_the_memory_limit_is_unable_and_changes_nothing() -> None:
 def test_memory_limit_option(value: str, ok: bool) -> None:
     import argparse
 
-    from assistant.cli import memory_limit
+    from assistant.interfaces.cli import memory_limit
 
     if ok:
         assert memory_limit(value) >= 64 << 20
@@ -133,7 +133,7 @@ def test_a_dropped_session_frees_its_controls(sentences: list[str]) -> None:
 def test_a_check_deriving_many_errors_reads_only_the_first(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import assistant.scenario as module
+    import assistant.world.scenario as module
 
     looked: list[object] = []
     real = module._SourceIndex.lookup
@@ -188,7 +188,7 @@ def test_the_memory_limit_holds_at_load(uatm: Any, tmp_path: Path) -> None:
 def test_after_a_refusal_for_memory_the_session_goes_on(monkeypatch: pytest.MonkeyPatch) -> None:
     """What the refused sentence grounded is dropped; what clingo keeps for the
     life of the process is not held against the next sentences."""
-    import assistant.reason as reason
+    import assistant.world.reason as reason
 
     s = Session(load_scenario(TRIP), speaker=3)
     assert s.handle("Next step.").ok
@@ -211,7 +211,7 @@ def test_after_a_refusal_for_memory_the_session_goes_on(monkeypatch: pytest.Monk
 
 
 def test_the_message_names_the_memory_limit(monkeypatch: pytest.MonkeyPatch) -> None:
-    import assistant.reason as reason
+    import assistant.world.reason as reason
 
     s = Session(load_scenario(TRIP), speaker=3, memory_limit=3 << 19)  # below any peak
     monkeypatch.setattr(reason, "resident_bytes", lambda: 3 << 30)
@@ -232,7 +232,7 @@ def test_the_message_names_the_memory_limit(monkeypatch: pytest.MonkeyPatch) -> 
 def test_time_limit_option(value: str, message: str) -> None:
     import argparse
 
-    from assistant.cli import time_limit
+    from assistant.interfaces.cli import time_limit
 
     with pytest.raises(argparse.ArgumentTypeError, match=message):
         time_limit(value)

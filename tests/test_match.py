@@ -11,14 +11,14 @@ from typing import Any, cast
 
 import pytest
 
-from assistant import match
-from assistant.match import ANY, Evaluator, Table, _Compiler, solve, unify_head
-from assistant.reason import ENCODINGS
-from assistant.resources import default_scenario
-from assistant.rules import load_program
-from assistant.scenario import load_scenario
-from assistant.session import Session
-from assistant.values import Atom, atoms_of
+from assistant.core.resources import default_scenario
+from assistant.core.values import Atom, atoms_of
+from assistant.dialogue.session import Session
+from assistant.explain import match
+from assistant.explain.match import ANY, Evaluator, Table, _Compiler, solve, unify_head
+from assistant.world.reason import ENCODINGS
+from assistant.world.rules import load_program
+from assistant.world.scenario import load_scenario
 
 PROGRAM = load_program(ENCODINGS)
 
@@ -175,8 +175,8 @@ def scenario_paths(tmp_path: Path) -> list[Path]:
 def test_fact_rows_are_the_scenarios_atoms_and_lines(tmp_path: Path) -> None:
     """``Scenario.fact_rows`` gives exactly the model's atoms of a predicate only
     fact lines give, and the line ``source_of`` names for each."""
-    from assistant.scenario import VOCABULARY
-    from assistant.values import to_symbol
+    from assistant.core.values import to_symbol
+    from assistant.world.scenario import VOCABULARY
 
     for path in scenario_paths(tmp_path):
         scenario = load_scenario(path)

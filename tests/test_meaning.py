@@ -7,7 +7,7 @@
    ``Why?``.
 2. A suggestion keeps the meaning: every suggestion the corpus and a fuzz run
    of mutated sentences give parses, and has the features of the sentence said
-   (``assistant.parse.features``), checked again here by a coarser reading of
+   (``assistant.language.parse.features``), checked again here by a coarser reading of
    the words of this file's own (``_names``, ``_polarity``), so that a fault in
    ``features`` itself is seen too.
 7. A corridor the scenario lacks is named as missing before any rule of
@@ -33,8 +33,11 @@ from generator import generate
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from assistant.errors import InputError
-from assistant.language import (
+from assistant.core.errors import InputError
+from assistant.core.resources import encoding_path
+from assistant.dialogue.reply import ANSWER, ERROR, EXPLANATION, ORDER
+from assistant.dialogue.session import ACTING_CLAUSES, TIME_CLAUSES, Session
+from assistant.language.clauses import (
     AskCorridor,
     AskCovered,
     AskCovering,
@@ -44,11 +47,8 @@ from assistant.language import (
     Utterance,
     WhyRerouted,
 )
-from assistant.parse import EXAMPLES, MAX_ID, features, help_for, keeps_meaning, parse
-from assistant.reply import ANSWER, ERROR, EXPLANATION, ORDER
-from assistant.resources import encoding_path
-from assistant.scenario import Scenario, load_scenario
-from assistant.session import ACTING_CLAUSES, TIME_CLAUSES, Session
+from assistant.language.parse import EXAMPLES, MAX_ID, features, help_for, keeps_meaning, parse
+from assistant.world.scenario import Scenario, load_scenario
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = encoding_path("scenarios/paper.lp")

@@ -15,9 +15,9 @@ import pytest
 from clingo import Function, Number, Symbol
 from generator import generate
 
-from assistant.resources import encoding_path
-from assistant.scenario import load_scenario
-from assistant.session import Session
+from assistant.core.resources import encoding_path
+from assistant.dialogue.session import Session
+from assistant.world.scenario import load_scenario
 
 TRIP = encoding_path("scenarios/trip.lp")
 
@@ -185,7 +185,7 @@ def test_refused_trip_orders_change_nothing(sentence: str) -> None:
 def test_a_link_to_an_unknown_uatm_is_refused(tmp_path: Path) -> None:
     path = tmp_path / "links.lp"
     path.write_text(TRIP.read_text() + "\nuatm_link(3, 9).\n")
-    from assistant.errors import ScenarioError
+    from assistant.core.errors import ScenarioError
 
     with pytest.raises(ScenarioError) as error:
         load_scenario(path)

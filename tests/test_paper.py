@@ -13,9 +13,9 @@ import clingo
 import pytest
 from clingo import Function, Number, Symbol
 
-from assistant.resources import default_scenario
-from assistant.scenario import load_scenario
-from assistant.session import Session
+from assistant.core.resources import default_scenario
+from assistant.dialogue.session import Session
+from assistant.world.scenario import load_scenario
 
 PAPER = Path(__file__).parent / "paper"
 
@@ -114,7 +114,7 @@ def test_result_7_change_route_all(session: Session, sentence: str) -> None:
 
 def test_paper_results_in_the_transcript() -> None:
     """transcripts/paper.txt holds the Results, replayed and checked."""
-    from assistant.transcript import read_transcript, replay
+    from assistant.interfaces.transcript import read_transcript, replay
 
     path = Path(__file__).parent.parent / "transcripts" / "paper.txt"
     transcript = read_transcript(path)

@@ -1,4 +1,4 @@
-"""The parse stage: sentences to the dataclasses of ``assistant.language``.
+"""The parse stage: sentences to the dataclasses of ``assistant.language.clauses``.
 
 Besides the meaning of each form and its variants, the errors and their
 suggestions: the grammar's own examples (``//?`` comments) parse into their rule,
@@ -24,10 +24,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from lark import Lark, Token, Tree
 
-from assistant import language
-from assistant import parse as parse_module
-from assistant.errors import InputError
-from assistant.language import (
+from assistant.core.errors import InputError
+from assistant.core.resources import grammar_path
+from assistant.language import clauses as language
+from assistant.language import parse as parse_module
+from assistant.language.clauses import (
     Acknowledge,
     Addressee,
     AgentRef,
@@ -78,7 +79,7 @@ from assistant.language import (
     WhyRelayed,
     WhyRerouted,
 )
-from assistant.parse import (
+from assistant.language.parse import (
     EXAMPLES,
     MAX_ID,
     Form,
@@ -95,7 +96,6 @@ from assistant.parse import (
     read_forms,
     words_for,
 )
-from assistant.resources import grammar_path
 
 ROOT = Path(__file__).resolve().parent.parent
 CORPUS = ROOT / "tests" / "corpus"

@@ -23,8 +23,14 @@ from hypothesis import strategies as st
 from prompt_toolkit.input import create_pipe_input
 from prompt_toolkit.output import DummyOutput
 
-from assistant import cli, journal, repl
-from assistant.language import (
+from assistant.audit import journal
+from assistant.core.resources import default_scenario
+from assistant.dialogue.reply import Reply
+from assistant.dialogue.session import Session, said_back
+from assistant.interfaces import cli, repl
+from assistant.interfaces.render import console
+from assistant.interfaces.transcript import read_transcript
+from assistant.language.clauses import (
     AgentRef,
     ChangeRoute,
     Clause,
@@ -42,13 +48,8 @@ from assistant.language import (
     UatmRef,
     Utterance,
 )
-from assistant.parse import parse
-from assistant.render import console
-from assistant.reply import Reply
-from assistant.resources import default_scenario
-from assistant.scenario import Scenario, load_scenario
-from assistant.session import Session, said_back
-from assistant.transcript import read_transcript
+from assistant.language.parse import parse
+from assistant.world.scenario import Scenario, load_scenario
 
 READBACK = ROOT / "transcripts" / "readback.txt"
 CONGESTED = "UATM 1, the corridor from vp2 to vp3 is congested."
@@ -378,8 +379,8 @@ def test_readback_transcript_directive(tmp_path: Path) -> None:
 def test_audit_sees_an_order_not_given(tmp_path: Path, paper: Scenario) -> None:
     """A readback answered by another sentence is journaled and reported as
     cancelled, not as still waiting; a readback said again is one readback."""
-    from assistant.audit import audit_data
-    from assistant.journal import read_journal
+    from assistant.audit.commands import audit_data
+    from assistant.audit.journal import read_journal
 
     path = tmp_path / "j.jsonl"
     session = Session(paper, speaker=3)

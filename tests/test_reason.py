@@ -10,10 +10,10 @@ from typing import Any
 import clingo
 import pytest
 
-from assistant import reason
-from assistant.resources import default_scenario
-from assistant.scenario import load_scenario
-from assistant.session import Session
+from assistant.core.resources import default_scenario
+from assistant.dialogue.session import Session
+from assistant.world import reason
+from assistant.world.scenario import load_scenario
 
 
 def grounded_controls() -> list[clingo.Control]:

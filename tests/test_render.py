@@ -10,13 +10,13 @@ from pathlib import Path
 import pytest
 from rich.console import Console
 
-from assistant import render
-from assistant.errors import InputError
-from assistant.reply import Reply, error_reply
-from assistant.resources import default_scenario
-from assistant.scenario import load_scenario
-from assistant.session import Session
-from assistant.transcript import Exchange, Outcome
+from assistant.core.errors import InputError
+from assistant.core.resources import default_scenario
+from assistant.dialogue.reply import Reply, error_reply
+from assistant.dialogue.session import Session
+from assistant.interfaces import render
+from assistant.interfaces.transcript import Exchange, Outcome
+from assistant.world.scenario import load_scenario
 
 PACKAGE = Path(render.__file__).resolve().parent
 
@@ -195,10 +195,15 @@ def imports_of(path: Path) -> set[str]:
 
 
 def test_only_render_imports_rich() -> None:
-    modules = sorted(PACKAGE.glob("*.py"))
-    assert PACKAGE / "render.py" in modules and len(modules) > 5
-    importers = [p.name for p in modules if any(m.split(".")[0] == "rich" for m in imports_of(p))]
-    assert importers == ["render.py"]
+    root = PACKAGE.parent  # assistant/
+    modules = sorted(root.rglob("*.py"))
+    assert PACKAGE / "render.py" in modules and len(modules) > 30
+    importers = [
+        p.relative_to(root).as_posix()
+        for p in modules
+        if any(m.split(".")[0] == "rich" for m in imports_of(p))
+    ]
+    assert importers == ["interfaces/render.py"]
 
 
 def test_a_step_of_time_names_each_step_in_bold() -> None:

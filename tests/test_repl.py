@@ -16,12 +16,12 @@ from prompt_toolkit.history import FileHistory
 from prompt_toolkit.input import create_pipe_input
 from prompt_toolkit.output import DummyOutput
 
-from assistant import repl
-from assistant.render import console
-from assistant.reply import Reply
-from assistant.resources import default_scenario
-from assistant.scenario import Scenario, load_scenario
-from assistant.session import Session
+from assistant.core.resources import default_scenario
+from assistant.dialogue.reply import Reply
+from assistant.dialogue.session import Session
+from assistant.interfaces import repl
+from assistant.interfaces.render import console
+from assistant.world.scenario import Scenario, load_scenario
 
 COVERED = "Which agents are covered by UATM 1?"
 COVERED_REPLY = "UATM 1 covers agents 1, 2, 4 and 5."

@@ -1,4 +1,4 @@
-"""Loading and checking scenarios (assistant/scenario.py, encodings/check.lp)."""
+"""Loading and checking scenarios (assistant/world/scenario.py, encodings/check.lp)."""
 
 from __future__ import annotations
 
@@ -10,9 +10,9 @@ import clingo
 import pytest
 from clingo import Function, Number
 
-from assistant.errors import ScenarioError
-from assistant.resources import default_scenario, encoding_path
-from assistant.scenario import VOCABULARY, Location, Scenario, load_scenario
+from assistant.core.errors import ScenarioError
+from assistant.core.resources import default_scenario, encoding_path
+from assistant.world.scenario import VOCABULARY, Location, Scenario, load_scenario
 
 BAD = Path(__file__).parent / "scenarios" / "bad"
 
@@ -134,7 +134,7 @@ def test_source_of_a_plain_value_is_source_of_its_symbol(name: str, tmp_path: Pa
     """``source_of_value`` (no symbol made when one rule alone gives the atom)
     names the statement ``source_of`` does, for every atom of the model and for
     atoms no statement gives."""
-    from assistant.values import native
+    from assistant.core.values import native
 
     if name.endswith(".lp"):
         path = encoding_path(f"scenarios/{name}")
@@ -158,7 +158,7 @@ def test_source_of_a_plain_value_is_source_of_its_symbol(name: str, tmp_path: Pa
 
 def _rows_atoms(scenario: Scenario, name: str, arity: int) -> set[tuple[object, ...]]:
     """The atoms of ``Scenario.rows_of``, intervals spelt out."""
-    from assistant.match import Table
+    from assistant.explain.match import Table
 
     rows = scenario.rows_of(name, arity)
     assert rows is not None, (name, arity)
@@ -197,7 +197,7 @@ def test_rows_of_are_the_models_atoms(text: str, tmp_path: Path) -> None:
 def test_model_rows_of_atoms_apart_or_not_integers() -> None:
     """Atoms of a predicate apart from each other in clingo's text, and arguments
     that are not integers (read one by one)."""
-    from assistant.scenario import _model_rows
+    from assistant.world.scenario import _model_rows
 
     texts = ["plan(1,1,1,2)", "loc(1,1,1,2,3)", "plan(2,1,1,2)", "speed(a,1)", "plan(3,-1,2,3)"]
     rows = _model_rows(
@@ -216,7 +216,7 @@ def test_model_rows_of_atoms_apart_or_not_integers() -> None:
 def test_model_rows_as_ranges() -> None:
     """Atoms that differ by consecutive integers at the argument the rules vary
     (four or more) as one row with a range there, after the others."""
-    from assistant.scenario import _model_rows
+    from assistant.world.scenario import _model_rows
 
     agents = [1, 2, 3, 4, 5, 7, 9, 10, 11, 12]
     texts = [f"plan({a},1,1,2)" for a in agents] + ["plan(1,1,2,3)", "plan(2,1,2,3)"]
@@ -828,7 +828,7 @@ def test_a_large_static_program_within_the_budget_stays_in_this_process(
 ) -> None:
     # Above _STATIC_LIMIT a program without recursion is grounded here when the
     # budget covers its estimated size; otherwise (or when it recurses) in a child.
-    import assistant.scenario as module
+    import assistant.world.scenario as module
 
     children: list[float] = []
     real = module._try_in_child
@@ -856,7 +856,7 @@ def test_a_large_static_program_within_the_budget_stays_in_this_process(
 def test_the_generated_xl_tier_fits_the_default_budget() -> None:
     # 100,000 agents (uatm scenario generate --vertiports 5000 --agents 100000
     # --uatms 200 --seed 1) estimate 1.13 million atoms: grounded in this process.
-    import assistant.scenario as module
+    import assistant.world.scenario as module
 
     assert module._in_process_limit(module.DEFAULT_BUDGET) >= 1_131_537
     assert module._in_process_limit(1.0) == module._STATIC_LIMIT

@@ -20,12 +20,13 @@ from typing import Any
 import pytest
 from conftest import ROOT, clean_env, uatm_command
 
-from assistant import journal, render
-from assistant.errors import InputError, ScenarioError
-from assistant.reply import ERROR
-from assistant.resources import default_scenario, encoding_path
-from assistant.scenario import load_scenario
-from assistant.session import Session
+from assistant.audit import journal
+from assistant.core.errors import InputError, ScenarioError
+from assistant.core.resources import default_scenario, encoding_path
+from assistant.dialogue.reply import ERROR
+from assistant.dialogue.session import Session
+from assistant.interfaces import render
+from assistant.world.scenario import load_scenario
 
 VP1_CLOSES = "UATM 1, the corridor from vp2 to vp3 is congested."
 VP3_CLOSES = VP1_CLOSES  # the same order, from the manager of vp3: allowed
@@ -299,7 +300,7 @@ def test_a_scenario_that_is_no_file_is_refused_unread(
 def test_a_scenario_too_large_is_refused_unread(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import assistant.scenario as module
+    import assistant.world.scenario as module
 
     path = tmp_path / "big.lp"
     path.write_text("vp(1).\n" * 1000, encoding="utf-8")
@@ -311,7 +312,7 @@ def test_a_scenario_too_large_is_refused_unread(
 
 
 def test_a_journal_too_large_is_refused(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    import assistant.journal as module
+    import assistant.audit.journal as module
 
     path = _journal(tmp_path / "j.jsonl")
     monkeypatch.setattr(module, "JOURNAL_LIMIT", path.stat().st_size - 1)

@@ -18,10 +18,10 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from reference import Reference
 
-from assistant.reply import ANSWER, ERROR, EXPLANATION, Reply
-from assistant.resources import default_scenario, encoding_path
-from assistant.scenario import load_scenario
-from assistant.session import Session
+from assistant.core.resources import default_scenario, encoding_path
+from assistant.dialogue.reply import ANSWER, ERROR, EXPLANATION, Reply
+from assistant.dialogue.session import Session
+from assistant.world.scenario import load_scenario
 
 #: The predicates a question adds to the answer set, keyed by its number.
 QUESTION_ATOMS = frozenset(

@@ -24,13 +24,14 @@ from clingo import Number, Symbol
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from assistant import cli, journal, repl
-from assistant.errors import InputError
-from assistant.reason import Reasoner
-from assistant.render import console
-from assistant.resources import default_scenario
-from assistant.scenario import Scenario, load_scenario
-from assistant.session import Session
+from assistant.audit import journal
+from assistant.core.errors import InputError
+from assistant.core.resources import default_scenario
+from assistant.dialogue.session import Session
+from assistant.interfaces import cli, repl
+from assistant.interfaces.render import console
+from assistant.world.reason import Reasoner
+from assistant.world.scenario import Scenario, load_scenario
 
 CONGESTED = "UATM 1, the corridor from vp2 to vp3 is congested."
 TARGET = 9
@@ -167,7 +168,7 @@ def test_stop_after_replays_a_stopped_run(paper: Scenario) -> None:
 
 
 def test_run_until_a_landing_stopped(tmp_path: Path) -> None:
-    from assistant.resources import encoding_path
+    from assistant.core.resources import encoding_path
 
     session = Session(load_scenario(encoding_path("scenarios/trip.lp")), speaker=1)
     assert session.handle("Agent 5, cleared for take-off.").ok

@@ -17,9 +17,9 @@ import pytest
 from generator import generate
 from support import Support
 
-from assistant.resources import default_scenario, encoding_path
-from assistant.scenario import load_scenario
-from assistant.session import Session
+from assistant.core.resources import default_scenario, encoding_path
+from assistant.dialogue.session import Session
+from assistant.world.scenario import load_scenario
 
 
 def questions(session: Session) -> list[str]:

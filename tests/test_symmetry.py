@@ -1,4 +1,4 @@
-"""Interchangeable agents (assistant/symmetry.py) and ``Explainer.why_each``.
+"""Interchangeable agents (assistant/explain/symmetry.py) and ``Explainer.why_each``.
 
 The arguments that hold agents are read from the rules; they must be exactly
 the parameters the doc comments call ``A``.  ``why_each`` gives an agent the
@@ -16,15 +16,15 @@ import pytest
 from clingo import Symbol
 from test_explain import generated_session
 
-from assistant import explain
-from assistant.explain import Explainer, Explanation
-from assistant.reason import ENCODINGS
-from assistant.resources import default_scenario
-from assistant.rules import load_program, read_program
-from assistant.scenario import load_scenario
-from assistant.session import Session
-from assistant.symmetry import BLANK, AgentSlots, Signatures, agent_slots
-from assistant.values import Atom
+from assistant.core.resources import default_scenario
+from assistant.core.values import Atom
+from assistant.dialogue.session import Session
+from assistant.explain import explainer as explain
+from assistant.explain.explainer import Explainer, Explanation
+from assistant.explain.symmetry import BLANK, AgentSlots, Signatures, agent_slots
+from assistant.world.reason import ENCODINGS
+from assistant.world.rules import load_program, read_program
+from assistant.world.scenario import load_scenario
 
 
 def slots_of(tmp_path: Path, text: str) -> AgentSlots | None:

@@ -36,12 +36,12 @@ from support import OPEN, step_atom
 from test_explain import generated_session
 from test_support import questions
 
-from assistant.explain import _FIELD
-from assistant.reason import ENCODINGS
-from assistant.resources import default_scenario, encoding_path
-from assistant.rules import Doc, load_program
-from assistant.scenario import load_scenario
-from assistant.session import Session
+from assistant.core.resources import default_scenario, encoding_path
+from assistant.dialogue.session import Session
+from assistant.explain.explainer import _FIELD
+from assistant.world.reason import ENCODINGS
+from assistant.world.rules import Doc, load_program
+from assistant.world.scenario import load_scenario
 
 PROGRAM = load_program(ENCODINGS)
 

@@ -9,12 +9,18 @@ from pathlib import Path
 import pytest
 from conftest import ROOT, Run
 
-from assistant import cli
-from assistant.errors import InputError
-from assistant.reply import Reply
-from assistant.scenario import load_scenario
-from assistant.session import Session
-from assistant.transcript import Exchange, Outcome, parse_speaker, read_transcript, replay
+from assistant.core.errors import InputError
+from assistant.dialogue.reply import Reply
+from assistant.dialogue.session import Session
+from assistant.interfaces import cli
+from assistant.interfaces.transcript import (
+    Exchange,
+    Outcome,
+    parse_speaker,
+    read_transcript,
+    replay,
+)
+from assistant.world.scenario import load_scenario
 
 PAPER = ROOT / "transcripts" / "paper.txt"
 ERRORS = ROOT / "transcripts" / "errors.txt"

@@ -1,4 +1,4 @@
-"""Plain values for clingo terms (``assistant.values``): what is made or read in
+"""Plain values for clingo terms (``assistant.core.values``): what is made or read in
 bulk (``to_symbols``, ``natives``, their fast paths for atoms of names and
 numbers) equals what is made or read one by one, and ``text`` writes a value
 as clingo writes its symbol."""
@@ -11,7 +11,7 @@ from clingo import Function, Number, String
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from assistant.values import Value, native, natives, text, to_symbol, to_symbols
+from assistant.core.values import Value, native, natives, text, to_symbol, to_symbols
 
 NAMES = st.sampled_from(["a", "proposal", "new_route", "uatm", "f_1", "b'"])
 NUMBERS = st.integers(min_value=-50, max_value=10**6)

@@ -21,7 +21,7 @@ pytestmark = pytest.mark.slow
 PROBE = """
 import json, sys, sysconfig
 from pathlib import Path
-import assistant, assistant.resources as r
+import assistant, assistant.core.resources as r
 site = Path(sysconfig.get_paths()["purelib"]).resolve()
 print(json.dumps({
     "package": str(Path(assistant.__file__).resolve().parent),

@@ -12,10 +12,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from assistant.reply import Reply
-from assistant.resources import default_scenario, encoding_path
-from assistant.scenario import Scenario, load_scenario
-from assistant.session import Session
+from assistant.core.resources import default_scenario, encoding_path
+from assistant.dialogue.reply import Reply
+from assistant.dialogue.session import Session
+from assistant.world.scenario import Scenario, load_scenario
 
 CONGESTED = "UATM 1, the corridor from vp2 to vp3 is congested."
 REFUSED = "Agent 3, change your route to vp1, vp2, vp3."

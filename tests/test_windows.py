@@ -17,11 +17,11 @@ from clingo import Symbol
 from conftest import ROOT
 from test_movement import extended
 
-from assistant.reason import Reasoner, carry_plan
-from assistant.resources import encoding_path
-from assistant.scenario import load_scenario
-from assistant.session import Session
-from assistant.transcript import read_transcript, replay
+from assistant.core.resources import encoding_path
+from assistant.dialogue.session import Session
+from assistant.interfaces.transcript import read_transcript, replay
+from assistant.world.reason import Reasoner, carry_plan
+from assistant.world.scenario import load_scenario
 
 TRIP = encoding_path("scenarios/trip.lp")
 

@@ -26,11 +26,11 @@ from hypothesis import strategies as st
 from reference import Reference
 from test_shift import state
 
-from assistant.errors import InputError
-from assistant.parse import features, parse
-from assistant.resources import default_scenario
-from assistant.scenario import load_scenario
-from assistant.session import Session
+from assistant.core.errors import InputError
+from assistant.core.resources import default_scenario
+from assistant.dialogue.session import Session
+from assistant.language.parse import features, parse
+from assistant.world.scenario import load_scenario
 
 few = settings(
     max_examples=5,

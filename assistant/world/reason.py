@@ -1,0 +1,728 @@
+"""The reason stage: clingo over ``encodings/`` with a scenario and the session's facts.
+
+The encodings are stratified: every call has exactly one answer set, which is
+returned whole as a ``Model`` (a set of symbols with an index by predicate), so
+that answers and explanations are read from the same atoms.
+
+A long session is grounded in *windows* of steps: gringo instantiates a rule by
+scanning the whole domain of each predicate its body reads, and the domains of
+the per-step predicates (``pos/5``, ``flies/3``, ...) grow with every step, so
+one control would ground each step a little slower than the one before. When
+a control has grown to twice what it held when it was opened, the next step
+opens a new control seeded with the scenario, the session's facts and every
+atom the rules can still read (the last steps and the orders' atoms); the old
+controls stay, read-only, for the answers and explanations about the past
+(docs/semantics.md, "Windows").
+"""
+
+from __future__ import annotations
+
+import contextlib
+import ctypes
+import gc
+import re
+import resource
+import time
+from collections.abc import Iterable, Iterator, Mapping
+from dataclasses import dataclass
+from functools import cache
+from itertools import chain, islice
+
+import clingo
+from clingo import Number, Symbol, SymbolType
+
+from assistant.core.errors import InputError
+from assistant.core.limits import MEMORY_SLACK, size_text
+from assistant.core.limits import resident_bytes as resident_bytes
+from assistant.core.resources import encoding_path
+from assistant.core.values import natives
+from assistant.world.facts import InputFact
+from assistant.world.rules import PART, Const, Lit, Op, Rule, Var, load_program
+from assistant.world.scenario import Scenario
+
+ENCODINGS: tuple[str, ...] = (
+    "domain.lp",
+    "network.lp",
+    "movement.lp",
+    "orders.lp",
+    "messages.lp",
+    "authority.lp",
+    "questions.lp",
+)
+
+
+@cache
+def encoding_text(name: str) -> str:
+    """The text of one encoding file."""
+    return encoding_path(name).read_text(encoding="utf-8")
+
+
+class Model:
+    """The answer set of the session's controls, read where it is.
+
+    Every part of the encodings is stratified over the parts grounded before it,
+    so the grounder derives the whole answer set as facts: membership is a
+    look-up in the grounder's symbol table and the atoms of one predicate are
+    read only when asked for. No Python work is spent on predicates nobody reads.
+    The view is live: it sees what later ground calls (and windows) add. A
+    session's controls are its windows, oldest first; an atom carried into a
+    newer window is read once.
+    """
+
+    def __init__(self, ctls: clingo.Control | list[clingo.Control]) -> None:
+        self._ctls = ctls if isinstance(ctls, list) else [ctls]
+
+    def __contains__(self, atom: object) -> bool:
+        if not isinstance(atom, Symbol):
+            return False
+        for ctl in reversed(self._ctls):
+            found = ctl.symbolic_atoms[atom]
+            if found is not None and found.is_fact:
+                return True
+        return False
+
+    @property
+    def size(self) -> int:
+        """The number of atoms of the controls (a few calls into clingo)."""
+        return sum(len(ctl.symbolic_atoms) for ctl in self._ctls)
+
+    @property
+    def atoms(self) -> frozenset[Symbol]:
+        """Every atom that holds (reads the whole symbol table: for tests and small models)."""
+        return frozenset(a.symbol for ctl in self._ctls for a in ctl.symbolic_atoms if a.is_fact)
+
+    def of(self, name: str, arity: int) -> list[Symbol]:
+        """The atoms of ``name/arity``, in the grounder's (deterministic) order."""
+        if len(self._ctls) == 1:
+            return _facts_of(self._ctls[0], name, arity)
+        seen: set[Symbol] = set()
+        out: list[Symbol] = []
+        for ctl in self._ctls:
+            for symbol in _facts_of(ctl, name, arity):
+                if symbol not in seen:
+                    seen.add(symbol)
+                    out.append(symbol)
+        return out
+
+    def few(self, name: str, arity: int, most: int) -> list[Symbol] | None:
+        """``of(name, arity)`` when it has at most ``most`` atoms, else ``None``
+        (reading no more than ``most + 1`` of them from each control)."""
+        seen: dict[Symbol, None] = {}
+        for ctl in self._ctls:
+            found = _facts_of(ctl, name, arity, most + 1)
+            seen.update(dict.fromkeys(found))
+            if len(found) > most or len(seen) > most:
+                return None
+        return list(seen)
+
+    def rows(self, name: str, arity: int) -> Iterator[tuple[int, ...]]:
+        """The integer arguments of the ``name/arity`` atoms (0 for a non-number),
+        read from clingo in bulk."""
+        values = natives(self.of(name, arity))
+        rows = [value[1:] for value in values if type(value) is tuple]
+        if set(map(type, chain.from_iterable(rows))) <= {int}:
+            return iter(rows)  # numbers only (the common case): the arguments as they are
+        return iter([tuple(v if isinstance(v, int) else 0 for v in row) for row in rows])
+
+
+def _facts_of(ctl: clingo.Control, name: str, arity: int, most: int | None = None) -> list[Symbol]:
+    """The atoms of ``name/arity`` that are facts, in the grounder's order (the
+    first ``most`` of them, when given): through clingo's C API directly where
+    its binding is as expected (``_c_facts_of``), else through the Python API."""
+    global _C_API
+    if _C_API:
+        try:
+            return _c_facts_of(ctl, name, arity, most)
+        except (AttributeError, TypeError, ImportError):  # the binding changed: use the API
+            _C_API = False
+    return _api_facts_of(ctl, name, arity, most)
+
+
+def _api_facts_of(
+    ctl: clingo.Control, name: str, arity: int, most: int | None = None
+) -> list[Symbol]:
+    facts = (a.symbol for a in ctl.symbolic_atoms.by_signature(name, arity) if a.is_fact)
+    return list(facts if most is None else islice(facts, most))
+
+
+#: Whether ``_facts_of`` goes through clingo's C API (until its binding is not as expected).
+_C_API = True
+
+
+def _c_facts_of(
+    ctl: clingo.Control, name: str, arity: int, most: int | None = None
+) -> list[Symbol]:
+    """``_api_facts_of`` with the C functions the Python API wraps (clingo.h's
+    ``clingo_symbolic_atoms_*``), called through clingo's own cffi binding with
+    the result buffers made once: the Python API makes an object and a buffer
+    per call and per atom, and an order at 10,000 agents reads 60,000 atoms
+    (3.6 us each that way, 1.2 us this one; ``tests/test_reason.py`` compares
+    the two). A C function that reports an error gives way to the Python API,
+    which raises it."""
+    from clingo._internal import _ffi, _lib  # type: ignore[attr-defined]
+
+    rep = ctl.symbolic_atoms._rep
+    sig = _ffi.new("clingo_signature_t*")
+    it = _ffi.new("clingo_symbolic_atom_iterator_t*")
+    valid, fact, symbol = _ffi.new("bool*"), _ffi.new("bool*"), _ffi.new("clingo_symbol_t*")
+    if not (
+        _lib.clingo_signature_create(name.encode(), arity, True, sig)
+        and _lib.clingo_symbolic_atoms_begin(rep, sig, it)
+    ):
+        return _api_facts_of(ctl, name, arity, most)
+    is_valid, is_fact = _lib.clingo_symbolic_atoms_is_valid, _lib.clingo_symbolic_atoms_is_fact
+    symbol_of, step = _lib.clingo_symbolic_atoms_symbol, _lib.clingo_symbolic_atoms_next
+    out: list[Symbol] = []
+    at = it[0]
+    while most is None or len(out) < most:
+        if not is_valid(rep, at, valid):
+            return _api_facts_of(ctl, name, arity, most)
+        if not valid[0]:
+            return out
+        if not is_fact(rep, at, fact):
+            return _api_facts_of(ctl, name, arity, most)
+        if fact[0]:
+            if not symbol_of(rep, at, symbol):
+                return _api_facts_of(ctl, name, arity, most)
+            out.append(Symbol(symbol[0]))  # type: ignore[no-untyped-call]
+        if not step(rep, at, it):
+            return _api_facts_of(ctl, name, arity, most)
+        at = it[0]
+    return out
+
+
+@cache
+def parameterized_parts() -> tuple[tuple[str, tuple[str, ...]], ...]:
+    """The ``#program name(params).`` parts of the encodings that have parameters."""
+    found: dict[str, tuple[str, ...]] = {}
+    for name in ENCODINGS:
+        for m in re.finditer(r"^#program\s+(\w+)\s*\(([^)]*)\)\s*\.", encoding_text(name), re.M):
+            found.setdefault(m.group(1), tuple(p.strip() for p in m.group(2).split(",")))
+    return tuple(sorted(found.items()))
+
+
+#: The parameter that makes a program part a step of time (``step(t)``, ``send(r, t)``).
+STEP_PARAMETER = "t"
+#: The parts a new window grounds again from the scenario (``state(0)`` too).
+OPENING_PARTS = frozenset({"base", "hop", "near", "lanes"})
+
+
+@dataclass(frozen=True)
+class Carry:
+    """What a new window must be given from the window before it, read off the
+    encodings' rules (``carry_plan``)."""
+
+    #: Per-step predicates (a head argument is a part's step ``t``): which argument.
+    step_args: Mapping[tuple[str, int], int]
+    #: Per-step predicates that rules read: how many steps back from the step of
+    #: the part reading them, at most (a predicate missing is never read back).
+    lag: Mapping[tuple[str, int], int]
+    #: Per-step predicates some rule reads at any step: carried whole.
+    whole: frozenset[tuple[str, int]]
+    #: Predicates the opening parts derive again (or given facts): not carried.
+    reopened: frozenset[tuple[str, int]]
+    #: The parts whose rules derive each predicate (``base`` for base and lanes).
+    parts: Mapping[tuple[str, int], frozenset[str]]
+
+
+@dataclass(frozen=True)
+class _Seed:
+    """What a window was opened with: the step it opened after (``settle(step)``
+    was grounded before it), the session's facts given before it and the atoms
+    carried into it, by predicate."""
+
+    step: int
+    inputs: list[InputFact]
+    carried: dict[tuple[str, int], list[Symbol]]
+
+
+def _guard(rule: Rule) -> str | None:
+    """The name of the parameterized part a rule belongs to (``None``: base or lanes)."""
+    first = rule.body[0] if rule.body else None
+    if isinstance(first, Lit) and first.atom.name == PART:
+        name = first.atom.args[0]
+        if isinstance(name, Const) and isinstance(name.value, tuple):
+            return str(name.value[0])
+    return None
+
+
+@cache
+def carry_plan() -> Carry:
+    """Read from the rules which atoms of a window the next one needs.
+
+    A per-step atom is read by the rules of a step part at ``t - k`` and by the
+    rules of an order or question part at the order's or question's step ``T``
+    or ``T - k``, which is the present when the part is grounded. A window opens
+    between ``settle(now)`` and ``step(now + 1)``: every part grounded later has
+    a step after ``now``, so of a predicate read at most ``k`` steps back only
+    the steps from ``now + 1 - k`` are read again; the others stay in their
+    window. A step part that read a per-step predicate at another step would
+    make it ``whole``."""
+    program = load_program(ENCODINGS)
+    params = dict(parameterized_parts())
+    step_var = Var(STEP_PARAMETER.upper())
+    step_args: dict[tuple[str, int], int] = {}
+    heads_in: dict[tuple[str, int], set[str]] = {}
+    for rule in program.rules:
+        part = _guard(rule)
+        sig = (rule.head.name, len(rule.head.args))
+        heads_in.setdefault(sig, set()).add(part or "base")
+        if part is not None and STEP_PARAMETER in params.get(part, ()):
+            for i, arg in enumerate(rule.head.args):
+                if arg == step_var:
+                    step_args.setdefault(sig, i)
+    lag: dict[tuple[str, int], int] = {}
+    whole: set[tuple[str, int]] = set()
+    for rule in program.rules:
+        part = _guard(rule)
+        stepped = part is not None and STEP_PARAMETER in params.get(part, ())
+        for lit in rule.body:
+            if not isinstance(lit, Lit):
+                continue
+            sig = (lit.atom.name, len(lit.atom.args))
+            if sig not in step_args:
+                continue
+            arg = lit.atom.args[step_args[sig]]
+            back: int | None = None
+            if isinstance(arg, Var) and (not stepped or arg == step_var):
+                back = 0
+            elif (
+                isinstance(arg, Op)
+                and arg.op == "-"
+                and isinstance(arg.left, Var)
+                and (not stepped or arg.left == step_var)
+                and isinstance(arg.right, Const)
+                and isinstance(arg.right.value, int)
+            ):
+                back = arg.right.value
+            if back is None:
+                whole.add(sig)
+            else:
+                lag[sig] = max(lag.get(sig, 0), back)
+    reopened = {sig for sig, parts in heads_in.items() if parts <= OPENING_PARTS}
+    reopened |= {sig for sig in program.inputs if sig not in heads_in}
+    return Carry(
+        step_args,
+        lag,
+        frozenset(whole),
+        frozenset(reopened),
+        {sig: frozenset(parts) for sig, parts in heads_in.items()},
+    )
+
+
+#: The predicates of what happens in one step, collected as ``advance`` grounds them.
+EVENTS: frozenset[str] = frozenset(
+    {
+        "pos",
+        "departs",
+        "enters",
+        "arrived",
+        "landed",
+        "requests_takeoff",
+        "requests_landing",
+        "delivered_late",
+        "lapsed",
+        "acks",
+        "stale",
+        "halted",
+        "message",
+    }
+)
+
+
+#: The messages an order sends: read from the model after it (``Reasoner.fresh``).
+MESSAGE = ("message", 4)
+
+
+class _Fresh(clingo.Observer):
+    """A ground-program observer that keeps the event atoms of the ground calls
+    it is switched on for: what one step added, without reading older steps.
+
+    clingo calls it back once for every shown atom of every ground call of the
+    control it is registered on, switched on or not, so it is registered on a
+    control only when a step is first grounded there (``Reasoner._watch``): an
+    order's parts, which show tens of thousands of atoms for a large network,
+    are not observed until then (its messages are told apart from those there
+    before instead: ``Reasoner.order``/``decide``)."""
+
+    def __init__(self) -> None:
+        self.on = False
+        self.atoms: list[Symbol] = []
+
+    def output_atom(self, symbol: Symbol, atom: int) -> None:
+        if self.on and symbol.name in EVENTS:
+            self.atoms.append(symbol)
+
+
+def _release_memory() -> None:
+    """Give the memory freed back to the system where the C library can (glibc)."""
+    gc.collect()
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL("libc.so.6").malloc_trim(0)
+
+
+def ints(symbol: Symbol) -> int | None:
+    """The number of a number symbol, else ``None``."""
+    return symbol.number if symbol.type == SymbolType.Number else None
+
+
+class Reasoner:
+    """One clingo control for a whole session, grounded part by part.
+
+    ``base``, ``state(0)``, the UATM network's layers (``hop(d)``, ``near(d)``,
+    ``lanes``) and ``step(t0)`` for the first step; then for each order ``r``
+    given at step ``t``: ``order(r)`` with ``send(r, t)`` (whom it concerns, who
+    can be reached), ``decide(r)``, ``state(r)`` and ``sent(r, t)`` with the
+    route planner's proposals (valid routes, reroutes, the plans after it, the
+    messages); each step of time: ``settle(t)`` (the state after the step's
+    orders), ``step(t + 1)`` (the move) and ``send``/``sent`` for the orders
+    that still hold a route for an agent; and ``query(q)`` for each question.
+    Each part only reads atoms of parts grounded before it, so the grounder
+    evaluates it completely and nothing grounded is ever grounded again. An
+    order that is not kept (refused, dropped, undone) leaves parts behind:
+    ``rewind`` starts again from the newest window opened before it (``reset``
+    from the start, when there is none).
+
+    Time is grounded in windows (see the module's doc): ``window`` is the
+    factor by which a control may grow before the next step opens a new one
+    (0: one control for the whole session).
+    """
+
+    #: The default ``window``: a control twice the size it was opened with is the
+    #: last of its window. A new window costs about what the opening parts and
+    #: the carried atoms cost to ground; a control grown by as many atoms again
+    #: makes each step pay about as much in the grounder's scans.
+    WINDOW = 2.0
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        time_limit: float = 10.0,
+        memory_limit: int = 2 << 30,
+        window: float | None = None,
+    ) -> None:
+        self.scenario = scenario
+        self.time_limit = time_limit
+        self.memory_limit = memory_limit
+        self.window = self.WINDOW if window is None else window
+        #: ``time.monotonic()`` by which the current sentence must be answered.
+        self.deadline: float | None = None
+        #: The resident memory left after the last sentence refused for memory
+        #: (0 before any): see ``_check_limits``.
+        self._floor = 0
+        #: The session's controls, oldest first: the last one is grounded on.
+        self._ctls: list[clingo.Control] = []
+        #: What each control was opened with (``None``: the first, by ``reset``).
+        self._seeds: list[_Seed | None] = []
+        self._fresh = _Fresh()
+        #: Whether ``_fresh`` is registered on the newest control.
+        self._watched = False
+        #: The messages of the newest control before the order being grounded.
+        self._sent: set[Symbol] = set()
+        #: The session's facts given to ``reset``, and those given since.
+        self._base: list[InputFact] = []
+        self._inputs: list[InputFact] = []
+        #: Symbolic atoms of the newest control when it was opened.
+        self._opened = 0
+        #: The parts grounded on the newest control since it was opened.
+        self._grounded: set[str] = set()
+        #: Increases at every ground call: a model is current while it is equal.
+        self.version = 0
+        #: The step grounded last (``step(t)``), None before ``reset``.
+        self.now: int | None = None
+
+    @property
+    def ready(self) -> bool:
+        return bool(self._ctls)
+
+    @property
+    def controls(self) -> tuple[clingo.Control, ...]:
+        """The session's controls (its windows of steps), oldest first."""
+        return tuple(self._ctls)
+
+    def reset(self, base: Iterable[InputFact], start: int) -> None:
+        """Start again from the scenario and the session's facts, at step ``start``."""
+        self._fresh = _Fresh()
+        self._base = list(base)
+        self._inputs = []
+        self._grounded = set()
+        ctl = self._open()
+        self._ctls = [ctl]
+        self._seeds = [None]
+        self._watched = False
+        self._ground([("step", [Number(start)])], ())
+        self._opened = len(ctl.symbolic_atoms)
+        self.now = start
+        self.solve()  # the scenario and the session's facts are consistent
+
+    def _open(self) -> clingo.Control:
+        """A new control with the scenario's own reasoning grounded: ``base`` and
+        ``state(0)`` with the facts given to ``reset``, the network's layers."""
+        ctl = clingo.Control(["--warn=none", "--models=1"])
+        ctl.add("base", [], self.scenario.program)
+        for name in ENCODINGS:
+            ctl.add("base", [], encoding_text(name))
+        for name, params in parameterized_parts():
+            # Each part instance grounded says so: the guard the explainer puts
+            # on the part's rules (assistant/world/rules.py).
+            ctl.add(name, list(params), f"{PART}({name}, {', '.join(params)}).")
+        self._ground([("base", []), ("state", [Number(0)])], self._base, ctl)
+        d = 1
+        while True:
+            self._ground([("hop", [Number(d)])], (), ctl)
+            if not any(
+                a.symbol.arguments[2] == Number(d)
+                for a in ctl.symbolic_atoms.by_signature("hops", 3)
+            ):
+                break
+            self._ground([("near", [Number(d)])], (), ctl)
+            d += 1
+        self._ground([("lanes", [])], (), ctl)
+        return ctl
+
+    def _next_window(self) -> None:
+        """Open a new control for the steps to come, seeded with what the rules
+        can still read of the newest one (``carry_plan``); the old control keeps
+        the past."""
+        if self.now is None:
+            raise RuntimeError("the reasoner was not reset")
+        plan = carry_plan()
+        old = self._control()
+        atoms = old.symbolic_atoms
+        carried: dict[tuple[str, int], list[Symbol]] = {}
+        for name, arity, positive in atoms.signatures:
+            sig = (name, arity)
+            if not positive or sig in plan.reopened:
+                continue
+            at = plan.step_args.get(sig)
+            if at is not None and sig not in plan.whole and not plan.lag.get(sig):
+                continue  # never read at an earlier step
+            if not plan.parts.get(sig, frozenset()) & self._grounded:
+                # No rule for it was grounded in this window: what it was given.
+                newest = self._seeds[-1]
+                carried[sig] = newest.carried.get(sig, []) if newest else []
+                continue
+            # Every atom is a fact (the parts are stratified): no need to ask.
+            symbols = [a.symbol for a in atoms.by_signature(name, arity)]
+            if at is not None and sig not in plan.whole:
+                keep = self.now + 1 - plan.lag[sig]
+                symbols = [
+                    symbol
+                    for symbol, value in zip(symbols, natives(symbols))
+                    if not (
+                        isinstance(value, tuple)
+                        and isinstance(value[at + 1], int)
+                        and value[at + 1] < keep
+                    )
+                ]
+            carried[sig] = symbols
+        self._seeded(_Seed(self.now, list(self._inputs), carried))
+
+    def _seeded(self, seed: _Seed) -> None:
+        """Open the window ``seed`` starts: the opening parts, the session's
+        facts given before it and the atoms carried into it."""
+        ctl = self._open()
+        self._check_limits()
+        with ctl.backend() as backend:
+            for fact in seed.inputs:
+                backend.add_rule([backend.add_atom(fact.symbol)])
+            for symbols in seed.carried.values():
+                for symbol in symbols:
+                    backend.add_rule([backend.add_atom(symbol)])
+        self._ctls.append(ctl)
+        self._seeds.append(seed)
+        self._watched = False
+        self._inputs = list(seed.inputs)
+        self._grounded = set()
+        self._opened = len(ctl.symbolic_atoms)
+        self.version += 1
+
+    def rewind(self, before: int) -> bool:
+        """Take back everything grounded from step ``before`` on (an order not
+        kept, a run of time taken back), down to the newest window opened before
+        it: the windows after it are dropped, it is opened again from its seed
+        and grounded up to its first step, which becomes ``now``; the caller
+        gives again the orders from that step on. ``False`` when no window opened
+        before ``before`` (then only ``reset`` starts again)."""
+        kept = [k for k, seed in enumerate(self._seeds) if seed is not None and seed.step < before]
+        if not kept:
+            return False
+        k = kept[-1]
+        seed = self._seeds[k]
+        assert seed is not None
+        del self._ctls[k:]
+        del self._seeds[k:]
+        self._fresh.on = False
+        self._seeded(seed)
+        self.now = seed.step
+        self._ground([("step", [Number(seed.step + 1)])], ())
+        self._advance_sends(seed.step + 1)
+        self.now = seed.step + 1
+        return True
+
+    def order(self, number: int, step: int, facts: Iterable[InputFact]) -> Model:
+        """Ground order ``number`` (given at ``step``): whom it concerns, who can be reached."""
+        r = Number(number)
+        self._fresh.atoms = []
+        if not self._watched:  # the messages there are already, to tell the new ones
+            self._sent = set(_facts_of(self._control(), *MESSAGE))
+        self._observed([("order", [r]), ("send", [r, Number(step)])], facts)
+        return self.model()
+
+    def decide(self, number: int, step: int, facts: Iterable[InputFact]) -> Model:
+        """Ground the rest of order ``number`` with the planner's ``facts`` and solve;
+        ``fresh`` then holds the messages the order sent."""
+        r = Number(number)
+        self._observed([("decide", [r]), ("state", [r]), ("sent", [r, Number(step)])], facts)
+        if self._watched:
+            self._fresh.atoms = [a for a in self._fresh.atoms if a.name == MESSAGE[0]]
+        else:
+            sent, self._sent = self._sent, set()
+            self._fresh.atoms = [s for s in _facts_of(self._control(), *MESSAGE) if s not in sent]
+        return self.model()
+
+    def _observed(self, parts: list[tuple[str, list[Symbol]]], facts: Iterable[InputFact]) -> None:
+        """``_ground``, with the observer switched on where it is registered (the
+        event atoms it keeps are then the messages, as they are added)."""
+        self._fresh.on = self._watched
+        try:
+            self._ground(parts, facts)
+        finally:
+            self._fresh.on = False
+
+    def advance(self) -> Model:
+        """Ground the move to the next step, and the deliveries it makes possible;
+        ``fresh`` then holds the event atoms of the new step."""
+        if self.now is None:
+            raise RuntimeError("the reasoner was not reset")
+        t = self.now + 1
+        self._ground([("settle", [Number(t - 1)])], ())
+        if self.window and len(self._control().symbolic_atoms) >= self.window * self._opened:
+            self._next_window()
+        self._watch()
+        self._fresh.atoms = []
+        self._fresh.on = True
+        try:
+            self._ground([("step", [Number(t)])], ())
+            self._advance_sends(t)
+        finally:
+            self._fresh.on = False
+        self.now = t
+        return self.model()
+
+    def _watch(self) -> None:
+        """Register the observer on the newest control, if it is not yet."""
+        if not self._watched:
+            self._control().register_observer(self._fresh)
+            self._watched = True
+
+    @property
+    def fresh(self) -> list[Symbol]:
+        """The event atoms (``EVENTS``) of the last step ``advance`` grounded, or
+        the messages (``message/4``) of the last order (``order`` and ``decide``):
+        those its ground calls added."""
+        return list(self._fresh.atoms)
+
+    def _advance_sends(self, t: int) -> None:
+        waiting = sorted(
+            {
+                a.symbol.arguments[0].number
+                for a in self._control().symbolic_atoms.by_signature("awaits", 3)
+                if a.symbol.arguments[2] == Number(t)
+            }
+        )
+        if waiting:
+            parts: list[tuple[str, list[Symbol]]] = []
+            for r in waiting:
+                parts += [("send", [Number(r), Number(t)]), ("sent", [Number(r), Number(t)])]
+            self._ground(parts, ())
+
+    def query(self, number: int, facts: Iterable[InputFact]) -> Model:
+        """Ground question ``number`` and solve."""
+        self._ground([("query", [Number(number)])], facts)
+        return self.model()
+
+    def begin(self) -> None:
+        """A new sentence: its reasoning gets ``time_limit`` seconds from now."""
+        self.deadline = time.monotonic() + self.time_limit
+
+    def _check_limits(self) -> None:
+        """Between ground calls (a call itself cannot be interrupted): stop a
+        sentence past its time limit, or when the process holds more memory than
+        ``memory_limit``."""
+        if self.deadline is not None and time.monotonic() > self.deadline:
+            raise InputError(f"Unable: reasoning took longer than {self.time_limit:g} s")
+        # The peak so far is cheap to read; only past the limit is the size now read.
+        # What a refused sentence grounded is dropped (``forget``), but clingo keeps
+        # every symbol it made for the life of the process: so after a refusal, a
+        # sentence is refused only when it grows the memory further
+        # (``MEMORY_SLACK`` over what the refused one left), not for what it left.
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+        if peak > self.memory_limit:
+            now = resident_bytes()
+            if now > self.memory_limit and now > self._floor + MEMORY_SLACK:
+                self.forget()
+                raise InputError(
+                    f"Unable: grounding needs more than {size_text(self.memory_limit)} of memory"
+                )
+
+    def forget(self) -> None:
+        """Drop every control (and what was grounded on them): the next sentence
+        finds the reasoner not ``ready`` and grounds the session again."""
+        self._ctls = []
+        self._seeds = []
+        self._watched = False
+        self._fresh = _Fresh()
+        self.now = None
+        _release_memory()
+        self._floor = resident_bytes()
+
+    def _ground(
+        self,
+        parts: list[tuple[str, list[Symbol]]],
+        facts: Iterable[InputFact],
+        ctl: clingo.Control | None = None,
+    ) -> None:
+        """Ground ``parts`` with ``facts`` on the newest control (or on ``ctl``,
+        a window being opened, whose facts are the ones given to ``reset``)."""
+        self._check_limits()
+        facts = list(facts)
+        if ctl is None:
+            ctl = self._control()
+            self._inputs.extend(facts)
+            self._grounded.update(name for name, _ in parts)
+        if facts:
+            with ctl.backend() as backend:
+                for fact in facts:
+                    backend.add_rule([backend.add_atom(fact.symbol)])
+        ctl.ground(parts)
+        self.version += 1
+        self._check_limits()
+
+    def _control(self) -> clingo.Control:
+        if not self._ctls:
+            raise RuntimeError("the reasoner was not reset")
+        return self._ctls[-1]
+
+    def model(self) -> Model:
+        """The answer set of everything grounded so far. The parts are stratified,
+        so the grounder has decided every atom (each is a fact) and there is
+        nothing left to search: the model is read where the grounder left it."""
+        self._control()
+        return Model(self._ctls)
+
+    def solve(self) -> Model:
+        """The answer set of everything grounded so far, found by the solver
+        (within the time limit): for a check that the facts are consistent."""
+        ctl = self._control()
+        left = self.time_limit
+        if self.deadline is not None:
+            left = max(0.0, self.deadline - time.monotonic())
+        with ctl.solve(async_=True) as handle:
+            if not handle.wait(left):
+                handle.cancel()
+                raise InputError(f"Unable: reasoning took longer than {self.time_limit:g} s")
+            result = handle.get()
+        if not result.satisfiable:
+            raise InputError("Unable: the facts of this session contradict each other")
+        return Model(self._ctls)

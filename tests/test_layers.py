@@ -1,0 +1,133 @@
+"""The stages as packages (issue 19): every module of ``assistant/`` imports only
+modules of its own stage or of the stages before it, there is no import cycle
+(imports inside functions counted too), only the interfaces render with rich,
+and the audit reports read the journal model, nothing imports back.
+
+The order: core, language, world, explain, dialogue, audit, interfaces.
+"""
+
+from __future__ import annotations
+
+import ast
+import importlib
+import pkgutil
+from pathlib import Path
+
+import pytest
+
+import assistant
+
+ROOT = Path(__file__).resolve().parent.parent
+STAGES = ("core", "language", "world", "explain", "dialogue", "audit", "interfaces")
+
+
+def modules() -> dict[str, Path]:
+    """Every module of the package by its dotted name."""
+    found = {}
+    for path in sorted((ROOT / "assistant").rglob("*.py")):
+        parts = path.relative_to(ROOT).with_suffix("").parts
+        name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+        found[name] = path
+    return found
+
+
+def imports(name: str, path: Path) -> set[str]:
+    """The modules of the package that ``name`` imports, anywhere in its code."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
+    out: set[str] = set()
+    known = modules()
+    for node in ast.walk(tree):
+        targets: list[str] = []
+        if isinstance(node, ast.Import):
+            targets = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                up = package.split(".")[: len(package.split(".")) - node.level + 1]
+                base = ".".join([*up, base] if base else up)
+            targets = [base] + [f"{base}.{a.name}" for a in node.names]
+        for target in targets:
+            if target in known and target != name:
+                out.add(target)
+    return out
+
+
+def stage(name: str) -> int:
+    """The rank of a module's stage; the package's own ``__init__`` is -1."""
+    parts = name.split(".")
+    if len(parts) == 1:
+        return -1
+    assert parts[1] in STAGES, f"{name} is in no stage: {STAGES}"
+    return STAGES.index(parts[1])
+
+
+def test_every_module_is_in_a_stage_and_imports() -> None:
+    found = modules()
+    assert {n.split(".")[1] for n in found if n.count(".") >= 1} == set(STAGES)
+    for info in pkgutil.walk_packages(assistant.__path__, "assistant."):
+        importlib.import_module(info.name)
+    assert len(found) >= 35
+
+
+@pytest.mark.parametrize("name", sorted(modules()))
+def test_imports_follow_the_stage_order(name: str) -> None:
+    mine = stage(name)
+    for target in imports(name, modules()[name]):
+        assert stage(target) <= mine, (
+            f"{name} (stage {mine}) imports {target} (stage {stage(target)})"
+        )
+
+
+def test_no_import_cycle() -> None:
+    found = modules()
+    graph = {name: imports(name, path) - {"assistant"} for name, path in found.items()}
+    done: set[str] = set()
+    path: list[str] = []
+
+    def visit(node: str) -> None:
+        if node in path:
+            cycle = path[path.index(node) :] + [node]
+            raise AssertionError("import cycle: " + " -> ".join(cycle))
+        if node in done:
+            return
+        path.append(node)
+        for target in sorted(graph.get(node, ())):
+            if not target.endswith("__init__"):
+                visit(target)
+        path.pop()
+        done.add(node)
+
+    for name in sorted(graph):
+        visit(name)
+
+
+def test_only_the_interfaces_render_with_rich() -> None:
+    for name, path in modules().items():
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        rich = any(
+            isinstance(n, ast.ImportFrom)
+            and (n.module or "").split(".")[0] == "rich"
+            or isinstance(n, ast.Import)
+            and any(a.name.split(".")[0] == "rich" for a in n.names)
+            for n in ast.walk(tree)
+        )
+        assert not rich or stage(name) == STAGES.index("interfaces"), name
+
+
+def test_the_reports_read_the_model_and_nothing_imports_back() -> None:
+    found = modules()
+    model = imports("assistant.audit.model", found["assistant.audit.model"])
+    assert not model & {
+        "assistant.audit.commands",
+        "assistant.audit.report_md",
+        "assistant.audit.report_html",
+    }
+    for report in ("report_md", "report_html"):
+        got = imports(f"assistant.audit.{report}", found[f"assistant.audit.{report}"])
+        assert "assistant.audit.model" in got
+        assert not got & {"assistant.audit.commands", "assistant.audit.journal"} - {
+            "assistant.audit.model"
+        }
+    commands = imports("assistant.audit.commands", found["assistant.audit.commands"])
+    assert {"assistant.audit.report_md", "assistant.audit.report_html"} <= commands
