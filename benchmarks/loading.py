@@ -1,0 +1,125 @@
+"""Scenario loading (issue 19): the plain path against today's, on the bench tiers.
+
+The plain path is what clingo alone does: load the file, ground it with
+``encodings/check.lp``, solve, and read every predicate of the vocabulary by
+signature from the symbolic atoms (``SymbolicAtoms.by_signature``), as plain
+integer rows.  Today's path is ``assistant.world.scenario.load_scenario``: it
+reads the fact lines itself where they are plain facts, grounds only what they
+are not, checks with ``check.lp`` and keeps the views the session reads (sorted
+atoms, waypoints, the line of every atom for explanations and errors).
+
+Each path runs in a child process of its own, per tier, ``--runs`` times; the
+figures are the median wall time and the child's peak RSS.
+
+    .venv/bin/python benchmarks/loading.py [--tiers paper,S,M,L] [--runs 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from bench import TIERS, WORK, scenario_file  # noqa: E402
+from common import table  # noqa: E402
+
+
+def plain(path: Path) -> int:
+    """The plain path; the number of rows read."""
+    import clingo
+
+    from assistant.core.resources import encoding_path
+    from assistant.world.scenario import VOCABULARY
+
+    ctl = clingo.Control(["--warn=none"])
+    ctl.load(str(path))
+    ctl.load(str(encoding_path("check.lp")))
+    ctl.ground([("base", [])])
+    rows = 0
+    with ctl.solve(yield_=True) as handle:
+        for _ in handle:
+            break
+    views: dict[tuple[str, int], list[tuple[int, ...]]] = {}
+    for name, arity in VOCABULARY:
+        views[(name, arity)] = [
+            tuple(a.number for a in atom.symbol.arguments)
+            for atom in ctl.symbolic_atoms.by_signature(name, arity)
+        ]
+        rows += len(views[(name, arity)])
+    errors = list(ctl.symbolic_atoms.by_signature("err", 2))
+    assert not errors, errors[:3]
+    return rows
+
+
+def today(path: Path) -> int:
+    """Today's path; the number of atoms of the scenario's model."""
+    from assistant.world.scenario import load_scenario
+
+    return len(load_scenario(path).atoms)
+
+
+def child(which: str, path: Path) -> None:
+    began = time.perf_counter()
+    size = (plain if which == "plain" else today)(path)
+    wall = time.perf_counter() - began
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(json.dumps({"wall": wall, "peak": peak, "size": size}))
+
+
+def measure(which: str, path: Path, runs: int) -> tuple[float, float, int]:
+    walls, peaks, size = [], [], 0
+    for _ in range(runs):
+        out = subprocess.run(
+            [sys.executable, __file__, "--child", which, str(path)],
+            check=True,
+            capture_output=True,
+            text=True,
+        )
+        got = json.loads(out.stdout.strip().splitlines()[-1])
+        walls.append(got["wall"])
+        peaks.append(got["peak"])
+        size = got["size"]
+    return statistics.median(walls), max(peaks), size
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    ap.add_argument("--tiers", default="paper,S,M,L")
+    ap.add_argument("--runs", type=int, default=3)
+    ap.add_argument("--child", nargs=2, metavar=("PATH_KIND", "FILE"))
+    args = ap.parse_args(argv)
+    if args.child:
+        child(args.child[0], Path(args.child[1]))
+        return 0
+    wanted = args.tiers.split(",")
+    rows = []
+    for tier in TIERS:
+        if tier.name not in wanted:
+            continue
+        path = scenario_file(tier, WORK)
+        p_wall, p_peak, p_rows = measure("plain", path, args.runs)
+        t_wall, t_peak, t_atoms = measure("today", path, args.runs)
+        rows.append(
+            [
+                tier.name,
+                f"{path.stat().st_size / 1e6:.2f} MB",
+                f"{p_wall * 1000:.0f} ms, {p_peak:.0f} MB ({p_rows:,} rows)",
+                f"{t_wall * 1000:.0f} ms, {t_peak:.0f} MB ({t_atoms:,} atoms)",
+                f"{t_wall / p_wall:.2f}x",
+            ]
+        )
+        print(rows[-1], flush=True)
+    header = ["tier", "file", "plain path", "today's path", "today / plain"]
+    print("\n".join(table(rows, header)))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
