@@ -1709,6 +1709,8 @@ def features(text: str) -> Features:
         if (
             token.type == "NOT"
             or said in _NEGATIONS
+            or token.type == "WORD"
+            and said.replace("'", "").replace("\u2019", "") == "nt"  # "wasnt'": was + nt'
             or said.startswith("un")
             and said[2:].lstrip("-") in keywords
         ):
