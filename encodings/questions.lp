@@ -9,7 +9,8 @@
 % covered_heading(M, G), not_covered_heading(M, G), holding, waiting_takeoff,
 % waiting_landing, in_corridor(U, V), heading(G), at(V); or about one agent:
 % where(A), route(A); or the shift questions: covers_vp(V), covers_wp(U, V, P),
-% reach(S, A) (S: the speaker's UATM), step, orders, closed, when(A, V).
+% reach(S, A) (S: the speaker's UATM), step, orders, closed, when(A, V); or whether
+% a run of time until agent A lands can end: lands(A).
 %   text: the manager asked this
 #defined query/2.
 % asked_after(Q, L): question Q was asked when L orders had been given.
@@ -105,6 +106,29 @@ eta(q, A, V, E) :-
     query(q, when(A, V)), asked_at(q, T), togo(q, A, V, D), speed_of(A, S),
     E = T + (D + S - 1) / S.
 
+% --- Run until agent A lands: whether time alone can bring it down. A run
+% stops at the step the agent has landed or waits over its vertiport for the
+% landing clearance (landed/3, arrived/3 of movement.lp); it cannot start when
+% either holds already, when the agent waits on the ground and no order of this
+% step cleared it for take-off, or when it is neither flying nor waiting.
+% cleared_now(Q, A): for question Q, an order given at this step clears agent A for take-off.
+%   text: an order of this step clears agent {A} for take-off
+%   not: no order of this step clears agent {A} for take-off
+cleared_now(q, A) :- query(q, lands(A)), asked_at(q, T), takeoff(R, A), order_at(R, T).
+% no_landing(Q, A, R, V): for question Q, time alone does not bring agent A down,
+% for reason R: landed (it has landed at vp V), arrived (it waits over vp V for
+% the landing clearance), grounded (it waits at vp V, not cleared for take-off)
+% or not_flying (V is 0: it is neither flying nor waiting).
+%   text: time alone does not bring agent {A} down ({R}, vp{V})
+%   not: nothing keeps time from bringing agent {A} down
+no_landing(q, A, landed, V) :- query(q, lands(A)), asked_at(q, T), landed(A, T, V).
+no_landing(q, A, arrived, V) :- query(q, lands(A)), asked_at(q, T), arrived(A, T, V).
+no_landing(q, A, grounded, V) :-
+    query(q, lands(A)), asked_at(q, T), waiting(A, T, V), not cleared_now(q, A).
+no_landing(q, A, not_flying, 0) :-
+    query(q, lands(A)), asked_at(q, T), not flying(A, T), not waiting(A, T, _),
+    not landed(A, T, _), not arrived(A, T, _).
+
 #program base.
 % ---------------------------------------------------------------- Display
 #show answer/2.
@@ -116,3 +140,4 @@ eta(q, A, V, E) :-
 #show standing/3.
 #show closed_now/3.
 #show eta/4.
+#show no_landing/4.

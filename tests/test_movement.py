@@ -163,6 +163,17 @@ def test_a_clear_corridor_is_open_again() -> None:
     assert not again.ok and "is not closed" in again.text
 
 
+def _standing(s: Session) -> frozenset[object]:
+    """The answer set but for the atoms of questions (the manager's, or the one
+    the assistant asks itself before a run: can it end?)."""
+    asked = {"query", "asked_after", "asked_at", "no_landing", "cleared_now"}
+    return frozenset(
+        a
+        for a in s.state_model().atoms
+        if a.name not in asked and not (a.name == "part" and str(a).startswith("part(query,"))
+    )
+
+
 @pytest.mark.parametrize(
     "sentence",
     [
@@ -176,10 +187,10 @@ def test_a_clear_corridor_is_open_again() -> None:
 def test_refused_trip_orders_change_nothing(sentence: str) -> None:
     s = trip(speaker=1)
     say(s, "Next step.")
-    before = (s.now, len(s.orders), s.state_model().atoms)
+    before = (s.now, len(s.orders), _standing(s), len(s._query_facts))
     reply = s.handle(sentence)
     assert not reply.ok and "Unable" in reply.text
-    assert (s.now, len(s.orders), s.state_model().atoms) == before
+    assert (s.now, len(s.orders), _standing(s), len(s._query_facts)) == before
 
 
 def test_a_link_to_an_unknown_uatm_is_refused(tmp_path: Path) -> None:

@@ -259,6 +259,9 @@ MEANINGS: dict[str, str] = {
     "agent {A} has no new route": "new_leg({R}, {A}, _, _)",
     "no UATM relays order {R}'s new route to agent {A}": "relay({R}, {A}, _)",
     "the program part {X0} was not grounded for these arguments": "part({X0}, {X1}) | part({X0}, {X1}, {X2})",
+    # run until an agent lands
+    "nothing keeps time from bringing agent {A} down": "no_landing({Q}, {A}, _, _)",
+    "no order of this step clears agent {A} for take-off": "cleared_now({Q}, {A})",
 }
 
 

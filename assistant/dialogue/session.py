@@ -534,6 +534,7 @@ class Session:
     _state = _Shared["tuple[int, Model] | None"]("state")
     _queries = _Shared[int]("queries")
     _query_facts = _Shared[list[InputFact]]("query_facts")
+    _probes = _Shared[list[InputFact]]("probes")
     _dirty = _Shared[bool]("dirty")
     _explainer = _Shared["tuple[int, Explainer] | None"]("explainer")
     _carry = _Shared["tuple[int, dict[str, set[tuple[int, ...]]]] | None"]("carry")
@@ -1724,36 +1725,41 @@ class Session:
         return None
 
     def _can_land(self, a: int) -> None:
-        """Refuse ``Run until agent A lands`` when nothing would bring it down."""
-        self._reasoner()
-        t = self.now
-        model = self.reasoner.model()
-        state = self._agent_state(a, t)
-        if state is not None:
-            name, v = state
-            if name == "landed":
-                raise InputError(f"agent {a} has already landed at vp{v}")
-            if name == "arrived":
-                raise InputError(
-                    f"Unable, due to: agent {a} waits over vp{v} for your landing clearance",
-                    suggestion=f"Agent {a}, cleared to land at vp{v}.",
-                )
-            cleared = any(
-                r.at == t
-                and any(f.atom[0] == "takeoff" for f in r.facts)
-                and a in _takeoff_agents(r)
-                for r in self.orders
-            )
-            if not cleared:
-                raise InputError(
-                    f"Unable, due to: agent {a} waits at vp{v} and has not been cleared for take-off",
-                    suggestion=f"Agent {a}, cleared for take-off.",
-                )
+        """Refuse ``Run until agent A lands`` when time alone would not bring it
+        down: what ``no_landing/4`` of encodings/questions.lp says, asked as a
+        question the assistant puts to itself (``World.probes``)."""
+        self._queries += 1
+        q = self._queries
+        facts = [
+            InputFact(fn("query", q, fn("lands", a)), None),
+            InputFact(fn("asked_after", q, len(self.orders)), None),
+            InputFact(fn("asked_at", q, self.now), None),
+        ]
+        model = self._reasoner().query(q, facts)
+        self._probes.extend(facts)
+        found = sorted(
+            (str(s.arguments[2]), s.arguments[3].number)
+            for s in model.of("no_landing", 4)
+            if s.arguments[0].number == q and s.arguments[1].number == a
+        )
+        if not found:
             return
-        if fn("flying", a, t) not in model:
+        reason, v = found[0]
+        if reason == "landed":
+            raise InputError(f"agent {a} has already landed at vp{v}")
+        if reason == "arrived":
             raise InputError(
-                f"Unable, due to: agent {a} is not flying and not waiting to take off, so it will never land"
+                f"Unable, due to: agent {a} waits over vp{v} for your landing clearance",
+                suggestion=f"Agent {a}, cleared to land at vp{v}.",
             )
+        if reason == "grounded":
+            raise InputError(
+                f"Unable, due to: agent {a} waits at vp{v} and has not been cleared for take-off",
+                suggestion=f"Agent {a}, cleared for take-off.",
+            )
+        raise InputError(
+            f"Unable, due to: agent {a} is not flying and not waiting to take off, so it will never land"
+        )
 
     def _landing_stop(self, a: int) -> str:
         """Why a run until agent ``a`` lands stops now ('' to go on)."""
@@ -1820,7 +1826,7 @@ class Session:
         ):
             return self._explainer[1]
         # Questions asked before the control was last made again are not in it.
-        asked = [f for f in self._query_facts if f.symbol in model]
+        asked = [f for f in (*self._query_facts, *self._probes) if f.symbol in model]
         start, rest = session_facts(self.start), [*asked, *pending]
         told, origins, tables = _merged(
             [
@@ -2611,10 +2617,6 @@ def readback(d: Decision, clauses: Sequence[Order]) -> str:
     if not parts:
         parts.append("no change")
     return "Readback: " + "; ".join(parts) + "."
-
-
-def _takeoff_agents(order: CommittedOrder) -> set[int]:
-    return {int(str(f.atom[2])) for f in order.facts if f.atom[0] == "takeoff"}
 
 
 def relayed(via: Sequence[int]) -> str:

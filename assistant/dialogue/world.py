@@ -156,6 +156,10 @@ class World:
     state: tuple[int, Model] | None = None
     queries: int = 0
     query_facts: list[InputFact] = field(default_factory=list)
+    #: Questions the assistant asked itself before a sentence acts (``Run until
+    #: agent A lands``: can it end?), kept apart from the manager's questions
+    #: because a refused sentence keeps them (they are in the reasoner).
+    probes: list[InputFact] = field(default_factory=list)
     dirty: bool = True
     explainer: tuple[int, Any] | None = None
     carry: tuple[int, dict[str, set[tuple[int, ...]]]] | None = None
