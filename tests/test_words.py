@@ -20,11 +20,9 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from generator import generate
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from reference import Reference
-from test_shift import state
+from test_shift import generated, state
 
 from assistant.core.errors import InputError
 from assistant.core.resources import default_scenario
@@ -37,14 +35,6 @@ few = settings(
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
 )
-
-
-def _session(seed: int, folder: Path) -> tuple[Session, Reference]:
-    scenario = generate(seed)
-    path = folder / f"words{seed}.lp"
-    path.write_text(scenario.to_asp(), encoding="utf-8")
-    speakers = scenario.speaker_candidates()
-    return Session(load_scenario(path), speaker=speakers[seed % len(speakers)]), Reference(scenario)
 
 
 def _unquoted(said: Any) -> Any:
@@ -84,7 +74,7 @@ def _forms(a: int, b: int, uatm: int) -> list[tuple[str, str]]:
 @few
 @given(seed=st.integers(1, 400))
 def test_between_is_the_one_corridor_or_is_asked_back(seed: int, tmp_path: Path) -> None:
-    session, _ = _session(seed, tmp_path)
+    session, _, _ = generated(seed, tmp_path)
     edges = session.scenario.edges
     uatm = session.uatm_of(session.speaker or 0) or 1
     vps = sorted(session.scenario.vertiports)
@@ -139,7 +129,7 @@ def test_between_in_the_paper_reads_back_the_corridor_from_to() -> None:
 @few
 @given(seed=st.integers(1, 400))
 def test_proceed_direct_is_read_back_as_the_reference_route(seed: int, tmp_path: Path) -> None:
-    session, ref = _session(seed, tmp_path)
+    session, ref, _ = generated(seed, tmp_path)
     for a in sorted(ref.positions):
         target = ref.target(a)
         if target is None:

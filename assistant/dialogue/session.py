@@ -230,32 +230,6 @@ _NO_CLOSURE = "No order has been given, so no corridor is closed: there is nothi
 #: Clauses that act: said as a question (``Utterance.asked``), they are answered instead.
 ACTING_CLAUSES = (*ORDER_CLAUSES, *TIME_CLAUSES, DirectTo, Identify, Undo, Confirm, DoIt)
 
-#: The handler of each sentence kind (a ``Session`` method taking the utterance),
-#: by the type of the sentence's first clause; ``Session._dispatch`` chooses.
-_HANDLERS: dict[type, str] = {
-    Confirm: "_on_confirm",
-    SayAgain: "_on_say_again",
-    Acknowledge: "_on_acknowledge",
-    Undo: "_on_undo",
-    Help: "_on_help",
-    FollowUp: "_on_follow_up",
-    DoIt: "_do_it",
-    WhatIfCongested: "_on_what_if",
-    WhatIfRerouted: "_on_what_if",
-    ShowMessages: "_on_messages",
-    Expect: "_on_orders",
-    Identify: "_on_identify",
-    AskCovered: "_on_ask_covered",
-    AskWhere: "_on_ask_where",
-    AskRoute: "_on_ask_route",
-    AskCorridor: "_on_ask_corridor",
-    AskCovering: "_on_ask_covering",
-    **{kind: "_on_time" for kind in TIME_CLAUSES},
-    **{kind: "_on_orders" for kind in ORDER_CLAUSES},
-    **{kind: "_on_shift" for kind in SHIFT_CLAUSES},
-    **{kind: "_on_why" for kind in WHY_CLAUSES},
-}
-
 
 #: What ``Why?`` says of a reply: a function of the session that makes its
 #: explanation (the lead line and the steps; it may raise ``InputError`` to say
@@ -496,7 +470,6 @@ class Session:
     identified: bool = False
     last_reply: Reply | None = None
     _last_question: Utterance | None = None
-    _follows: Utterance | None = None
     pending: tuple[CommittedOrder, Reply] | None = None
     #: ``World.version`` when the order in ``pending`` was read back.
     _pending_version: int = 0
@@ -664,10 +637,8 @@ class Session:
         statement): a follow-up never reaches back past them to an older question."""
         clauses = utterance.clauses
         first = clauses[0]
-        if isinstance(first, FollowUp):
-            return self._follows
-        if isinstance(first, (WhyLast, Help, SayAgain, Acknowledge, Confirm)):
-            return self._last_question
+        if isinstance(first, (FollowUp, WhyLast, Help, SayAgain, Acknowledge, Confirm)):
+            return self._last_question  # (a follow-up's: the question it stood for)
         if utterance.addressee is None and len(clauses) == 1 and isinstance(first, QUESTIONS):
             return utterance
         return None
@@ -723,7 +694,7 @@ class Session:
         if utterance.asked and any(isinstance(c, ACTING_CLAUSES) for c in clauses):
             return self._asked(utterance)
         if isinstance(first, (Confirm, SayAgain, Acknowledge)):
-            return self._handler(_HANDLERS[type(first)])(utterance)
+            return _HANDLERS[type(first)](self, utterance)
         if self.pending is not None:
             if isinstance(first, Undo):
                 return self.drop(utterance.text)  # the order just read back, not the one before
@@ -734,14 +705,10 @@ class Session:
                 suggestion="correct",
                 expected=("correct", "negative"),
             )
-        name = _HANDLERS.get(type(first))
-        if name is None:
+        handler = _HANDLERS.get(type(first))
+        if handler is None:
             raise InputError("I cannot act on that sentence")
-        return self._handler(name)(utterance)
-
-    def _handler(self, name: str) -> Callable[[Utterance], Reply]:
-        handler: Callable[[Utterance], Reply] = getattr(self, name)
-        return handler
+        return handler(self, utterance)
 
     # ---------------------------------------------- the handlers, one a kind
 
@@ -791,7 +758,7 @@ class Session:
         again = follow_up(self._last_question, first)
         self._check_names(again)
         reply = self._dispatch(again)
-        self._follows = again  # a follow-up of this one asks it again
+        self._last_question = again  # a follow-up of this one asks it again
         return replace(reply, input=utterance.text)
 
     def _on_what_if(self, utterance: Utterance) -> Reply:
@@ -897,11 +864,7 @@ class Session:
         if a is None:
             return ""
         if advice.what == "landing":
-            vp = advice.vp
-            if vp is None:
-                last = len(self.orders)
-                rows = self.state_model().rows("target", 3)
-                vp = next((g for (r, b, g) in rows if (r, b) == (last, a)), None)
+            vp = advice.vp if advice.vp is not None else self._target_of(a)
             return f"To clear it: Agent {a}, cleared to land at vp{vp}." if vp else ""
         if advice.what == "takeoff":
             return f"To clear it: Agent {a}, cleared for take-off."
@@ -981,8 +944,10 @@ class Session:
             self._explainer = None  # of the control before: its version may come again
         return reasoner
 
-    def _query(self, form: Symbol, origin: Origin | None) -> tuple[int, Model]:
-        """Ask clingo one question; returns its number and the answer set."""
+    def _query(self, form: Symbol, origin: Origin | None, probe: bool = False) -> tuple[int, Model]:
+        """Ask clingo one question; returns its number and the answer set. A
+        ``probe`` is a question the assistant asks itself before a sentence acts:
+        its facts are kept apart (``World.probes``), as a refusal keeps them."""
         self._queries += 1
         q = self._queries
         facts = [
@@ -991,8 +956,11 @@ class Session:
             InputFact(fn("asked_at", q, self.now), origin),
         ]
         model = self._reasoner().query(q, facts)
-        self._query_facts.extend(facts)
-        self.last_model = model
+        if probe:
+            self._probes.extend(facts)
+        else:
+            self._query_facts.extend(facts)
+            self.last_model = model
         return q, model
 
     def _ask_covered(self, utterance: Utterance, clause: AskCovered) -> Reply:
@@ -1385,18 +1353,24 @@ class Session:
         if not where:
             raise InputError(f"agent {a} is not flying, so it cannot be rerouted")
         _, _, u, v, _ = where[0]
-        last = len(self.orders)
-        ends = [g for (r, b, g) in model.rows("target", 3) if (r, b) == (last, a)]
-        if not ends:
+        target = self._target_of(a)
+        if target is None:
             raise InputError(f"agent {a} has no plan, so it cannot be rerouted")
+        last = len(self.orders)
         closed = frozenset((x, y) for (r, x, y) in model.rows("closed", 3) if r == last)
-        route = plan_route(self.network, (u, v), ends[0], closed, None if w == ends[0] else w)
+        route = plan_route(self.network, (u, v), target, closed, None if w == target else w)
         if route is None:
             raise InputError(
-                f"Unable: no route for agent {a} from {en.corridor(u, v)} via vp{w} to vp{ends[0]}"
+                f"Unable: no route for agent {a} from {en.corridor(u, v)} via vp{w} to vp{target}"
                 " avoids the closed corridors"
             )
         return route
+
+    def _target_of(self, a: int) -> int | None:
+        """Where agent ``a``'s plan in force ends (``target/3``), if it has one."""
+        last = len(self.orders)
+        rows = self.state_model().rows("target", 3)
+        return next((g for (r, b, g) in rows if (r, b) == (last, a)), None)
 
     def _resolve(self, utterance: Utterance) -> Utterance:
         """What the scenario decides of the manager's words, before anything is
@@ -1728,15 +1702,7 @@ class Session:
         """Refuse ``Run until agent A lands`` when time alone would not bring it
         down: what ``no_landing/4`` of encodings/questions.lp says, asked as a
         question the assistant puts to itself (``World.probes``)."""
-        self._queries += 1
-        q = self._queries
-        facts = [
-            InputFact(fn("query", q, fn("lands", a)), None),
-            InputFact(fn("asked_after", q, len(self.orders)), None),
-            InputFact(fn("asked_at", q, self.now), None),
-        ]
-        model = self._reasoner().query(q, facts)
-        self._probes.extend(facts)
+        q, model = self._query(fn("lands", a), None, probe=True)
         found = sorted(
             (str(s.arguments[2]), s.arguments[3].number)
             for s in model.of("no_landing", 4)
@@ -2533,6 +2499,33 @@ class Session:
             f"there is no {kind} {value} in this scenario{known}",
             column=match.start() + 1 if match else 0,
         )
+
+
+#: The handler of each sentence kind (a method of ``Session``, given the utterance),
+#: by the type of the sentence's first clause; ``Session._dispatch`` chooses.
+_HANDLERS: dict[type, Callable[[Session, Utterance], Reply]] = {
+    Confirm: Session._on_confirm,
+    SayAgain: Session._on_say_again,
+    Acknowledge: Session._on_acknowledge,
+    Undo: Session._on_undo,
+    Help: Session._on_help,
+    FollowUp: Session._on_follow_up,
+    DoIt: Session._do_it,
+    WhatIfCongested: Session._on_what_if,
+    WhatIfRerouted: Session._on_what_if,
+    ShowMessages: Session._on_messages,
+    Expect: Session._on_orders,
+    Identify: Session._on_identify,
+    AskCovered: Session._on_ask_covered,
+    AskWhere: Session._on_ask_where,
+    AskRoute: Session._on_ask_route,
+    AskCorridor: Session._on_ask_corridor,
+    AskCovering: Session._on_ask_covering,
+    **{kind: Session._on_time for kind in TIME_CLAUSES},
+    **{kind: Session._on_orders for kind in ORDER_CLAUSES},
+    **{kind: Session._on_shift for kind in SHIFT_CLAUSES},
+    **{kind: Session._on_why for kind in WHY_CLAUSES},
+}
 
 
 def callsign(addressee: AgentRef | UatmRef | None) -> str:

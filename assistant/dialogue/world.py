@@ -24,10 +24,10 @@ from dataclasses import dataclass, field
 from functools import cached_property
 from itertools import groupby
 from operator import itemgetter
-from typing import Any
 
 from assistant.core.values import Atom, atoms_of
 from assistant.dialogue.reply import Reroute, Unable
+from assistant.explain.explainer import Explainer
 from assistant.explain.match import Table
 from assistant.world.facts import InputFact, Origin
 from assistant.world.reason import Model, Reasoner
@@ -161,7 +161,7 @@ class World:
     #: because a refused sentence keeps them (they are in the reasoner).
     probes: list[InputFact] = field(default_factory=list)
     dirty: bool = True
-    explainer: tuple[int, Any] | None = None
+    explainer: tuple[int, Explainer] | None = None
     carry: tuple[int, dict[str, set[tuple[int, ...]]]] | None = None
 
     def __post_init__(self) -> None:

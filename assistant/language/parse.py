@@ -546,6 +546,11 @@ class _Between:
     other: int
 
 
+#: The state or place of ``AskAgents``: its name, its vertiports, and whether its
+#: corridor was named ``between`` two vertiports.
+_Place = tuple[str, tuple[int, ...], bool]
+
+
 def _corridor_of(parts: tuple[Any, ...]) -> tuple[tuple[int, int, bool], tuple[Any, ...]]:
     """The corridor that opens ``parts`` (two vertiports, or a ``_Between``):
     from, to, and whether it was named either way; then the parts after it."""
@@ -668,32 +673,30 @@ class _Build(Transformer[Token, Utterance]):
     # shift questions
     def ask_agents(self, meta: Meta, *parts: Any) -> AskAgents:
         count = any(p is True for p in parts)
-        state, vps = next(p for p in parts if isinstance(p, tuple))
-        if state == "in_corridor_either_way":
-            return AskAgents("in_corridor", vps, count, _span(meta), True)
-        return AskAgents(state, vps, count, _span(meta))
+        state, vps, either = next(p for p in parts if isinstance(p, tuple))
+        return AskAgents(state, vps, count, _span(meta), either)
 
     def how_many(self, meta: Meta) -> bool:
         return True
 
-    def holding(self, meta: Meta) -> tuple[str, tuple[int, ...]]:
-        return "holding", ()
+    def holding(self, meta: Meta) -> _Place:
+        return "holding", (), False
 
-    def waiting_takeoff(self, meta: Meta) -> tuple[str, tuple[int, ...]]:
-        return "waiting_takeoff", ()
+    def waiting_takeoff(self, meta: Meta) -> _Place:
+        return "waiting_takeoff", (), False
 
-    def waiting_landing(self, meta: Meta) -> tuple[str, tuple[int, ...]]:
-        return "waiting_landing", ()
+    def waiting_landing(self, meta: Meta) -> _Place:
+        return "waiting_landing", (), False
 
-    def in_corridor(self, meta: Meta, *parts: Any) -> tuple[str, tuple[int, ...]]:
+    def in_corridor(self, meta: Meta, *parts: Any) -> _Place:
         (frm, to, either), _ = _corridor_of(parts)
-        return ("in_corridor_either_way" if either else "in_corridor"), (frm, to)
+        return "in_corridor", (frm, to), either
 
-    def heading_to(self, meta: Meta, vp: int) -> tuple[str, tuple[int, ...]]:
-        return "heading", (vp,)
+    def heading_to(self, meta: Meta, vp: int) -> _Place:
+        return "heading", (vp,), False
 
-    def at_vp(self, meta: Meta, vp: int) -> tuple[str, tuple[int, ...]]:
-        return "at", (vp,)
+    def at_vp(self, meta: Meta, vp: int) -> _Place:
+        return "at", (vp,), False
 
     def ask_covering_place(self, meta: Meta, *parts: Any) -> AskCoveringPlace:
         if len(parts) == 1:
@@ -1217,8 +1220,8 @@ def _word_cost(said: str, kind: str, terminal: str) -> tuple[float, bool] | None
         # punctuation for punctuation; a mark for a word is a deletion and an insertion
         both = not any(c.isalnum() for c in said) and not target[-1].isalnum()
         return (0.3, False) if both else None
-    distance = int(DamerauLevenshtein.distance(said, target.lower()))  # "agian": "again"
-    if distance <= max(1, len(target) // 3):
+    distance = _spelt_close(said, target.lower())  # "agian": "again"
+    if distance is not None:
         return 0.2 + 0.1 * distance, True
     if terminal in ("_PLEASE", "_AND") or terminal in lenient_terminals() or said in _keywords():
         # a lenient word is only written for one spelt like it, and a keyword said
@@ -1238,17 +1241,22 @@ def _keepable(token: Token) -> bool:
 @lru_cache(maxsize=16_384)
 def _close_to_some(said: str, kind: str) -> bool:
     """Whether ``_word_cost`` finds some terminal close to ``said``: what it
-    checks, with the spellings looked at first by length."""
+    checks, without a cost for every terminal."""
     if kind == "DECIMAL" or said in _NUMBER_WORDS or said in _SYNONYMS:
         return True
     if not any(c.isalnum() for c in said):
         return False
-    for target in _word_spellings():
-        bound = max(1, len(target) // 3)
-        near = abs(len(target) - len(said)) <= bound
-        if near and DamerauLevenshtein.distance(said, target, score_cutoff=bound) <= bound:
-            return True
-    return False
+    return any(_spelt_close(said, target) is not None for target in _word_spellings())
+
+
+def _spelt_close(said: str, target: str) -> int | None:
+    """How many edits make ``said`` the keyword ``target`` (both lower case) when
+    they are spelt alike: at most a third of its letters (at least one); else None."""
+    bound = max(1, len(target) // 3)
+    if abs(len(target) - len(said)) > bound:
+        return None
+    distance = int(DamerauLevenshtein.distance(said, target, score_cutoff=bound))
+    return distance if distance <= bound else None
 
 
 @cache
