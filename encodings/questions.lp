@@ -108,8 +108,8 @@ eta(q, A, V, E) :-
 
 % --- Run until agent A lands: whether time alone can bring it down. A run
 % stops at the step the agent has landed or waits over its vertiport for the
-% landing clearance (landed/3, arrived/3 of movement.lp); it cannot start when
-% either holds already, when the agent waits on the ground and no order of this
+% landing clearance (run_ends/4, from landed/3 and arrived/3 of movement.lp,
+% asked after every step); it cannot start when either holds already, when the agent waits on the ground and no order of this
 % step cleared it for take-off, or when it is neither flying nor waiting.
 % cleared_now(Q, A): for question Q, an order given at this step clears agent A for take-off.
 %   text: an order of this step clears agent {A} for take-off
@@ -121,8 +121,14 @@ cleared_now(q, A) :- query(q, lands(A)), asked_at(q, T), takeoff(R, A), order_at
 % or not_flying (V is 0: it is neither flying nor waiting).
 %   text: time alone does not bring agent {A} down ({R}, vp{V})
 %   not: nothing keeps time from bringing agent {A} down
-no_landing(q, A, landed, V) :- query(q, lands(A)), asked_at(q, T), landed(A, T, V).
-no_landing(q, A, arrived, V) :- query(q, lands(A)), asked_at(q, T), arrived(A, T, V).
+% run_ends(Q, A, R, V): for question Q, a run of time until agent A lands ends
+% at the step Q was asked at, for reason R: landed (it has landed at vp V) or
+% arrived (it waits over vp V for the landing clearance).
+%   text: a run until agent {A} lands ends at this step ({R}, vp{V})
+%   not: a run until agent {A} lands does not end at this step ({R}, vp{V})
+run_ends(q, A, landed, V) :- query(q, lands(A)), asked_at(q, T), landed(A, T, V).
+run_ends(q, A, arrived, V) :- query(q, lands(A)), asked_at(q, T), arrived(A, T, V).
+no_landing(q, A, R, V) :- run_ends(q, A, R, V).
 no_landing(q, A, grounded, V) :-
     query(q, lands(A)), asked_at(q, T), waiting(A, T, V), not cleared_now(q, A).
 no_landing(q, A, not_flying, 0) :-
@@ -141,3 +147,4 @@ no_landing(q, A, not_flying, 0) :-
 #show closed_now/3.
 #show eta/4.
 #show no_landing/4.
+#show run_ends/4.

@@ -1728,19 +1728,24 @@ class Session:
         )
 
     def _landing_stop(self, a: int) -> str:
-        """Why a run until agent ``a`` lands stops now ('' to go on)."""
-        state = self._agent_state(a, self.now)
-        if state is None:
+        """Why a run until agent ``a`` lands stops now ('' to go on): what
+        ``run_ends/4`` of encodings/questions.lp says at this step, asked as a
+        question the assistant puts to itself (``World.probes``)."""
+        q, model = self._query(fn("lands", a), None, probe=True)
+        found = sorted(
+            (str(s.arguments[2]), s.arguments[3].number)
+            for s in model.of("run_ends", 4)
+            if s.arguments[0].number == q and s.arguments[1].number == a
+        )
+        if not found:
             return ""
-        name, v = state
-        if name == "landed":
+        reason, v = found[0]
+        if reason == "landed":
             return f"Agent {a} has landed at vp{v} (step {self.now})."
-        if name == "arrived":
-            return (
-                f"Agent {a} waits over vp{v} for your landing clearance (step {self.now}): "
-                f"say Agent {a}, cleared to land at vp{v}."
-            )
-        return ""
+        return (
+            f"Agent {a} waits over vp{v} for your landing clearance (step {self.now}): "
+            f"say Agent {a}, cleared to land at vp{v}."
+        )
 
     def _messages(self, utterance: Utterance, clause: ShowMessages) -> Reply:
         """``Show the messages of step N.``: every message of the protocol at that step."""
