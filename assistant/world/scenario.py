@@ -836,12 +836,52 @@ class _Parsed:
         return self.text.count("\n") + 1 + sum(self.interval_atoms.values())
 
 
-def _children(node: Any) -> Iterator[Any]:
+#: The (children, attributes) names of each type of clingo AST node.
+_KEYS: dict[Any, tuple[list[str], list[str]]] = {}
+
+
+class _Node:
+    """A statement's clingo AST node read once into Python: its type, its
+    attributes (locations left out) and its children, the same names as the
+    node's. clingo's Python AST reads every attribute through a C call (several
+    microseconds each), and a rule is looked at several times (its predicates,
+    variables, patterns); this way each attribute is read from clingo once."""
+
+    __slots__ = ("_source", "ast_type", "child_keys", "_attrs")
+
+    def __init__(self, node: Any) -> None:
+        self._source = node
+        kind = self.ast_type = node.ast_type
+        keys = _KEYS.get(kind)
+        if keys is None:  # the same for every node of a type
+            keys = _KEYS[kind] = (node.child_keys, [k for k in node if k != "location"])
+        self.child_keys: list[str] = keys[0]
+        attrs: dict[str, Any] = {}
+        for key in keys[1]:
+            value = getattr(node, key)
+            if isinstance(value, cast.AST):
+                value = _Node(value)
+            elif isinstance(value, cast.ASTSequence):
+                value = [_Node(item) for item in value]
+            attrs[key] = value
+        self._attrs = attrs
+
+    def __getattr__(self, key: str) -> Any:
+        try:
+            return self._attrs[key]
+        except KeyError:
+            raise AttributeError(key) from None
+
+    def __str__(self) -> str:
+        return str(self._source)
+
+
+def _children(node: _Node) -> Iterator[_Node]:
     for key in node.child_keys:
         value = getattr(node, key)
         if value is None:
             continue
-        if isinstance(value, cast.AST):
+        if isinstance(value, _Node):
             yield value
         else:
             yield from value
@@ -976,6 +1016,7 @@ class _Reader:
         self._rule(node, begin, end)
 
     def _rule(self, node: Any, begin: int, end: int) -> None:
+        node = _Node(node)
         for sub in _walk(node):
             kind = sub.ast_type
             if kind == cast.ASTType.TheoryAtom:
