@@ -854,7 +854,8 @@ class _Node:
         kind = self.ast_type = node.ast_type
         keys = _KEYS.get(kind)
         if keys is None:  # the same for every node of a type
-            keys = _KEYS[kind] = (node.child_keys, [k for k in node if k != "location"])
+            names = node.keys()  # noqa: SIM118 (a clingo AST node is not iterable)
+            keys = _KEYS[kind] = (node.child_keys, [k for k in names if k != "location"])
         self.child_keys: list[str] = keys[0]
         attrs: dict[str, Any] = {}
         for key in keys[1]:
