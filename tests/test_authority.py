@@ -24,8 +24,8 @@ TRIP = encoding_path("scenarios/trip.lp")
 
 
 def state(session: Session) -> tuple[int, int, frozenset[Symbol]]:
-    atoms = session.state_model().atoms
-    return (len(session.orders), session.now, frozenset(a for a in atoms if a.name != "query"))
+    atoms = session.state_model().atoms_but(("query",))
+    return (len(session.orders), session.now, atoms)
 
 
 def plan_ends(scenario: Scenario) -> dict[int, tuple[int, int]]:

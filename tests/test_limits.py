@@ -20,7 +20,7 @@ BAD = Path(__file__).resolve().parent / "scenarios" / "bad"
 
 
 def snapshot(s: Session) -> tuple[object, ...]:
-    atoms = frozenset(a for a in s.state_model().atoms if a.name not in ("query", "part"))
+    atoms = s.state_model().atoms_but(("query", "part"))
     return (s.now, s.turn, len(s.orders), s.speaker, atoms)
 
 

@@ -74,7 +74,7 @@ def _scenario(seed: int) -> Scenario:
 
 def _state(session: Session) -> tuple[object, ...]:
     """What a question must leave as it was (the turn counter aside)."""
-    atoms = frozenset(a for a in session.state_model().atoms if a.name not in ("query",))
+    atoms = session.state_model().atoms_but(("query",))
     pending = session.pending[0].number if session.pending is not None else None
     orders = tuple((o.number, o.text) for o in session.orders)
     return (orders, session.now, session.speaker, pending, atoms)

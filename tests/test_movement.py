@@ -166,11 +166,11 @@ def test_a_clear_corridor_is_open_again() -> None:
 def _standing(s: Session) -> frozenset[object]:
     """The answer set but for the atoms of questions (the manager's, or the one
     the assistant asks itself before a run: can it end?)."""
-    asked = {"query", "asked_after", "asked_at", "no_landing", "cleared_now"}
+    asked = {"query", "asked_after", "asked_at", "no_landing", "cleared_now", "run_ends"}
     return frozenset(
         a
-        for a in s.state_model().atoms
-        if a.name not in asked and not (a.name == "part" and str(a).startswith("part(query,"))
+        for a in s.state_model().atoms_but(asked)
+        if not (a.name == "part" and str(a).startswith("part(query,"))
     )
 
 
@@ -216,9 +216,9 @@ def test_replay_from_scratch_gives_the_same_state() -> None:
     is the session it was."""
     s = trip(speaker=3)
     say(s, "Next step.", "UATM 1, the corridor from vp2 to vp3 is congested.", "Run to step 5.")
-    before = s.state_model().atoms - {a for a in s.state_model().atoms if a.name == "part"}
+    before = s.state_model().atoms_but(("part",))
     assert not s.handle("Agent 1, resume.").ok  # refused: the control is rebuilt
-    after = s.state_model().atoms - {a for a in s.state_model().atoms if a.name == "part"}
+    after = s.state_model().atoms_but(("part",))
     assert {str(a) for a in after if a.name not in ("query",)} >= {str(a) for a in before}
     assert {a for a in after if a.name == "pos"} == {a for a in before if a.name == "pos"}
 

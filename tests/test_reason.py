@@ -67,3 +67,21 @@ def test_a_binding_not_as_expected_gives_way_to_the_python_api(
     assert reason._facts_of(ctl, "rerouted", 2) == expected
     assert reason._C_API is False  # and the Python API from then on
     assert reason._facts_of(ctl, "rerouted", 2) == expected
+
+
+def test_the_atoms_read_a_signature_at_a_time_are_the_symbol_table() -> None:
+    """``Model.atoms`` (a signature at a time) is every fact of the symbol
+    table, classically negated atoms too; ``atoms_but`` leaves out exactly the
+    predicates it is given."""
+    ctl = clingo.Control(["--warn=none"])
+    ctl.add("base", [], "p(1..3). -q(2). r(X) :- p(X), not -q(X). s(a).")
+    ctl.ground([("base", [])])
+    controls = [*grounded_controls(), ctl]
+    for ctls in ([c] for c in controls):
+        model = reason.Model(ctls)
+        table = frozenset(a.symbol for a in ctls[0].symbolic_atoms if a.is_fact)
+        assert model.atoms == table
+        names = {a.name for a in table}
+        for left_out in ({"q"}, {"r", "s"}, set(list(sorted(names))[:3])):
+            assert model.atoms_but(left_out) == {a for a in table if a.name not in left_out}
+    assert clingo.parse_term("-q(2)") in reason.Model([ctl]).atoms

@@ -59,9 +59,8 @@ def state(session: Session) -> tuple[object, ...]:
     a readback waiting and the answer set but for the questions' own atoms."""
     atoms = frozenset(
         a
-        for a in session.state_model().atoms
-        if a.name not in QUESTION_ATOMS
-        and not (a.name == "part" and str(a).startswith("part(query,"))
+        for a in session.state_model().atoms_but(QUESTION_ATOMS)
+        if not (a.name == "part" and str(a).startswith("part(query,"))
     )
     pending = session.pending[0].number if session.pending is not None else None
     orders = tuple((o.number, o.text) for o in session.orders)

@@ -82,9 +82,7 @@ def journaled(scenario: Scenario, path: Path) -> Session:
 
 
 def state(session: Session) -> tuple[Any, ...]:
-    atoms = frozenset(
-        a for a in session.state_model().atoms if a.name not in ("query", "part", "asked_at")
-    )
+    atoms = session.state_model().atoms_but(("query", "part", "asked_at"))
     return journal.state_of(session), atoms
 
 

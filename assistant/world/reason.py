@@ -23,7 +23,7 @@ import gc
 import re
 import resource
 import time
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Collection, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from functools import cache
 from itertools import chain, islice
@@ -89,7 +89,22 @@ class Model:
     @property
     def atoms(self) -> frozenset[Symbol]:
         """Every atom that holds (reads the whole symbol table: for tests and small models)."""
-        return frozenset(a.symbol for ctl in self._ctls for a in ctl.symbolic_atoms if a.is_fact)
+        return self.atoms_but(())
+
+    def atoms_but(self, names: Collection[str]) -> frozenset[Symbol]:
+        """Every atom that holds but those of the predicates called ``names``
+        (read a signature at a time, as ``of`` reads them)."""
+        found: set[Symbol] = set()
+        for ctl in self._ctls:
+            atoms = ctl.symbolic_atoms
+            for name, arity, positive in atoms.signatures:
+                if name in names:
+                    continue
+                if positive:
+                    found.update(_facts_of(ctl, name, arity))
+                else:  # classically negated: -p(...)
+                    found.update(a.symbol for a in atoms.by_signature(name, arity, False) if a.is_fact)
+        return frozenset(found)
 
     def of(self, name: str, arity: int) -> list[Symbol]:
         """The atoms of ``name/arity``, in the grounder's (deterministic) order."""
