@@ -114,7 +114,9 @@ def test_between_is_the_one_corridor_or_is_asked_back(seed: int, tmp_path: Path)
                 assert not reply.ok and f"no corridor between vp{a} and vp{b}" in reply.text
             assert session.pending is None
             assert state(session) == before, between
-    assert seen["one"] and seen["none"]
+    # Every kind the scenario has was tried (a dense one may have no pair without a corridor).
+    for kind, ways in (("none", 0), ("one", 1), ("two", 2)):
+        assert seen[kind] or not pairs[ways], kind
 
 
 def test_between_in_the_paper_reads_back_the_corridor_from_to() -> None:
