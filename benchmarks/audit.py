@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import argparse
 import io
-import json
 import subprocess
 import sys
 import tarfile
@@ -32,7 +31,8 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from common import ROOT, paper_scenario, peak_rss_mb, run_child, seconds, table  # noqa: E402
+from common import ROOT, Children, paper_scenario, peak_rss_mb, run_child, run_children  # noqa: E402
+from figures import seconds, table  # noqa: E402
 
 SENTENCE = "UATM 1, the corridor from vp2 to vp3 is congested."
 SPEAKER = 3
@@ -66,7 +66,7 @@ def child_journal(n: int, scenario: str, journal: str, old: str = "") -> dict[st
     return {"seconds": took, "bytes": Path(journal).stat().st_size}
 
 
-def child_report(journal: str, out: str, old: str) -> dict[str, Any]:
+def child_report(journal: str, out: str, old: str = "") -> dict[str, Any]:
     """``uatm audit report JOURNAL -o OUT`` in this process (``old``: the old
     package's folder, first on the path)."""
     if old:
@@ -84,6 +84,12 @@ def child_report(journal: str, out: str, old: str) -> dict[str, Any]:
         "rss_mb": peak_rss_mb(),
         "bytes": Path(out).stat().st_size,
     }
+
+
+CHILDREN: Children = {
+    "journal": (child_journal, (int, str, str, str)),
+    "report": (child_report, (str, str, str)),
+}
 
 
 def old_package(base: str, work: Path) -> Path:
@@ -116,15 +122,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--work", type=Path, default=ROOT / "build" / "bench")
     args = parser.parse_args(argv)
     if args.child:
-        kind, *rest = args.child
-        if kind == "journal":
-            out = child_journal(int(rest[0]), rest[1], rest[2], rest[3] if len(rest) > 3 else "")
-        elif kind == "report":
-            out = child_report(rest[0], rest[1], rest[2] if len(rest) > 2 else "")
-        else:
-            raise SystemExit(f"unknown child {kind}")
-        print(json.dumps(out))
-        return 0
+        return run_children(CHILDREN, args.child)
     work: Path = args.work
     work.mkdir(parents=True, exist_ok=True)
     rows: list[list[str]] = []

@@ -1,28 +1,29 @@
-"""Shared parts of the benchmarks: scaled paper scenarios, child processes, tables.
+"""Shared parts of the benchmarks: scaled paper scenarios, the bare baseline, child processes.
 
 The paper's network scaled to N agents (``paper_scenario(n)``): the Common
 Setting of ``encodings/scenarios/paper.lp`` with agents ``1..N``, each at a
 random waypoint 1..20 of corridor vp1 -> vp2 (seeded), all flying vp1 -> vp2 ->
 vp3 (the paper's Code 5 rules, bounds ``1 <= A, A <= N``), the paper's coverage
-rules.  ``xclingo_program(n, atom)`` is the paper's own Code 7
-(``tests/paper/code7_change_route_all.lp``) over the same Common Setting, its
-bounds ``1 <= A, A <= 6`` changed to ``N``, with xclingo 2 trace annotations.
+rules (xclingo's Code 7 over the same setting: ``xclingo_support.py``).
 
-Every measurement runs in a child process (``run_child``, of ``explain.py`` or of
-another benchmark script), so that its peak resident set size
-(``resource.getrusage(RUSAGE_SELF).ru_maxrss``) is its own.  ``loglog_fit`` is
-the least-squares power law through measurements, ``crossing`` where it reaches
-a limit (``bench.py``).
+The bare baseline (``explain.py``, ``bench.py``): ``recorder`` records the ground
+calls of a session's reasoner, ``save_calls`` writes them, ``BareCalls`` makes
+them again with clingo alone (``bare_child``).
+
+Every measurement runs in a child process (``run_child`` of ``explain.py`` or of
+another benchmark script, whose ``--child`` goes to ``run_children``), so that
+its peak resident set size (``resource.getrusage(RUSAGE_SELF).ru_maxrss``) is its
+own.  Figures and tables: ``figures.py``.
 """
 
 from __future__ import annotations
 
+import gc
 import json
 import os
 import random
 import re
 import signal
-import statistics
 import subprocess
 import sys
 import time
@@ -49,7 +50,7 @@ def positions(n: int, seed: int = 1) -> list[int]:
     return [rng.randint(1, 20) for _ in range(n)]
 
 
-def _common_setting(n: int, text: str) -> str:
+def common_setting(n: int, text: str) -> str:
     """The Common Setting with agents 1..n at ``positions(n)``."""
     locs = "".join(f"loc({a}, 1, 1, 2, {p}).\n" for a, p in enumerate(positions(n), start=1))
     text = re.sub(r"^loc\(.*\)\.\n", "", text, flags=re.MULTILINE)
@@ -62,49 +63,8 @@ def paper_scenario(n: int) -> str:
     text = PAPER_SCENARIO.read_text(encoding="utf-8")
     if n == 6:
         return text
-    text = _common_setting(n, text)
+    text = common_setting(n, text)
     return text.replace("1 <= A, A <= 6", f"1 <= A, A <= {n}")
-
-
-#: xclingo labels for the rules of Code 7, by the head they derive.
-_TRACES = {
-    "plan(A, 1, 1, 2)": '"agent % plans vp1 -> vp2", A',
-    "plan(A, 1, 2, 3)": '"agent % plans vp2 -> vp3", A',
-    "source(A, U)": '"agent % starts at vp%", A, U',
-    "target(A, V)": '"agent % heads to vp%", A, V',
-    "plan(A, T+1, U, V)": '"agent % keeps vp% -> vp%", A, U, V',
-    "plan(A, T+1, U1, V1)": '"agent % gets vp% -> vp%", A, U1, V1',
-    "covered_agent(A, TM)": '"UATM % covers agent %", TM, A',
-    "covered_by_uatm1(A)": '"agent % is covered by UATM 1", A',
-    "uncovered_by_uatm1(A)": '"agent % is not covered by UATM 1 and flies to vp3", A',
-    "covered(A, T, TM)": '"UATM % covers agent % at step %", TM, A, T',
-    "detour_request(A, T+1)": '"agent % gets a detour request", A',
-    "change_route(A, T)": '"agent % changes its route at step %", A, T',
-}
-
-
-def xclingo_program(n: int, show: str) -> str:
-    """Code 7 with the Common Setting scaled to n agents, traced for xclingo 2;
-    ``show`` is the atom pattern of ``%!show_trace`` (``detour_request(3,2)``)."""
-    setting = _common_setting(n, (PAPER_PROGRAMS / "common_setting.lp").read_text("utf-8"))
-    code7 = (PAPER_PROGRAMS / "code7_change_route_all.lp").read_text(encoding="utf-8")
-    code7 = code7.replace("1 <= A, A <= 6", f"1 <= A, A <= {n}")
-    # xclingo 2 cannot translate an anonymous variable in a positive body literal
-    # (its support rules become unsafe): name the only one, which changes nothing.
-    anonymous = "loc(A, T, 1, 2, _)"
-    assert anonymous in code7
-    code7 = code7.replace(anonymous, "loc(A, T, 1, 2, P0)")
-    lines: list[str] = []
-    for line in code7.splitlines():
-        head = line.split(":-")[0].strip()
-        if ":-" in line and head in _TRACES:
-            lines.append(f"%!trace_rule {{{_TRACES[head]}}}.")
-        lines.append(line)
-    lines.append(
-        '%!trace {loc(A, T, U, V, P), "agent % is at waypoint % of vp% -> vp%", A, P, U, V}.'
-    )
-    lines.append(f"%!show_trace {{{show}}}.")
-    return setting + "\n" + "\n".join(lines) + "\n"
 
 
 # --- The bare baseline: the session's own ground calls, recorded ---------------
@@ -223,6 +183,27 @@ class BareCalls:
         ]
 
 
+def bare_child(calls_file: str, runs: int, budget: float = float("inf")) -> dict[str, Any]:
+    """The child of a bare baseline: the recorded ground calls again on a fresh
+    control, one solve, the answer's atoms read (no parsing, no explanation
+    support, no Python in between), ``runs`` times or for ``budget`` seconds."""
+    bare = BareCalls(calls_file)
+    if not bare.calls:
+        return {"error": "no ground call was recorded"}
+    start = rss_now_mb()
+    times: list[float] = []
+    runs_within(runs, budget, lambda _: times.append(bare.once()))
+    return {
+        "times": times,
+        "rss": peak_rss_mb(),
+        "start_rss": start,
+        "counts": bare.counts,
+        "atoms": bare.size,
+        "calls": len(bare.calls) - bare.timed_from,
+        "parts": bare.parts(),
+    }
+
+
 # --- Child processes ---------------------------------------------------------------
 
 
@@ -291,85 +272,73 @@ def repeat(fn: Callable[[], object], runs: int, budget: float = 60.0) -> list[fl
     return times
 
 
-# --- Figures ------------------------------------------------------------------------
+class Runs:
+    """A child's measurements: lists of seconds by name (``time``) and facts; the
+    resident set size when it was made and at peak go in its ``result``."""
+
+    def __init__(self, *names: str) -> None:
+        self.start = rss_now_mb()
+        self.times: dict[str, list[float]] = {name: [] for name in names}
+        self.facts: dict[str, Any] = {}
+
+    def time(self, name: str, fn: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
+        """``fn(*args, **kwargs)``, its wall time added to ``name``'s."""
+        t0 = time.perf_counter()
+        out = fn(*args, **kwargs)
+        self.times[name].append(time.perf_counter() - t0)
+        return out
+
+    def result(self) -> dict[str, Any]:
+        return {**self.times, "rss": peak_rss_mb(), "start_rss": self.start, **self.facts}
 
 
-def median(times: Sequence[float]) -> float:
-    return statistics.median(times)
+def runs_within(runs: int, budget: float, once: Callable[[int], None]) -> int:
+    """Call ``once(i)`` for i = 0, 1, ... until ``runs`` calls or ``budget`` seconds
+    (at least one), each after a garbage collection; the number of calls."""
+    began = time.perf_counter()
+    done = 0
+    while done < runs and (done == 0 or time.perf_counter() - began < budget):
+        gc.collect()
+        once(done)
+        done += 1
+    return done
 
 
-def seconds(t: float | None) -> str:
-    """A duration, to 3 significant figures, in ms below a second."""
-    if t is None:
-        return "-"
-    if t < 1:
-        return f"{t * 1000:.3g} ms"
-    return f"{t:.3g} s"
+def rss_now_mb() -> float:
+    """The current resident set size, in MB (Linux)."""
+    with open("/proc/self/statm", encoding="ascii") as f:
+        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / (1 << 20)
 
 
-def spread(times: Sequence[float]) -> str:
-    """``median (min-max, n runs)``."""
-    if not times:
-        return "-"
-    if len(times) == 1:
-        return f"{seconds(times[0])} (1 run)"
-    return (
-        f"{seconds(median(times))} ({seconds(min(times))}-{seconds(max(times))}, {len(times)} runs)"
-    )
+#: A benchmark's children: kind -> (function, a converter of each argument).
+Children = dict[str, tuple[Callable[..., Any], Sequence[Callable[[str], Any]]]]
 
 
-def ratio(x: float | None, base: float | None) -> str:
-    if x is None or not base:
-        return "-"
-    return f"{x / base:.2f}x"
+def run_children(children: Children, argv: Sequence[str]) -> int:
+    """``--child KIND ARG...``: the function of ``KIND`` on the arguments (extra ones
+    ignored, missing ones left to its defaults); its JSON on standard output."""
+    kind, *args = argv
+    if kind not in children:
+        raise SystemExit(f"unknown child {kind}")
+    fn, types = children[kind]
+    print(json.dumps(fn(*(convert(a) for convert, a in zip(types, args)))))
+    return 0
 
 
-def verdict(value: float | None, limit: float) -> str:
-    """``met`` when ``value <= limit``, else ``missed by N x`` (value / limit)."""
-    if value is None:
-        return "not measured"
-    if value <= limit:
-        return "met"
-    times = value / limit
-    return f"missed by {times:.2f} x" if times < 10 else f"missed by {times:.0f} x"
+def loaded_scenario(scenario: str, sentence: str, time_budget: float) -> Any:
+    """``load_scenario``, with the grammar built (by parsing ``sentence``) and the
+    encodings' rules for explanations read, as they are once per process, before
+    any clock starts."""
+    from assistant.language.parse import parse
+    from assistant.world.scenario import load_scenario
 
+    loaded = load_scenario(scenario, time_budget=time_budget)
+    parse(sentence)
+    try:  # (the package before ``load_program`` has none)
+        from assistant.world.reason import ENCODINGS
+        from assistant.world.rules import load_program
 
-def loglog_fit(xs: Sequence[float], ys: Sequence[float]) -> tuple[float, float] | None:
-    """The least-squares line through (log x, log y): (k, c) of y = c * x^k (None
-    with fewer than two points or a non-positive value)."""
-    import math
-
-    points = [(math.log(x), math.log(y)) for x, y in zip(xs, ys) if x > 0 and y > 0]
-    if len(points) < 2 or len(points) < len(xs):
-        return None
-    mx = sum(p[0] for p in points) / len(points)
-    my = sum(p[1] for p in points) / len(points)
-    sxx = sum((p[0] - mx) ** 2 for p in points)
-    if sxx == 0:
-        return None
-    k = sum((p[0] - mx) * (p[1] - my) for p in points) / sxx
-    return k, math.exp(my - k * mx)
-
-
-def loglog_slope(xs: Sequence[float], ys: Sequence[float]) -> float | None:
-    """The exponent k of y ~ x^k by ``loglog_fit``."""
-    fit = loglog_fit(xs, ys)
-    return None if fit is None else fit[0]
-
-
-def crossing(fit: tuple[float, float] | None, y: float) -> float | None:
-    """Where y = c * x^k reaches ``y`` (None if it never grows)."""
-    if fit is None or fit[0] <= 0:
-        return None
-    k, c = fit
-    return float((y / c) ** (1 / k))
-
-
-def table(rows: Sequence[Sequence[str]], header: Sequence[str]) -> list[str]:
-    """A plain-text table, columns padded."""
-    widths = [max(len(str(r[i])) for r in [header, *rows]) for i in range(len(header))]
-
-    def line(r: Sequence[str]) -> str:
-        return "  ".join(str(c).ljust(w) for c, w in zip(r, widths)).rstrip()
-
-    return [line(header), line(["-" * w for w in widths]), *(line(r) for r in rows)]
+        load_program(ENCODINGS)
+    except (ImportError, TypeError):
+        pass
+    return loaded

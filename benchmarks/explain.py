@@ -48,12 +48,8 @@ import argparse
 import cProfile
 import gc
 import inspect
-import io
-import json
 import os
 import platform
-import pstats
-import subprocess
 import sys
 import tempfile
 import time
@@ -68,23 +64,23 @@ from common import (  # noqa: E402
     RELAYED_WAYPOINTS,
     ROOT,
     BareCalls,
+    Children,
     Outcome,
-    children_peak_rss_mb,
-    median,
+    bare_child,
+    loaded_scenario,
     paper_scenario,
     peak_rss_mb,
     positions,
-    ratio,
     recorder,
     repeat,
+    rss_now_mb,
     run_child,
+    run_children,
     save_calls,
-    seconds,
-    spread,
-    table,
-    verdict,
-    xclingo_program,
 )
+from figures import median, ratio, seconds, spread, table, verdict  # noqa: E402
+from profiles import stats_table, top_functions  # noqa: E402
+from xclingo_support import child_plain, code7_program, run_xclingo  # noqa: E402
 
 SENTENCE = "UATM 1, the corridor from vp2 to vp3 is congested."
 SPEAKER = 3
@@ -107,63 +103,11 @@ MEMORY_RATIO = 2.0  # peak memory under 2x the plain solve's
 # ============================================================== child processes
 
 
-def _rss_now_mb() -> float:
-    """The current resident set size, in MB (Linux)."""
-    with open("/proc/self/statm", encoding="ascii") as f:
-        return int(f.read().split()[1]) * os.sysconf("SC_PAGE_SIZE") / (1 << 20)
-
-
-def child_bare(calls: str, runs: int) -> dict[str, Any]:
-    """The recorded ground calls again (``common.BareCalls``), one solve, reading
-    only the decision atoms."""
-    bare = BareCalls(calls)
-    start_rss = _rss_now_mb()
-    times: list[float] = []
-    for _ in range(runs):
-        gc.collect()
-        times.append(bare.once())
-    return {
-        "times": times,
-        "rss": peak_rss_mb(),
-        "start_rss": start_rss,
-        "counts": bare.counts,
-        "parts": bare.parts(),
-    }
-
-
-def child_plain(program: str, runs: int) -> dict[str, Any]:
-    """clingo alone on a program file (xclingo's, whose annotations are comments)."""
-    import clingo
-
-    text = Path(program).read_text(encoding="utf-8")
-
-    def read(model: clingo.Model) -> None:
-        model.symbols(shown=True)
-
-    def once() -> None:
-        ctl = clingo.Control(["--warn=none", "--models=1"])
-        ctl.add("base", [], text)
-        ctl.ground([("base", [])])
-        ctl.solve(on_model=read)
-
-    times: list[float] = []
-    for _ in range(runs):
-        gc.collect()
-        times += repeat(once, 1)
-    return {"times": times, "rss": peak_rss_mb()}
-
-
 def _session(scenario: str) -> tuple[Any, Callable[[], Any]]:
     """The loaded scenario and a factory of sessions of the manager of vp3."""
     from assistant.dialogue.session import Session
-    from assistant.language.parse import parse
-    from assistant.world.reason import ENCODINGS
-    from assistant.world.rules import load_program
-    from assistant.world.scenario import load_scenario
 
-    loaded = load_scenario(scenario, time_budget=600)
-    parse(SENTENCE)  # the grammar is built once per process
-    load_program(ENCODINGS)  # and the encodings' rules read (as benchmarks/bench.py does)
+    loaded = loaded_scenario(scenario, SENTENCE, 600)  # the grammar built, the rules read
     return loaded, lambda: Session(loaded, speaker=SPEAKER, time_limit=600)
 
 
@@ -184,7 +128,7 @@ def child_assistant(scenario: str, runs: int, calls_out: str) -> dict[str, Any]:
     began = time.perf_counter()
     _, new_session = _session(scenario)
     load = time.perf_counter() - began
-    start_rss = _rss_now_mb()
+    start_rss = rss_now_mb()
     times: list[float] = []
     reply: Any = None
     log = recorder()
@@ -267,7 +211,7 @@ def child_explain(scenario: str, runs: int) -> dict[str, Any]:
         return Function("rerouted", [Number(1), Number(a)])
 
     gc.collect()
-    start_rss = _rss_now_mb()
+    start_rss = rss_now_mb()
     t0 = time.perf_counter()
     expl = factory().why(atom(relayed[0]))
     first = time.perf_counter() - t0
@@ -331,25 +275,12 @@ def child_explain(scenario: str, runs: int) -> dict[str, Any]:
 
 
 def child_xclingo(program: str, runs: int, budget: float) -> dict[str, Any]:
-    """xclingo 2 on ``program``: runs until ``runs`` or ``budget`` seconds; each run
-    is stopped after ``XCLINGO_TIMEOUT`` seconds."""
+    """xclingo 2 (beside this Python) on ``program``: runs until ``runs`` or ``budget``
+    seconds; each run is stopped after ``XCLINGO_TIMEOUT`` seconds."""
     exe = Path(sys.executable).with_name("xclingo")
-    cmd = [str(exe) if exe.exists() else "xclingo", "-n", "1", "1", program]
-    times: list[float] = []
-    lines = 0
-    while len(times) < runs and sum(times) < budget:
-        t0 = time.perf_counter()
-        try:
-            done = subprocess.run(
-                cmd, capture_output=True, text=True, timeout=XCLINGO_TIMEOUT, check=False
-            )
-        except subprocess.TimeoutExpired:
-            return {"timeout": True, "rss": children_peak_rss_mb(), "times": times}
-        times.append(time.perf_counter() - t0)
-        if done.returncode != 0 or "ERROR" in done.stdout:
-            return {"error": (done.stdout + done.stderr).strip().splitlines()[-1:]}
-        lines = sum(1 for line in done.stdout.splitlines() if "|__" in line)
-    return {"times": times, "rss": children_peak_rss_mb(), "tree_lines": lines}
+    return run_xclingo(
+        str(exe) if exe.exists() else "xclingo", program, runs, budget, XCLINGO_TIMEOUT
+    )
 
 
 def child_profile(kind: str, scenario: str) -> dict[str, Any]:
@@ -381,50 +312,20 @@ def child_profile(kind: str, scenario: str) -> dict[str, Any]:
             for a in atoms:
                 ex.why(a)
         profiler.disable()
-    stats = pstats.Stats(profiler, stream=io.StringIO())
-    total = sum(row[2] for row in stats.stats.values())  # type: ignore[attr-defined]
-    rows = sorted(stats.stats.items(), key=lambda kv: -kv[1][2])  # type: ignore[attr-defined]
-    top = []
-    for (file, line, name), (_cc, calls, tottime, cumtime, _callers) in rows[:5]:
-        where = f"{_short(file)}:{line}" if line else "built-in"
-        top.append(
-            f"{name} ({where}): {tottime:.2f} s own, {cumtime:.2f} s with callees, {calls} calls"
-        )
-    return {"total": total, "top": top}
+    table = stats_table(profiler)
+    return {"total": sum(row[2] for row in table.values()), "top": top_functions(table)}
 
 
-def _short(file: str) -> str:
-    """A source file as ``assistant/x.py``, ``clingo/x.py`` or its base name."""
-    path = Path(file)
-    for anchor in ("assistant", "clingo", "lark"):
-        if anchor in path.parts:
-            i = len(path.parts) - 1 - path.parts[::-1].index(anchor)
-            return "/".join(path.parts[i:])
-    return path.name
-
-
-def run_as_child(argv: list[str]) -> int:
-    kind, *rest = argv
-    if kind == "bare":
-        out = child_bare(rest[0], int(rest[1]))
-    elif kind == "assistant":
-        out = child_assistant(rest[0], int(rest[1]), rest[2])
-    elif kind == "explain":
-        out = child_explain(rest[0], int(rest[1]))
-    elif kind == "first":
-        out = child_first(rest[0])
-    elif kind == "paired":
-        out = child_paired(rest[0], rest[1], int(rest[2]))
-    elif kind == "plain":
-        out = child_plain(rest[0], int(rest[1]))
-    elif kind == "xclingo":
-        out = child_xclingo(rest[0], int(rest[1]), float(rest[2]))
-    elif kind == "profile":
-        out = child_profile(rest[0], rest[1])
-    else:
-        raise SystemExit(f"unknown child {kind}")
-    print(json.dumps(out))
-    return 0
+CHILDREN: Children = {
+    "bare": (bare_child, (str, int)),
+    "assistant": (child_assistant, (str, int, str)),
+    "explain": (child_explain, (str, int)),
+    "first": (child_first, (str,)),
+    "paired": (child_paired, (str, str, int)),
+    "plain": (child_plain, (str, int)),
+    "xclingo": (child_xclingo, (str, int, float)),
+    "profile": (child_profile, (str, str)),
+}
 
 
 # ================================================================== the parent
@@ -484,11 +385,11 @@ def bench_tier(name: str, n: int, runs: int, work: Path, xclingo: bool) -> list[
     xc_one: dict[str, Any] | None = None
     xc_all: dict[str, Any] | None = None
     one = work / f"xclingo{n}_one.lp"
-    one.write_text(xclingo_program(n, f"detour_request({agent},2)"), encoding="utf-8")
+    one.write_text(code7_program(n, f"detour_request({agent},2)"), encoding="utf-8")
     plain = _data(run_child(["plain", str(one), str(runs)]), "plain clingo on Code 7")
     if xclingo:
         every = work / f"xclingo{n}_all.lp"
-        every.write_text(xclingo_program(n, "detour_request(A,T)"), encoding="utf-8")
+        every.write_text(code7_program(n, "detour_request(A,T)"), encoding="utf-8")
         x_runs = runs if n <= 1000 else 1
         for path, slot in ((one, "one"), (every, "all")):
             got = run_child(
@@ -661,7 +562,7 @@ def bench_tier(name: str, n: int, runs: int, work: Path, xclingo: bool) -> list[
 def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
     if args[:1] == ["--child"]:
-        return run_as_child(args[1:])
+        return run_children(CHILDREN, args[1:])
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="paper and 1,000 agents, 3 runs")
     parser.add_argument("--runs", type=int, default=None, help="runs per measurement (5)")

@@ -18,17 +18,15 @@ from __future__ import annotations
 
 import argparse
 import json
-import resource
-import statistics
-import subprocess
 import sys
 import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from bench import TIERS, WORK, scenario_file  # noqa: E402
-from common import table  # noqa: E402
+from common import peak_rss_mb, run_child  # noqa: E402
+from figures import median, table  # noqa: E402
+from tiers import TIERS, WORK, scenario_file  # noqa: E402
 
 
 def plain(path: Path) -> int:
@@ -69,24 +67,19 @@ def child(which: str, path: Path) -> None:
     began = time.perf_counter()
     size = (plain if which == "plain" else today)(path)
     wall = time.perf_counter() - began
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(json.dumps({"wall": wall, "peak": peak, "size": size}))
+    print(json.dumps({"wall": wall, "peak": peak_rss_mb(), "size": size}))
 
 
 def measure(which: str, path: Path, runs: int) -> tuple[float, float, int]:
     walls, peaks, size = [], [], 0
     for _ in range(runs):
-        out = subprocess.run(
-            [sys.executable, __file__, "--child", which, str(path)],
-            check=True,
-            capture_output=True,
-            text=True,
-        )
-        got = json.loads(out.stdout.strip().splitlines()[-1])
+        got = run_child([which, str(path)], script="loading.py").data
+        if got is None:
+            raise SystemExit(f"the {which} path failed on {path}")
         walls.append(got["wall"])
         peaks.append(got["peak"])
         size = got["size"]
-    return statistics.median(walls), max(peaks), size
+    return median(walls), max(peaks), size
 
 
 def main(argv: list[str] | None = None) -> int:
