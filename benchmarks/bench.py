@@ -16,7 +16,10 @@ plain-Python reference (``FastReference`` of ``tiers.py``, checked against
 peak RSS against agents over S..XL, the issue's targets, and a cProfile of each
 missed one (``profiles.py``).  ``benchmarks/README.md`` says more.
 
-The tables go to ``--out`` (Markdown), a summary to standard output.
+``--out`` gets the tables (Markdown) between ``<!-- bench.py: begin -->`` and
+``<!-- bench.py: end -->``; the rest of the file, written by hand, is kept (without
+the markers, the generated part is the text up to the first section heading this
+script does not write).  A summary goes to standard output.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ import gc
 import json
 import os
 import platform
+import re
 import subprocess
 import sys
 import time
@@ -58,6 +62,7 @@ from figures import (  # noqa: E402
     mb,
     md_table,
     median,
+    merged,
     reaching,
     seconds,
     spread,
@@ -88,6 +93,11 @@ ALL_RATIO = 2.0  # all reroutes of L explained in under 2x the solve time
 XCLINGO_SPEEDUP = 10.0  # the explanation path at least 10x faster than xclingo on L
 EXPONENT = 1.1  # growth S..XL, time and memory
 SECOND_RATIO = 0.10  # the second coverage question on L: under 10% of the first
+
+#: Where ``--out`` holds what this script writes; the rest of the file is kept.
+BEGIN, END = "<!-- bench.py: begin -->", "<!-- bench.py: end -->"
+#: The section headings this script writes (any other one is written by hand).
+GENERATED = re.compile(r"## (Tiers|Tier \S+|Growth|Targets|What bounds the missed targets)\s*$")
 
 
 # ============================================================== child processes
@@ -999,7 +1009,7 @@ def main(argv: list[str] | None = None) -> int:
         "--out",
         type=Path,
         default=ROOT / "BENCHMARKS.md",
-        help="the Markdown file",
+        help="the Markdown file (only its part between the markers bench.py writes is replaced)",
     )
     parser.add_argument("--work", type=Path, default=WORK, help="generated scenarios (build/bench)")
     parser.add_argument(
@@ -1039,7 +1049,9 @@ def main(argv: list[str] | None = None) -> int:
     began = time.perf_counter()
     results = [bench_tier(tier, opts, xclingo) for tier in TIERS if tier.name in names]
     text, goals = markdown(results, opts, began)
-    opts.out.write_text(text, encoding="utf-8")
+    out: Path = opts.out
+    old = out.read_text(encoding="utf-8") if out.exists() else None
+    out.write_text(merged(old, text, BEGIN, END, GENERATED), encoding="utf-8")
     print(f"wrote {opts.out} in {time.perf_counter() - began:.0f} s")
     for g in goals:
         print(f"  {g.what}: {g.measured}: {g.verdict}")

@@ -4,12 +4,15 @@
 sets a figure against a target (``met`` or ``missed by N x``), ``table`` is a
 plain-text table (printed), ``md_table`` a Markdown one (``BENCHMARKS.md``).
 ``loglog_fit`` is the least-squares power law through measurements, ``crossing``
-where it reaches a limit and ``reaching`` says so (``bench.py``).
+where it reaches a limit and ``reaching`` says so (``bench.py``).  ``merged`` puts
+the part of a Markdown file that a script writes between two markers, keeping the
+rest, written by hand.
 """
 
 from __future__ import annotations
 
 import math
+import re
 import statistics
 from collections.abc import Sequence
 
@@ -117,3 +120,20 @@ def md_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> list[str]:
     out = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
     out += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
     return out
+
+
+def merged(old: str | None, generated: str, begin: str, end: str, written: re.Pattern[str]) -> str:
+    """The Markdown file ``old`` with its generated part replaced by ``generated``
+    (both markers kept around it): the text between ``begin`` and ``end``, or
+    without both, the text up to the first section heading (``## ...``) that
+    ``written`` does not match, the generator's own.  The rest, written by hand, is
+    kept; without ``old`` there is nothing else."""
+    block = f"{begin}\n{generated.rstrip()}\n\n{end}"
+    if not old:
+        return block + "\n"
+    first, last = old.find(begin), old.find(end)
+    if 0 <= first < last:
+        return old[:first] + block + old[last + len(end) :]
+    headings = re.finditer(r"^## .*$", old, re.MULTILINE)
+    hand = next((m.start() for m in headings if not written.match(m[0])), None)
+    return block + "\n" if hand is None else f"{block}\n\n{old[hand:]}"

@@ -35,6 +35,8 @@ MEASURED = ROWS[:4] + ROWS[7:10] + ROWS[12:14]
 @pytest.mark.slow  # about 20 s: a dozen child processes, each loading clingo and the grammar
 def test_bench_paper_tier(tmp_path: Path) -> None:
     out = tmp_path / "BENCHMARKS.md"
+    hand = "## Fuzzing (issue 17: `make fuzz`)\n\nWritten by hand.\n"
+    out.write_text(f"# Benchmarks\n\nAn earlier run.\n\n{hand}", encoding="utf-8")
     done = subprocess.run(
         [
             sys.executable,
@@ -76,3 +78,5 @@ def test_bench_paper_tier(tmp_path: Path) -> None:
     assert "one explanation after solving under 20 ms" in text
     assert "the second coverage question under 10% of the first" not in text  # L only
     assert "wrote" in done.stdout
+    assert text.endswith(f"<!-- bench.py: end -->\n\n{hand}")  # kept (tests/test_bench_out.py)
+    assert "An earlier run." not in text
