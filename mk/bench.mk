@@ -1,5 +1,5 @@
 # Scale benchmarks (issue 8), included by the Makefile.
-#   make bench                                   every tier (paper, S, M, L, XL): BENCHMARKS.md
+#   make bench                                   every tier (paper, S, M, L, XL): its part of BENCHMARKS.md
 #   make bench BENCH_ARGS="--tiers paper,S,M --runs 3"
 # xclingo 2 pins clingo 5.8.0, so it lives in a virtual environment of its own,
 # created here when missing; bench.py runs it as a subprocess.
