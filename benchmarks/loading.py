@@ -3,7 +3,8 @@
 The plain path is what clingo alone does: load the file, ground it with
 ``encodings/check.lp``, solve, and read every predicate of the vocabulary by
 signature from the symbolic atoms (``SymbolicAtoms.by_signature``), as plain
-integer rows.  Today's path is ``assistant.world.scenario.load_scenario``: it
+integer rows; or, "read in bulk", as the reasoner reads a predicate (clingo's C
+functions a signature at a time, made plain values in one call).  Today's path is ``assistant.world.scenario.load_scenario``: it
 reads the fact lines itself where they are plain facts, grounds only what they
 are not, checks with ``check.lp`` and keeps the views the session reads (sorted
 atoms, waypoints, the line of every atom for explanations and errors).
@@ -56,6 +57,31 @@ def plain(path: Path) -> int:
     return rows
 
 
+def plain_bulk(path: Path) -> int:
+    """The plain path, the atoms read as the reasoner reads them: a signature
+    at a time through clingo's C functions (``reason._facts_of``), made plain
+    values in one call (``values.natives``)."""
+    import clingo
+
+    from assistant.core.resources import encoding_path
+    from assistant.core.values import natives
+    from assistant.world.reason import _facts_of
+    from assistant.world.scenario import VOCABULARY
+
+    ctl = clingo.Control(["--warn=none"])
+    ctl.load(str(path))
+    ctl.load(str(encoding_path("check.lp")))
+    ctl.ground([("base", [])])
+    with ctl.solve(yield_=True) as handle:
+        for _ in handle:
+            break
+    rows = 0
+    for name, arity in VOCABULARY:
+        rows += len(natives(_facts_of(ctl, name, arity)))
+    assert not _facts_of(ctl, "err", 2)
+    return rows
+
+
 def today(path: Path) -> int:
     """Today's path; the number of atoms of the scenario's model."""
     from assistant.world.scenario import load_scenario
@@ -65,7 +91,7 @@ def today(path: Path) -> int:
 
 def child(which: str, path: Path) -> None:
     began = time.perf_counter()
-    size = (plain if which == "plain" else today)(path)
+    size = {"plain": plain, "bulk": plain_bulk, "today": today}[which](path)
     wall = time.perf_counter() - began
     print(json.dumps({"wall": wall, "peak": peak_rss_mb(), "size": size}))
 
@@ -98,18 +124,29 @@ def main(argv: list[str] | None = None) -> int:
             continue
         path = scenario_file(tier, WORK)
         p_wall, p_peak, p_rows = measure("plain", path, args.runs)
+        b_wall, b_peak, b_rows = measure("bulk", path, args.runs)
         t_wall, t_peak, t_atoms = measure("today", path, args.runs)
         rows.append(
             [
                 tier.name,
                 f"{path.stat().st_size / 1e6:.2f} MB",
                 f"{p_wall * 1000:.0f} ms, {p_peak:.0f} MB ({p_rows:,} rows)",
+                f"{b_wall * 1000:.0f} ms, {b_peak:.0f} MB ({b_rows:,} rows)",
                 f"{t_wall * 1000:.0f} ms, {t_peak:.0f} MB ({t_atoms:,} atoms)",
                 f"{t_wall / p_wall:.2f}x",
+                f"{t_wall / b_wall:.2f}x",
             ]
         )
         print(rows[-1], flush=True)
-    header = ["tier", "file", "plain path", "today's path", "today / plain"]
+    header = [
+        "tier",
+        "file",
+        "plain path",
+        "plain, read in bulk",
+        "today's path",
+        "today / plain",
+        "today / bulk",
+    ]
     print("\n".join(table(rows, header)))
     return 0
 

@@ -70,10 +70,21 @@ def test_a_table_matches_what_a_scan_finds(seed: int) -> None:
         table.prepare()  # an index made before any look-up: the same answers
     every = expand("p", rows)
     assert table.atoms() == every
+    # The scan, by position: the atoms with each value at each position.
+    at: dict[tuple[int, Any], set[Atom]] = {}
+    for a in every:
+        for i, value in enumerate(a):
+            at.setdefault((i, value), set()).add(a)
     values: list[Any] = [ANY, *range(-3, 45), ("c",), ("f", 1), 400, ("nothing",)]
-    for _ in range(300):
+    for k in range(300):
         pattern = ("p", *(rng.choice(values) for _ in range(3)))
-        assert table.match(pattern) == {a for a in every if fits(pattern, a)}, pattern
+        scan = set(every)
+        for i, value in enumerate(pattern):
+            if value != ANY:
+                scan &= at.get((i, value), set())
+        if k < 10:  # the scan by position is the scan atom by atom
+            assert scan == {a for a in every if fits(pattern, a)}, pattern
+        assert table.match(pattern) == scan, pattern
     # The line of an atom: the first row without a range that gives it, else
     # the first with one (what ``Scenario.source_of`` finds for fact lines).
     for atom in sorted(every, key=str)[:200]:
