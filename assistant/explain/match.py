@@ -36,9 +36,10 @@ from bisect import bisect_left, bisect_right
 from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, lru_cache
 from itertools import product
 from operator import itemgetter
+from types import CodeType
 from typing import Any
 
 from assistant.core.values import ANY, Atom, Value, native, text, to_symbol
@@ -884,6 +885,13 @@ def _any(value: Value | None) -> Value:
     return ANY if value is None else value
 
 
+@lru_cache(maxsize=4096)
+def _code(source: str, name: str) -> CodeType:
+    """A plan's source compiled, once a process: every explainer of the same
+    encodings makes the same plans (their constants are passed apart, ``_k``)."""
+    return compile(source, name, "exec")
+
+
 class _Compiler:
     """Writes the code of a ``_Plan``."""
 
@@ -1010,7 +1018,7 @@ class _Compiler:
         namespace["_must"] = _must
         head = "def run(p, ev, out, limit):" if self.premises else "def run(p, ev, found, emit):"
         source = head + "\n" + "\n".join(self.lines) + "\n"
-        exec(compile(source, f"<plan {rule.where}>", "exec"), namespace)
+        exec(_code(source, f"<plan {rule.where}>"), namespace)
         run: Run = namespace["run"]
         return run, source
 

@@ -103,7 +103,9 @@ class Model:
                 if positive:
                     found.update(_facts_of(ctl, name, arity))
                 else:  # classically negated: -p(...)
-                    found.update(a.symbol for a in atoms.by_signature(name, arity, False) if a.is_fact)
+                    found.update(
+                        a.symbol for a in atoms.by_signature(name, arity, False) if a.is_fact
+                    )
         return frozenset(found)
 
     def of(self, name: str, arity: int) -> list[Symbol]:
