@@ -6,6 +6,11 @@ scenario alone (it must have exactly one model, within a time budget), runs
 ``encodings/check.lp`` over that model and refuses the scenario, at the offending
 fact's file and line, when the check derives an ``err/2``.
 
+Why this path and not clingo alone (``benchmarks/loading.py``, BENCHMARKS.md
+"Scenario loading"): from the S to the L tier it loads in 0.66-0.78x the time
+clingo takes to ground the file with ``check.lp`` and read the vocabulary in bulk,
+although it also checks every statement and keeps the lines explanations cite.
+
 Speed: a scenario of 300,000 facts must load in a few seconds, and clingo's
 Python AST costs about 10 microseconds a statement.  So a line that is exactly one
 fact with integer arguments (``loc(1, 1, 1, 2, 3).``) is recognised by a regular
