@@ -43,17 +43,32 @@ TIME_LIMIT = 10.0
 MEMORY_LIMIT_MB = 1024.0
 
 
+def _package(old: str) -> tuple[Any, Any, Any, Any]:
+    """The modules that journal (``attach``) and report (``run_report``), the
+    ``Session`` class and ``load_scenario``: of the package in ``old`` when given
+    (first on the path; the flat modules of the tree before the stage packages),
+    else of this one."""
+    if old:
+        sys.path.insert(0, old)
+    import importlib
+
+    try:
+        from assistant.audit import commands, journal
+        from assistant.dialogue.session import Session
+        from assistant.world.scenario import load_scenario
+    except ImportError:  # one flat package: journal.py journals, audit.py reports
+        commands = importlib.import_module("assistant.audit")
+        journal = importlib.import_module("assistant.journal")
+        Session = importlib.import_module("assistant.session").Session
+        load_scenario = importlib.import_module("assistant.scenario").load_scenario
+    assert not old or journal.__file__.startswith(old), journal.__file__
+    return journal, commands, Session, load_scenario
+
+
 def child_journal(n: int, scenario: str, journal: str, old: str = "") -> dict[str, Any]:
     """Write the scenario of ``n`` agents and the journal of the congestion report
     (``old``: by the old package, in that folder)."""
-    if old:
-        sys.path.insert(0, old)
-    from assistant.audit import journal as jmod
-
-    assert not old or jmod.__file__.startswith(old), jmod.__file__
-    from assistant.dialogue.session import Session
-    from assistant.world.scenario import load_scenario
-
+    jmod, _, Session, load_scenario = _package(old)
     Path(scenario).write_text(paper_scenario(n), encoding="utf-8")
     Path(journal).unlink(missing_ok=True)
     session = Session(load_scenario(Path(scenario), time_budget=600), speaker=SPEAKER)
@@ -69,11 +84,7 @@ def child_journal(n: int, scenario: str, journal: str, old: str = "") -> dict[st
 def child_report(journal: str, out: str, old: str = "") -> dict[str, Any]:
     """``uatm audit report JOURNAL -o OUT`` in this process (``old``: the old
     package's folder, first on the path)."""
-    if old:
-        sys.path.insert(0, old)
-    from assistant.audit import commands as audit
-
-    assert not old or audit.__file__.startswith(old), audit.__file__
+    _, audit, _, _ = _package(old)
     args = argparse.Namespace(journal=Path(journal), output=Path(out))
     began = time.perf_counter()
     code = audit.run_report(args)
