@@ -1698,19 +1698,25 @@ class Session:
                     return name, row[2]
         return None
 
-    def _can_land(self, a: int) -> None:
-        """Refuse ``Run until agent A lands`` when time alone would not bring it
-        down: what ``no_landing/4`` of encodings/questions.lp says, asked as a
-        question the assistant puts to itself (``World.probes``)."""
+    def _landing_reason(self, a: int, name: str) -> tuple[str, int] | None:
+        """The first (reason, vertiport) of ``name/4`` of encodings/questions.lp
+        (``no_landing``, ``run_ends``) for agent ``a`` now, asked as a question
+        the assistant puts to itself (``World.probes``); None when none holds."""
         q, model = self._query(fn("lands", a), None, probe=True)
         found = sorted(
             (str(s.arguments[2]), s.arguments[3].number)
-            for s in model.of("no_landing", 4)
+            for s in model.of(name, 4)
             if s.arguments[0].number == q and s.arguments[1].number == a
         )
-        if not found:
+        return found[0] if found else None
+
+    def _can_land(self, a: int) -> None:
+        """Refuse ``Run until agent A lands`` when time alone would not bring it
+        down: what ``no_landing/4`` of encodings/questions.lp says."""
+        found = self._landing_reason(a, "no_landing")
+        if found is None:
             return
-        reason, v = found[0]
+        reason, v = found
         if reason == "landed":
             raise InputError(f"agent {a} has already landed at vp{v}")
         if reason == "arrived":
@@ -1729,17 +1735,11 @@ class Session:
 
     def _landing_stop(self, a: int) -> str:
         """Why a run until agent ``a`` lands stops now ('' to go on): what
-        ``run_ends/4`` of encodings/questions.lp says at this step, asked as a
-        question the assistant puts to itself (``World.probes``)."""
-        q, model = self._query(fn("lands", a), None, probe=True)
-        found = sorted(
-            (str(s.arguments[2]), s.arguments[3].number)
-            for s in model.of("run_ends", 4)
-            if s.arguments[0].number == q and s.arguments[1].number == a
-        )
-        if not found:
+        ``run_ends/4`` of encodings/questions.lp says at this step."""
+        found = self._landing_reason(a, "run_ends")
+        if found is None:
             return ""
-        reason, v = found[0]
+        reason, v = found
         if reason == "landed":
             return f"Agent {a} has landed at vp{v} (step {self.now})."
         return (
