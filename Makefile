@@ -18,7 +18,7 @@ demo: $(STAMP)
 	$(BIN)/uatm replay transcripts/paper.txt
 
 test: $(STAMP)
-	$(BIN)/python -m pytest -n auto
+	$(BIN)/python -m pytest -n auto --dist loadgroup
 
 lint: $(STAMP)
 	$(BIN)/ruff check assistant tests

@@ -16,7 +16,8 @@ from pathlib import Path
 import pytest
 from conftest import ROOT
 
-pytestmark = pytest.mark.slow
+# One worker builds the wheel once (``--dist loadgroup``): not one build a worker.
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("wheel")]
 
 PROBE = """
 import json, sys, sysconfig
