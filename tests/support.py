@@ -139,7 +139,10 @@ class _Rewriter(ast.Transformer):
             elif not re.search(r"(?<![A-Za-z0-9_])_(?![A-Za-z0-9_])", str(atom)):
                 neg.append(str(atom))
         if self.params:
-            guard = f"part({self.part}, {', '.join(f'X_{p}' for p in self.params)})"
+            # A question form's part, query_F(q), is grounded only with query(q),
+            # whose guard its rules share (encodings/questions.lp).
+            part = "query" if self.part.startswith("query_") else self.part
+            guard = f"part({part}, {', '.join(f'X_{p}' for p in self.params)})"
             conds.insert(0, guard)
             pos.insert(0, guard)
             body.insert(0, (False, _term(parse_atom(guard))))

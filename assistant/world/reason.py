@@ -37,7 +37,7 @@ from assistant.core.limits import resident_bytes as resident_bytes
 from assistant.core.resources import encoding_path
 from assistant.core.values import natives
 from assistant.world.facts import InputFact
-from assistant.world.rules import PART, Const, Lit, Op, Rule, Var, load_program
+from assistant.world.rules import PART, QUERY, Const, Lit, Op, Rule, Var, guard_part, load_program
 from assistant.world.scenario import Scenario
 
 ENCODINGS: tuple[str, ...] = (
@@ -216,6 +216,12 @@ def parameterized_parts() -> tuple[tuple[str, tuple[str, ...]], ...]:
         for m in re.finditer(r"^#program\s+(\w+)\s*\(([^)]*)\)\s*\.", encoding_text(name), re.M):
             found.setdefault(m.group(1), tuple(p.strip() for p in m.group(2).split(",")))
     return tuple(sorted(found.items()))
+
+
+@cache
+def _form_parts() -> frozenset[str]:
+    """The names of the question forms' parts (``query_F``)."""
+    return frozenset(n for n, _ in parameterized_parts() if guard_part(n) != n)
 
 
 #: The parameter that makes a program part a step of time (``step(t)``, ``send(r, t)``).
@@ -481,8 +487,10 @@ class Reasoner:
             ctl.add("base", [], encoding_text(name))
         for name, params in parameterized_parts():
             # Each part instance grounded says so: the guard the explainer puts
-            # on the part's rules (assistant/world/rules.py).
-            ctl.add(name, list(params), f"{PART}({name}, {', '.join(params)}).")
+            # on the part's rules (assistant/world/rules.py). A question form's
+            # part is guarded by the question part's, grounded with it.
+            if guard_part(name) == name:
+                ctl.add(name, list(params), f"{PART}({name}, {', '.join(params)}).")
         self._ground([("base", []), ("state", [Number(0)])], self._base, ctl)
         d = 1
         while True:
@@ -655,8 +663,19 @@ class Reasoner:
             self._ground(parts, ())
 
     def query(self, number: int, facts: Iterable[InputFact]) -> Model:
-        """Ground question ``number`` and solve."""
-        self._ground([("query", [Number(number)])], facts)
+        """Ground question ``number`` and solve: the part ``query(q)`` with the
+        part of the question's form, ``query_F(q)`` (encodings/questions.lp),
+        and no other form's rules."""
+        facts = list(facts)
+        q = Number(number)
+        parts: list[tuple[str, list[Symbol]]] = [(QUERY, [q])]
+        for fact in facts:
+            symbol = fact.symbol
+            if symbol.match(QUERY, 2) and symbol.arguments[0] == q:
+                form = symbol.arguments[1]
+                if form.type == SymbolType.Function and f"{QUERY}_{form.name}" in _form_parts():
+                    parts.append((f"{QUERY}_{form.name}", [q]))
+        self._ground(parts, facts)
         return self.model()
 
     def begin(self) -> None:

@@ -211,9 +211,8 @@ class _Reader:
                 # The rules of a part hold for the instances grounded, no others:
                 # part(Name, Args...) is given for each (assistant/world/reason.py).
                 names = [p.name for p in stmt.parameters]
-                guard = Fn(
-                    PART, (Const(native(Function(stmt.name))), *(Var(n.upper()) for n in names))
-                )
+                name = guard_part(stmt.name)
+                guard = Fn(PART, (Const(native(Function(name))), *(Var(n.upper()) for n in names)))
                 self.part = Lit(guard, False, _names(guard))
                 self.inputs.add((PART, 1 + len(names)))
         elif kind not in (
@@ -278,6 +277,17 @@ def _names(term: Term) -> frozenset[str]:
 
 #: The predicate of the program parts grounded: ``part(Name, Args...)``.
 PART = "part"
+#: The part of the questions, ``query(q)``; the rules of each question form F
+#: are in a part of their own, ``query_F(q)``, grounded with it when a question
+#: of that form is asked (encodings/questions.lp).
+QUERY = "query"
+
+
+def guard_part(name: str) -> str:
+    """The part whose ``part(Name, Args...)`` guards the rules of part ``name``:
+    ``query`` for a question form's part (grounded only with it), else itself."""
+    return QUERY if name.startswith(QUERY + "_") else name
+
 
 _DOC_HEAD = re.compile(r"^%\s*([a-z_][A-Za-z0-9_]*)\(([^)]*)\):\s*(.*)$")
 _DOC_BARE = re.compile(r"^%\s*([a-z_][A-Za-z0-9_]*):\s*(.*)$")
