@@ -83,9 +83,9 @@
 % then for each order r given at step T: order(r) with send(r, T), then
 % decide(r), state(r) and sent(r, T); when time advances to step T + 1:
 % settle(T), step(T + 1), and send(r', T + 1), sent(r', T + 1) for every order
-% r' that still awaits an agent; and query(q) for each question. A part only
-% refers to atoms of parts grounded before it, so the grounder evaluates every
-% part completely (every atom is a fact).
+% r' that still awaits an agent; and query(q) with query_F(q) of its form F for
+% each question. A part only refers to atoms of parts grounded before it, so the
+% grounder evaluates every part completely (every atom is a fact).
 
 % version(R, A, O): after order R (0: before any order), agent A's plan is the
 % route of order O (0: its plan at the start, empty for an agent without one),
