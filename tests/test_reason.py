@@ -5,6 +5,7 @@ expected it gives way to the Python API."""
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 import clingo
@@ -85,3 +86,22 @@ def test_the_atoms_read_a_signature_at_a_time_are_the_symbol_table() -> None:
         for left_out in ({"q"}, {"r", "s"}, set(list(sorted(names))[:3])):
             assert model.atoms_but(left_out) == {a for a in table if a.name not in left_out}
     assert clingo.parse_term("-q(2)") in reason.Model([ctl]).atoms
+
+
+def test_each_question_form_has_its_part_and_only_its_rules() -> None:
+    """A rule of questions.lp that reads a question of form F (``query(q, F...)``)
+    is in the part ``query_F(q)``, and none is left in ``query(q)``: a question
+    grounds ``query(q)`` with its form's part only (``Reasoner.query``), so a rule
+    elsewhere would never be grounded for it."""
+    from assistant.core.resources import encoding_path
+
+    text = encoding_path("questions.lp").read_text(encoding="utf-8")
+    parts = re.split(r"^#program ([a-z_]+)(?:\(([a-z_, ]*)\))?\.$", text, flags=re.M)
+    read: dict[str, set[str]] = {}
+    for name, _params, body in zip(parts[1::3], parts[2::3], parts[3::3], strict=True):
+        rules = "\n".join(line for line in body.splitlines() if not line.startswith("%"))
+        for asked in re.findall(r"query\(q, ([a-z_]+)", rules):
+            read.setdefault(name, set()).add(asked)
+    assert read, "no question read"
+    for name, forms in read.items():
+        assert forms == {name.removeprefix("query_")} and name.startswith("query_"), (name, forms)
