@@ -22,7 +22,7 @@ import json
 import sys
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
@@ -34,28 +34,35 @@ if TYPE_CHECKING:
     from assistant.world.scenario import Scenario
 
 
-def plain(path: Path) -> int:
-    """The plain path; the number of rows read."""
+def _solved(path: Path) -> Any:
+    """clingo alone: the file and ``check.lp`` loaded, grounded, solved once."""
     import clingo
 
     from assistant.core.resources import encoding_path
-    from assistant.world.scenario import VOCABULARY
 
     ctl = clingo.Control(["--warn=none"])
     ctl.load(str(path))
     ctl.load(str(encoding_path("check.lp")))
     ctl.ground([("base", [])])
-    rows = 0
     with ctl.solve(yield_=True) as handle:
         for _ in handle:
             break
-    views: dict[tuple[str, int], list[tuple[int, ...]]] = {}
+    return ctl
+
+
+def plain(path: Path) -> int:
+    """The plain path; the number of rows read."""
+    from assistant.world.scenario import VOCABULARY
+
+    ctl = _solved(path)
+    rows = 0
     for name, arity in VOCABULARY:
-        views[(name, arity)] = [
-            tuple(a.number for a in atom.symbol.arguments)
-            for atom in ctl.symbolic_atoms.by_signature(name, arity)
-        ]
-        rows += len(views[(name, arity)])
+        rows += len(
+            [
+                tuple(a.number for a in atom.symbol.arguments)
+                for atom in ctl.symbolic_atoms.by_signature(name, arity)
+            ]
+        )
     errors = list(ctl.symbolic_atoms.by_signature("err", 2))
     assert not errors, errors[:3]
     return rows
@@ -65,20 +72,11 @@ def plain_bulk(path: Path) -> int:
     """The plain path, the atoms read as the reasoner reads them: a signature
     at a time through clingo's C functions (``reason._facts_of``), made plain
     values in one call (``values.natives``)."""
-    import clingo
-
-    from assistant.core.resources import encoding_path
     from assistant.core.values import natives
     from assistant.world.reason import _facts_of
     from assistant.world.scenario import VOCABULARY
 
-    ctl = clingo.Control(["--warn=none"])
-    ctl.load(str(path))
-    ctl.load(str(encoding_path("check.lp")))
-    ctl.ground([("base", [])])
-    with ctl.solve(yield_=True) as handle:
-        for _ in handle:
-            break
+    ctl = _solved(path)
     rows = 0
     for name, arity in VOCABULARY:
         rows += len(natives(_facts_of(ctl, name, arity)))

@@ -95,6 +95,17 @@ def party(name: str) -> str:
     return name
 
 
+def short(text: str, limit: int, ellipsis: str) -> str:
+    """The first line of a reply, cut at ``limit`` (ending in ``ellipsis``); an
+    explanation says how many steps follow."""
+    lines = (text or "").split("\n")
+    first = " ".join(lines[0].split())
+    if len(first) > limit:
+        first = first[: limit - len(ellipsis)].rstrip() + ellipsis
+    more = len([x for x in lines[1:] if x.strip()])
+    return f"{first.rstrip(':')}, in {more} step{'s' if more > 1 else ''}" if more else first
+
+
 def readback(text: str | None) -> str:
     """A journaled readback without its ``Readback:`` lead."""
     if not text:

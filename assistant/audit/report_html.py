@@ -39,6 +39,7 @@ from assistant.audit.model import (
     party,
     readback,
     route,
+    short,
     vp,
     who,
 )
@@ -627,15 +628,8 @@ def _network_section(data: dict[str, Any]) -> str:
 
 # ------------------------------------------------------------------ the timeline
 
-
-def _short(text: str, limit: int = 160) -> str:
-    """The first line of a reply, cut at ``limit``; an explanation says how many steps follow."""
-    lines = (text or "").split("\n")
-    first = " ".join(lines[0].split())
-    if len(first) > limit:
-        first = first[: limit - 1].rstrip() + "\u2026"
-    more = len([x for x in lines[1:] if x.strip()])
-    return f"{first.rstrip(':')}, in {more} step{'s' if more > 1 else ''}" if more else first
+#: How a reply cut short ends in the timeline.
+_ELLIPSIS = "\u2026"
 
 
 def _timeline(data: dict[str, Any]) -> str:
@@ -664,7 +658,7 @@ def _timeline(data: dict[str, Any]) -> str:
             f'<tr {anchor}{cls}{broken} data-turn="{e(t["turn"])}"><td class="num">{t["line"]}</td>'
             f'<td class="num">{e(t["turn"])}</td><td class="num">{e(t["step"])}</td>'
             f"<td>{e(speaker)}</td><td>&ldquo;{e(t['input'])}&rdquo;</td>"
-            f"<td>{badge}{e(_short(t['text']))}{_marks(t['problems'])}</td></tr>"
+            f"<td>{badge}{e(short(t['text'], 160, _ELLIPSIS))}{_marks(t['problems'])}</td></tr>"
         )
     return (
         '<section id="timeline"><h2>Timeline</h2><table><thead><tr><th>line</th><th>turn</th>'

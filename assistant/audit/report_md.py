@@ -22,6 +22,7 @@ from assistant.audit.model import (
     party,
     readback,
     route,
+    short,
     vp,
     who,
 )
@@ -55,16 +56,6 @@ def table(head: list[str], rows: Iterable[list[str]]) -> list[str]:
         return "| " + " | ".join(c.ljust(w) for c, w in zip(cells, widths)) + " |"
 
     return [line(head), "|" + "|".join("-" * (w + 2) for w in widths) + "|", *map(line, body)]
-
-
-def short(text: str, limit: int = 90) -> str:
-    """The first line of a reply, cut at ``limit``; an explanation says how many steps follow."""
-    lines = (text or "").split("\n")
-    first = " ".join(lines[0].split())
-    if len(first) > limit:
-        first = first[: limit - 3].rstrip() + "..."
-    more = len([x for x in lines[1:] if x.strip()])
-    return f"{first.rstrip(':')}, in {more} step{'s' if more > 1 else ''}" if more else first
 
 
 def ranges(pairs: list[list[int]]) -> str:
@@ -217,7 +208,7 @@ def _timeline(data: dict[str, Any]) -> list[str]:
                 what = "[not understood] "
             out += item(
                 f'{mark}Line {t["line"]}, turn {t["turn"]}, step {t["step"]}, {by}: "{t["input"]}" '
-                f"-> {what}{short(t['text'])}"
+                f"-> {what}{short(t['text'], 90, '...')}"
             )
         if t["problems"]:
             out += wrap(marks(t["problems"]), "  ")
