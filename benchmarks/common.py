@@ -120,19 +120,20 @@ def save_calls(
 
 class BareCalls:
     """The bare baseline: the calls ``save_calls`` wrote, done again by clingo alone
-    on a fresh ``Control`` (the scenario and the encodings as program text, each
-    call's facts through the backend, then its parts grounded), one solve, and
+    on a fresh ``Control`` (the scenario and the encodings as program text, as the
+    reasoner gives them to the grounder: ``grounding_text``; each call's facts
+    through the backend, then its parts grounded), one solve, and
     the atoms of the predicates ``read`` counted (``counts``)."""
 
     def __init__(self, calls_file: str) -> None:
         import clingo
 
-        from assistant.world.reason import ENCODINGS, encoding_text
+        from assistant.world.reason import ENCODINGS, grounding_text
 
         spec = json.loads(Path(calls_file).read_text(encoding="utf-8"))
         self.spec = spec
         self.program = Path(spec["scenario"]).read_text(encoding="utf-8")
-        self.encodings = [encoding_text(name) for name in ENCODINGS]
+        self.encodings = [grounding_text(name) for name in ENCODINGS]
         self.calls = [
             (
                 [(name, [clingo.parse_term(a) for a in args]) for name, args in parts],

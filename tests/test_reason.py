@@ -105,3 +105,94 @@ def test_each_question_form_has_its_part_and_only_its_rules() -> None:
     assert read, "no question read"
     for name, forms in read.items():
         assert forms == {name.removeprefix("query_")} and name.startswith("query_"), (name, forms)
+
+
+# --- The encodings as the grounder is given them ---------------------------------------
+
+#: Sentences that ground every kind of part: orders of each form, steps with
+#: clearances, holds and landings, and questions.
+TRIP = (
+    "UATM 1, the corridor from vp2 to vp3 is congested.",
+    "Next step.",
+    "Which agents are covered by UATM 1?",
+    "Run until agent 1 lands.",
+    "Where is agent 2?",
+)
+PAPER = (
+    "UATM 1, the corridor from vp2 to vp3 is congested.",
+    "UATM 1, detour all agents heading to vp3 via vp7.",
+    "Next step.",
+    "Why was agent 3 rerouted?",
+    "Which agents are not covered by UATM 2?",
+    "Next step.",
+)
+
+
+def _positive_anonymous(text: str) -> list[str]:
+    """The positive body literals of ``text``'s rules that hold an anonymous variable."""
+    found: list[str] = []
+
+    def statement(stm: clingo.ast.AST) -> None:
+        if stm.ast_type != clingo.ast.ASTType.Rule:
+            return
+        for lit in stm.body:
+            if (
+                lit.ast_type == clingo.ast.ASTType.Literal
+                and lit.sign == clingo.ast.Sign.NoSign
+                and any(str(v) == "_" for v in reason._variables(lit))
+            ):
+                found.append(str(lit))
+
+    clingo.ast.parse_string(text, statement)
+    return found
+
+
+def _rules(text: str) -> int:
+    rules: list[clingo.ast.AST] = []
+    clingo.ast.parse_string(
+        text, lambda s: rules.append(s) if s.ast_type == clingo.ast.ASTType.Rule else None
+    )
+    return len(rules)
+
+
+def test_the_grounder_gets_every_rule_with_its_anonymous_variables_named() -> None:
+    named = 0
+    for name in reason.ENCODINGS:
+        written, given = reason.encoding_text(name), reason.grounding_text(name)
+        assert _rules(given) == _rules(written), name
+        assert _positive_anonymous(given) == [], name
+        named += len(_positive_anonymous(written))
+        # Negative literals keep theirs (a projection by their meaning).
+        assert given.count("not ") == len(re.findall(r"\bnot ", re.sub(r"%[^\n]*", "", written)))
+    assert named > 50  # the encodings' positive literals with "_" (107 here)
+
+
+def _session_atoms(scenario: str, speaker: int, sentences: tuple[str, ...]) -> frozenset[str]:
+    from assistant.core.resources import encoding_path
+
+    path = default_scenario() if scenario == "paper" else encoding_path(f"scenarios/{scenario}.lp")
+    session = Session(load_scenario(path), speaker=speaker)
+    for sentence in sentences:
+        reply = session.handle(sentence)
+        assert reply.kind != "error", (sentence, reply.text)
+        if session.pending is not None:
+            session.handle("Affirm.")
+    atoms: set[str] = set()
+    for ctl in session.reasoner.controls:
+        atoms.update(str(a.symbol) for a in ctl.symbolic_atoms if a.is_fact)
+    return frozenset(atoms)
+
+
+@pytest.mark.parametrize(
+    ("scenario", "speaker", "sentences"), [("paper", 3, PAPER), ("trip", 3, TRIP)]
+)
+def test_the_grounder_text_gives_the_same_answer_set(
+    monkeypatch: pytest.MonkeyPatch, scenario: str, speaker: int, sentences: tuple[str, ...]
+) -> None:
+    """The encodings as the grounder is given them and as they are written give the
+    same atoms, every one a fact, over a session that grounds every kind of part."""
+    given = _session_atoms(scenario, speaker, sentences)
+    monkeypatch.setattr(reason, "grounding_text", reason.encoding_text)
+    written = _session_atoms(scenario, speaker, sentences)
+    assert given == written
+    assert len(given) > 500

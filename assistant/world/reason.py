@@ -29,7 +29,7 @@ from functools import cache
 from itertools import chain, islice
 
 import clingo
-from clingo import Number, Symbol, SymbolType
+from clingo import Number, Symbol, SymbolType, ast
 
 from assistant.core.errors import InputError
 from assistant.core.limits import MEMORY_SLACK, size_text
@@ -55,6 +55,81 @@ ENCODINGS: tuple[str, ...] = (
 def encoding_text(name: str) -> str:
     """The text of one encoding file."""
     return encoding_path(name).read_text(encoding="utf-8")
+
+
+#: The prefix of the names ``grounding_text`` gives anonymous variables.
+_NAMED = "_Any"
+
+
+class _Named(ast.Transformer):
+    """Names every anonymous variable of the terms it visits (``_Any1``, ...)."""
+
+    def __init__(self) -> None:
+        self.count = 0
+
+    def visit_Variable(self, node: ast.AST) -> ast.AST:  # noqa: N802 (clingo's visitor names)
+        if node.name != "_":
+            return node
+        self.count += 1
+        return node.update(name=f"{_NAMED}{self.count}")
+
+
+@cache
+def grounding_text(name: str) -> str:
+    """The text of one encoding file as the grounder is given it: the same
+    statements, with every anonymous variable of a positive body literal named
+    (``_Any1``, ``_Any2``, ...; no comments).
+
+    gringo turns a body literal with an anonymous variable into a projection
+    whose auxiliary rule belongs to no program part, so every later ground call
+    of the control, and every backend block, grounds it again, whichever parts
+    it is given. On the paper's network that was most of the fixed cost of a
+    ground call: 0.30 ms with the encodings as written, 0.06 ms with the
+    variables named (``tests/test_reason.py`` measures the count, BENCHMARKS.md
+    the time). A variable that occurs once in a positive literal means what
+    ``_`` means there, so every answer set is the same. The anonymous variable
+    of a negative literal (``not waiting(A, T, _)``) is a projection by its
+    meaning, and stays."""
+    out: list[str] = []
+
+    def statement(stm: ast.AST) -> None:
+        if stm.ast_type == ast.ASTType.Comment:
+            return
+        if stm.ast_type == ast.ASTType.Rule:
+            named = _Named()
+            taken = {str(v) for v in _variables(stm)}
+            if any(v.startswith(_NAMED) for v in taken):
+                raise ValueError(
+                    f"{name}: the variable names {_NAMED}... are kept for the grounder"
+                )
+            body = [
+                named.visit(lit)
+                if lit.ast_type == ast.ASTType.Literal
+                and lit.sign == ast.Sign.NoSign
+                and lit.atom.ast_type == ast.ASTType.SymbolicAtom
+                else lit
+                for lit in stm.body
+            ]
+            stm = stm.update(body=body)
+        out.append(str(stm))
+
+    ast.parse_string(encoding_text(name), statement)
+    return "\n".join(out) + "\n"
+
+
+def _variables(node: ast.AST) -> Iterator[ast.AST]:
+    """The variables of a statement, in order."""
+    if node.ast_type == ast.ASTType.Variable:
+        yield node
+        return
+    for key in node.child_keys:
+        child = getattr(node, key)
+        if isinstance(child, ast.AST):
+            yield from _variables(child)
+        elif isinstance(child, Iterable) and not isinstance(child, str):
+            for item in child:
+                if isinstance(item, ast.AST):
+                    yield from _variables(item)
 
 
 class Model:
@@ -484,7 +559,7 @@ class Reasoner:
         ctl = clingo.Control(["--warn=none", "--models=1"])
         ctl.add("base", [], self.scenario.program)
         for name in ENCODINGS:
-            ctl.add("base", [], encoding_text(name))
+            ctl.add("base", [], grounding_text(name))
         for name, params in parameterized_parts():
             # Each part instance grounded says so: the guard the explainer puts
             # on the part's rules (assistant/world/rules.py). A question form's

@@ -1,0 +1,120 @@
+"""The fixed cost of a ground call (issue 19): the encodings as written against
+the text the grounder is given (``reason.grounding_text``: anonymous variables of
+positive body literals named).
+
+gringo turns a body literal with an anonymous variable into a projection whose
+auxiliary rule belongs to no program part, so every ground call grounds it
+again, whichever parts it is given, and so does every backend block (the facts
+of an order or a question). This measures, on each tier's session after a
+congestion report and a few steps:
+
+- an empty ground call (a part with no rules; what every call pays);
+- a backend block adding one fact (what every call with facts pays on top);
+- a question (``Which agents are covered by UATM m?``) end to end, and one step;
+
+with the control grounded from either text, alternated run by run in one
+process, so that the machine's drift falls on both.
+
+    .venv/bin/python benchmarks/ground_calls.py [--tiers paper,S,M] [--runs 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from figures import median, table  # noqa: E402
+from tiers import TIERS, WORK, plan_tier, report_sentence, scenario_file  # noqa: E402
+
+#: The two texts: as the encodings are written, and as the grounder is given them.
+TEXTS = ("written", "given")
+
+
+def _timed(fn: Callable[[], Any], times: int) -> float:
+    """The median seconds of ``times`` calls of ``fn``."""
+    taken = []
+    for _ in range(times):
+        t = time.perf_counter()
+        fn()
+        taken.append(time.perf_counter() - t)
+    return median(taken)
+
+
+def measure(path: Path, plan: dict[str, Any], text: str) -> dict[str, float]:
+    """One session on ``path`` grounded from ``text``: the four figures, in seconds."""
+    import clingo
+    from clingo import Function, Number
+
+    from assistant.dialogue.session import Session
+    from assistant.world import reason
+    from assistant.world.scenario import load_scenario
+
+    given = reason.grounding_text
+    if text == "written":
+        reason.grounding_text = reason.encoding_text  # type: ignore[assignment]
+    try:
+        session = Session(load_scenario(path), speaker=plan["speaker"])
+        for sentence in (report_sentence(plan), "Next step.", "Next step."):
+            session.handle(sentence)
+        ctl: clingo.Control = session.reasoner.controls[-1]
+        ctl.add("empty", ["n"], "")
+        count = [0]
+
+        def empty() -> None:
+            count[0] += 1
+            ctl.ground([("empty", [Number(count[0])])])
+
+        def block() -> None:
+            count[0] += 1
+            with ctl.backend() as backend:
+                backend.add_rule([backend.add_atom(Function("unread", [Number(count[0])]))])
+
+        empty()  # the first call after an ``add`` also reads the program again
+        question = f"Which agents are covered by UATM {plan['uatm']}?"
+        return {
+            "empty ground call": _timed(empty, 30),
+            "backend block": _timed(block, 30),
+            "question": _timed(lambda: session.handle(question), 5),
+            "step": _timed(lambda: session.handle("Next step."), 3),
+        }
+    finally:
+        reason.grounding_text = given
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--tiers", default="paper,S,M")
+    parser.add_argument("--runs", type=int, default=5)
+    args = parser.parse_args()
+    tiers = [t for t in TIERS if t.name in args.tiers.split(",")]
+    rows = []
+    for tier in tiers:
+        path, plan = scenario_file(tier, WORK), plan_tier(tier.name)
+        runs: dict[str, list[dict[str, float]]] = {t: [] for t in TEXTS}
+        for k in range(args.runs):
+            for text in TEXTS if k % 2 == 0 else TEXTS[::-1]:
+                runs[text].append(measure(path, plan, text))
+        for what in runs["given"][0]:
+            written = median([r[what] for r in runs["written"]])
+            given = median([r[what] for r in runs["given"]])
+            rows.append(
+                [
+                    tier.name,
+                    what,
+                    f"{1e3 * written:.3f}",
+                    f"{1e3 * given:.3f}",
+                    f"{given / written:.2f}x",
+                ]
+            )
+    for line in table(rows, ["tier", "measured", "written (ms)", "given (ms)", "given / written"]):
+        print(line)
+
+
+if __name__ == "__main__":
+    main()
