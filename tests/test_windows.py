@@ -117,6 +117,41 @@ def test_an_order_not_kept_starts_again_from_a_window(tmp_path: Path) -> None:
     assert atoms(short) == atoms(one)
 
 
+def test_a_long_replay_leaves_a_window_at_its_step(tmp_path: Path) -> None:
+    """A rebuild that grounds many steps again opens a window before the step it
+    ends at: a second order refused at that step grounds no earlier step again.
+    A short replay opens none. The answer set is the one of a single control."""
+    path = tmp_path / "moving.lp"
+    path.write_text(extended(3))
+    scenario = load_scenario(path)
+    speaker = min(a.arguments[1].number for a in scenario.atoms_of("cover", 2))
+    refusal = f"Agent {min(scenario.agents)}, resume."
+    ends = {}
+    for window in (Reasoner.WINDOW, 0):
+        session = Session(scenario, speaker=speaker)
+        session.reasoner.window = window
+        session.handle("Run to step 12.")
+        assert session.reasoner.window_start == scenario.first_step  # one window so far
+        assert not session.handle(refusal).ok
+        session.handle("Where is agent 1?")  # rebuilt from the start: 12 steps again
+        assert session.reasoner.window_start == (session.now if window else scenario.first_step)
+        older = session.reasoner.controls[:-1]
+        assert not session.handle(refusal).ok
+        session.handle("Where is agent 1?")
+        if window:
+            # the checkpoint window opened again from its seed, the older ones kept
+            kept = session.reasoner.controls[:-1]
+            assert len(kept) == len(older) and all(a is b for a, b in zip(kept, older))
+            assert session.reasoner.window_start == session.now
+        ends[window] = atoms(session)
+    assert ends[Reasoner.WINDOW] == ends[0]
+    session = Session(scenario, speaker=speaker)
+    session.handle("Run to step 2.")
+    assert not session.handle(refusal).ok
+    session.handle("Where is agent 1?")
+    assert session.reasoner.window_start == scenario.first_step  # a short replay: no window
+
+
 def test_time_taken_back_starts_again_before_it() -> None:
     """A run that cannot end is taken back to the step it started from, with the
     windows it opened: orders given then are grounded before that step settles."""

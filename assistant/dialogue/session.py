@@ -203,6 +203,10 @@ SMALL_MODEL = 20_000
 #: take many rule calls to find out; reading a few atoms of every predicate
 #: asked about costs about as much as it saves.
 FEW = 0
+#: A replay of at least this many steps of its window opens a new window before
+#: the step it ends at (``_replay_step``): a window costs about what grounding the
+#: opening parts and a few steps costs, so a replay shorter than that is left as it is.
+CHECKPOINT_STEPS = 4
 #: Orders that give agents new routes.
 ROUTE_CLAUSES = (ReportCongested, DetourVia, DetourRoute, ChangeRoute)
 #: Orders addressed to one agent.
@@ -934,15 +938,24 @@ class Session:
             self._carry = None
             for o in kept:
                 while reasoner.now is not None and reasoner.now < o.at:
-                    reasoner.advance()
+                    self._replay_step(reasoner)
                 reasoner.order(o.number, o.at, o.facts)
                 reasoner.decide(o.number, o.at, ())
             while reasoner.now is not None and reasoner.now < self.now:
-                reasoner.advance()
+                self._replay_step(reasoner)
             self._dirty = False
             self._state = None
             self._explainer = None  # of the control before: its version may come again
         return reasoner
+
+    def _replay_step(self, reasoner: Reasoner) -> None:
+        """One step of a replay. The step into ``now`` is a checkpoint when the
+        replay went through ``CHECKPOINT_STEPS`` steps or more of its window: an
+        order not kept, or undone, at ``now`` then takes back only that step."""
+        assert reasoner.now is not None and reasoner.window_start is not None
+        last = reasoner.now + 1 == self.now
+        replayed = reasoner.now - reasoner.window_start
+        reasoner.advance(checkpoint=last and replayed >= CHECKPOINT_STEPS)
 
     def _query(self, form: Symbol, origin: Origin | None, probe: bool = False) -> tuple[int, Model]:
         """Ask clingo one question; returns its number and the answer set. A

@@ -528,10 +528,20 @@ class Reasoner:
         self.version = 0
         #: The step grounded last (``step(t)``), None before ``reset``.
         self.now: int | None = None
+        #: The step ``reset`` started at.
+        self._start = 0
 
     @property
     def ready(self) -> bool:
         return bool(self._ctls)
+
+    @property
+    def window_start(self) -> int | None:
+        """The first step of the newest window (None before ``reset``)."""
+        if not self._seeds:
+            return None
+        seed = self._seeds[-1]
+        return self._start if seed is None else seed.step + 1
 
     @property
     def controls(self) -> tuple[clingo.Control, ...]:
@@ -550,7 +560,7 @@ class Reasoner:
         self._watched = False
         self._ground([("step", [Number(start)])], ())
         self._opened = len(ctl.symbolic_atoms)
-        self.now = start
+        self.now = self._start = start
         self.solve()  # the scenario and the session's facts are consistent
 
     def _open(self) -> clingo.Control:
@@ -690,14 +700,18 @@ class Reasoner:
         finally:
             self._fresh.on = False
 
-    def advance(self) -> Model:
+    def advance(self, checkpoint: bool = False) -> Model:
         """Ground the move to the next step, and the deliveries it makes possible;
-        ``fresh`` then holds the event atoms of the new step."""
+        ``fresh`` then holds the event atoms of the new step. A ``checkpoint``
+        opens a new window before the step whatever the size of the control (so
+        that the orders of the new step can be taken back without grounding the
+        steps before it again: ``Session._reasoner``)."""
         if self.now is None:
             raise RuntimeError("the reasoner was not reset")
         t = self.now + 1
         self._ground([("settle", [Number(t - 1)])], ())
-        if self.window and len(self._control().symbolic_atoms) >= self.window * self._opened:
+        grown = len(self._control().symbolic_atoms) >= self.window * self._opened
+        if self.window and (checkpoint or grown):
             self._next_window()
         self._watch()
         self._fresh.atoms = []
