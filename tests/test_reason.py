@@ -114,12 +114,17 @@ def test_each_question_form_has_its_part_and_only_its_rules() -> None:
 TRIP = (
     "UATM 1, the corridor from vp2 to vp3 is congested.",
     "Next step.",
+    "UATM 1, the corridor from vp2 to vp3 is clear.",
+    "Agent 1, cleared for take-off.",
     "Which agents are covered by UATM 1?",
+    "When will agent 5 land?",
     "Run until agent 1 lands.",
     "Where is agent 2?",
 )
 PAPER = (
     "UATM 1, the corridor from vp2 to vp3 is congested.",
+    "UATM 1, the corridor from vp7 to vp3 is congested.",
+    "UATM 1, the corridor from vp7 to vp3 is clear.",  # one of two closed reopened
     "UATM 1, detour all agents heading to vp3 via vp7.",
     "Next step.",
     "Why was agent 3 rerouted?",
@@ -128,18 +133,16 @@ PAPER = (
 )
 
 
-def _positive_anonymous(text: str) -> list[str]:
-    """The positive body literals of ``text``'s rules that hold an anonymous variable."""
+def _anonymous(text: str) -> list[str]:
+    """The body literals of ``text``'s rules that hold an anonymous variable."""
     found: list[str] = []
 
     def statement(stm: clingo.ast.AST) -> None:
         if stm.ast_type != clingo.ast.ASTType.Rule:
             return
         for lit in stm.body:
-            if (
-                lit.ast_type == clingo.ast.ASTType.Literal
-                and lit.sign == clingo.ast.Sign.NoSign
-                and any(str(v) == "_" for v in reason._variables(lit))
+            if lit.ast_type == clingo.ast.ASTType.Literal and any(
+                str(v) == "_" for v in reason._variables(lit)
             ):
                 found.append(str(lit))
 
@@ -155,16 +158,17 @@ def _rules(text: str) -> int:
     return len(rules)
 
 
-def test_the_grounder_gets_every_rule_with_its_anonymous_variables_named() -> None:
-    named = 0
+def test_the_grounder_gets_every_rule_with_no_anonymous_variable() -> None:
+    made = 0
     for name in reason.ENCODINGS:
         written, given = reason.encoding_text(name), reason.grounding_text(name)
-        assert _rules(given) == _rules(written), name
-        assert _positive_anonymous(given) == [], name
-        named += len(_positive_anonymous(written))
-        # Negative literals keep theirs (a projection by their meaning).
-        assert given.count("not ") == len(re.findall(r"\bnot ", re.sub(r"%[^\n]*", "", written)))
-    assert named > 50  # the encodings' positive literals with "_" (107 here)
+        negative = [x for x in _anonymous(written) if x.startswith("not ")]
+        # every rule, and one more for each negative literal with an anonymous variable
+        assert _rules(given) == _rules(written) + len(negative), name
+        assert _anonymous(given) == [], name
+        assert given.count(f"not {reason.PROJECTED}_") == len(negative), name
+        made += len(_anonymous(written))
+    assert made > 50  # the encodings' literals with "_" (113 here)
 
 
 def _session_atoms(scenario: str, speaker: int, sentences: tuple[str, ...]) -> frozenset[str]:
@@ -180,7 +184,9 @@ def _session_atoms(scenario: str, speaker: int, sentences: tuple[str, ...]) -> f
     atoms: set[str] = set()
     for ctl in session.reasoner.controls:
         atoms.update(str(a.symbol) for a in ctl.symbolic_atoms if a.is_fact)
-    return frozenset(atoms)
+    model = session.state_model().atoms
+    assert not any(a.name.startswith(reason.PROJECTED) for a in model)  # left out of the model
+    return frozenset(a for a in atoms if not a.startswith(reason.PROJECTED))
 
 
 @pytest.mark.parametrize(

@@ -74,47 +74,109 @@ class _Named(ast.Transformer):
         return node.update(name=f"{_NAMED}{self.count}")
 
 
+#: The prefix of the predicates ``grounding_text`` adds for negative literals;
+#: the model leaves them out (``Model.atoms_but``).
+PROJECTED = "_none"
+
+
 @cache
 def grounding_text(name: str) -> str:
     """The text of one encoding file as the grounder is given it: the same
-    statements, with every anonymous variable of a positive body literal named
-    (``_Any1``, ``_Any2``, ...; no comments).
+    statements, with every anonymous variable of a body literal made explicit
+    (no comments).
 
     gringo turns a body literal with an anonymous variable into a projection
     whose auxiliary rule belongs to no program part, so every later ground call
     of the control, and every backend block, grounds it again, whichever parts
     it is given. On the paper's network that was most of the fixed cost of a
-    ground call: 0.30 ms with the encodings as written, 0.06 ms with the
-    variables named (``tests/test_reason.py`` measures the count, BENCHMARKS.md
-    the time). A variable that occurs once in a positive literal means what
-    ``_`` means there, so every answer set is the same. The anonymous variable
-    of a negative literal (``not waiting(A, T, _)``) is a projection by its
-    meaning, and stays."""
+    ground call (0.45 ms, against 0.06 ms without; BENCHMARKS.md, "Ground calls").
+    So:
+
+    - in a positive literal, each ``_`` is named (``_Any1``, ...): a variable
+      that occurs once there means what ``_`` means;
+    - a negative literal ``not p(X, _)`` of a rule of part ``P(r)`` becomes
+      ``not _none_F1(r, X)`` (F the file), with ``_none_F1(r, X) :- I, p(X, _Any1).`` in the same
+      part, where ``I`` are the rule's positive literals of input predicates
+      (facts given, never derived: they bind the variables, and cannot depend
+      on the rule). Where the rule's body holds, ``_none1(r, X)`` holds exactly
+      when some ``p(X, _)`` does, and the part is grounded in one call with the
+      rule, so the answer set is the same but for the ``_none`` atoms, which
+      the model leaves out.
+
+    ``tests/test_reason.py`` checks that no ``_`` is left and that the answer set
+    is the same over sessions that ground every kind of part."""
+    inputs = load_program(ENCODINGS).inputs
+    stem = name.removesuffix(".lp")
     out: list[str] = []
+    params: list[str] = []
+    projections: list[ast.AST] = []
 
     def statement(stm: ast.AST) -> None:
+        nonlocal params
         if stm.ast_type == ast.ASTType.Comment:
             return
-        if stm.ast_type == ast.ASTType.Rule:
-            named = _Named()
-            taken = {str(v) for v in _variables(stm)}
-            if any(v.startswith(_NAMED) for v in taken):
-                raise ValueError(
-                    f"{name}: the variable names {_NAMED}... are kept for the grounder"
-                )
-            body = [
-                named.visit(lit)
-                if lit.ast_type == ast.ASTType.Literal
-                and lit.sign == ast.Sign.NoSign
-                and lit.atom.ast_type == ast.ASTType.SymbolicAtom
-                else lit
-                for lit in stm.body
-            ]
-            stm = stm.update(body=body)
-        out.append(str(stm))
+        if stm.ast_type == ast.ASTType.Program:
+            params = [p.name for p in stm.parameters]
+        if stm.ast_type != ast.ASTType.Rule:
+            out.append(str(stm))
+            return
+        named = _Named()
+        taken = {str(v) for v in _variables(stm)} | {str(f) for f in _functions(stm)}
+        if any(v.startswith((_NAMED, PROJECTED)) for v in taken):
+            raise ValueError(f"{name}: the names {_NAMED}... and {PROJECTED}... are the grounder's")
+        given = [
+            lit
+            for lit in stm.body
+            if _symbolic(lit) and lit.sign == ast.Sign.NoSign and _signature(lit) in inputs
+        ]
+        body: list[str] = []
+        for lit in stm.body:
+            if not _symbolic(lit):
+                body.append(str(lit))
+            elif lit.sign == ast.Sign.NoSign:
+                body.append(str(named.visit(lit)))
+            elif any(str(v) == "_" for v in _variables(lit)):
+                kept = list(dict.fromkeys(str(v) for v in _variables(lit) if str(v) != "_"))
+                projections.append(lit)
+                head = f"{PROJECTED}_{stem}{len(projections)}({', '.join([*params, *kept])})"
+                own = _Named()  # the auxiliary rule's own names
+                aux = [str(own.visit(x)) for x in given] + [str(own.visit(lit.atom))]
+                out.append(f"{head} :- {'; '.join(aux)}.")
+                body.append(f"not {head}")
+            else:
+                body.append(str(lit))
+        out.append(f"{stm.head} :- {'; '.join(body)}." if body else str(stm))
 
     ast.parse_string(encoding_text(name), statement)
     return "\n".join(out) + "\n"
+
+
+def _symbolic(lit: ast.AST) -> bool:
+    """Whether a body element is a literal of a predicate (not a comparison)."""
+    return bool(
+        lit.ast_type == ast.ASTType.Literal and lit.atom.ast_type == ast.ASTType.SymbolicAtom
+    )
+
+
+def _signature(lit: ast.AST) -> tuple[str, int]:
+    term = lit.atom.symbol
+    if term.ast_type == ast.ASTType.Function:
+        return (str(term.name), len(term.arguments))
+    return ("", -1)  # a classically negated atom, or another term: not an input
+
+
+def _functions(node: ast.AST) -> Iterator[ast.AST]:
+    """The function names of a statement (predicates and constants), in order."""
+    if node.ast_type == ast.ASTType.Function:
+        yield node.name
+    for key in node.child_keys:
+        child = getattr(node, key)
+        if isinstance(child, ast.AST):
+            yield from _functions(child)
+        elif isinstance(child, Iterable) and not isinstance(child, str):
+            for item in child:
+                if isinstance(item, ast.AST):
+                    yield from _functions(item)
 
 
 def _variables(node: ast.AST) -> Iterator[ast.AST]:
@@ -173,7 +235,7 @@ class Model:
         for ctl in self._ctls:
             atoms = ctl.symbolic_atoms
             for name, arity, positive in atoms.signatures:
-                if name in names:
+                if name in names or name.startswith(PROJECTED):
                     continue
                 if positive:
                     found.update(_facts_of(ctl, name, arity))
