@@ -55,19 +55,24 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields, is_dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from assistant import __version__
 from assistant.core.errors import InputError, ScenarioError
 from assistant.core.limits import JOURNAL_LIMIT, KEY_LIMIT, SCENARIO_LIMIT, read_bounded
-from assistant.dialogue.reply import ERROR, ORDER, STEP, Reply
-from assistant.dialogue.session import Session, chain
-from assistant.dialogue.world import CommittedOrder
-from assistant.explain.explainer import Explanation
-from assistant.explain.shapes import placed, shape_groups
-from assistant.language.clauses import Span, Utterance
-from assistant.world.facts import fn
-from assistant.world.scenario import Scenario, load_scenario
+from assistant.dialogue.reply import ERROR, ORDER, STEP
+
+# Reading and checking a journal (``read_journal``, ``verify``: ``uatm audit``)
+# needs none of the session's stages; only writing and resuming one does, and
+# those import them where they are used, so that ``uatm audit verify`` starts
+# without loading the grammar, the encodings and the reasoner.
+if TYPE_CHECKING:
+    from assistant.dialogue.reply import Reply
+    from assistant.dialogue.session import Session
+    from assistant.dialogue.world import CommittedOrder
+    from assistant.explain.explainer import Explanation
+    from assistant.language.clauses import Utterance
+    from assistant.world.scenario import Scenario
 
 FORMAT = "uatm-journal"
 VERSION = 1
@@ -355,6 +360,7 @@ def keyed_header(header: dict[str, Any], key: bytes | None) -> dict[str, Any]:
 def network_of(scenario: Scenario) -> dict[str, Any]:
     """What a report draws: vertiports, corridors and their waypoints, coverage,
     and where the agents are and go at the first step."""
+    from assistant.dialogue.session import chain
 
     def ints(name: str, arity: int) -> list[tuple[int, ...]]:
         out = []
@@ -419,6 +425,8 @@ def _runs(values: list[int]) -> list[list[int]]:
 
 def readable(value: Any) -> Any:
     """A parsed clause (a frozen dataclass) as a small dict: its kind and fields."""
+    from assistant.language.clauses import Span
+
     if isinstance(value, Span):
         return [value.start, value.end]
     if is_dataclass(value) and not isinstance(value, type):
@@ -434,6 +442,9 @@ def readable(value: Any) -> Any:
 def decision_record(session: Session, order: CommittedOrder, reply: Reply) -> dict[str, Any]:
     """A committed order: what it decided, why (the justification graph of its
     ``rerouted`` atoms in the session's answer set), where the agents were."""
+    from assistant.dialogue.session import chain
+    from assistant.world.facts import fn
+
     d = order.decision
     out: dict[str, Any] = {
         "order": d.order,
@@ -509,6 +520,8 @@ def grouped_record(record: dict[str, Any], order: int, rerouted: list[int]) -> d
     other agent's explanation is its first agent's with its own number and
     sources (``assistant.audit.model.agent_justification``).  A record where no
     two agents share a shape is kept as it is, without ``groups``."""
+    from assistant.explain.shapes import placed, shape_groups
+
     steps = record["steps"]
     firsts, groups = shape_groups(steps, order, rerouted)
     if all(len(g["agents"]) == 1 for g in groups):
@@ -1091,6 +1104,8 @@ def rebuild(
             f"{path}:{len(jf.lines)}: the last line was cut short when it was written; "
             "leaving it out (its reply was never shown)"
         )
+    from assistant.dialogue.session import Session
+
     h = jf.header
     scenario = _journal_scenario(session, h)
     fresh = Session(scenario, speaker=h.get("speaker"), time_limit=session.time_limit)
@@ -1150,6 +1165,8 @@ def comparable(reply: Any) -> Any:
 
 
 def _journal_scenario(session: Session, header: dict[str, Any]) -> Scenario:
+    from assistant.world.scenario import load_scenario
+
     info = header.get("scenario") or {}
     path = Path(str(info.get("path", "")))
     try:

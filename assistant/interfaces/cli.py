@@ -16,24 +16,18 @@ import re
 import sys
 from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import TYPE_CHECKING, Any, NoReturn
 
 from assistant import __version__
 from assistant.core.errors import InputError, ScenarioError
-from assistant.core.resources import default_scenario
-from assistant.dialogue.reply import Reply
-from assistant.dialogue.session import Session
-from assistant.interfaces.render import console, safe, show_echo, show_exchange, show_reply
-from assistant.interfaces.repl import interrupted, not_confirmed, readable, run_chat, safe_handle
-from assistant.interfaces.transcript import (
-    Outcome,
-    Transcript,
-    parse_speaker,
-    read_transcript,
-    replay,
-    rewrite,
-)
-from assistant.world.scenario import load_scenario
+from assistant.core.text import safe
+
+# The stages are imported where a command needs them: ``uatm audit`` and
+# ``uatm scenario`` start without the grammar, the encodings and the reasoner.
+if TYPE_CHECKING:
+    from assistant.dialogue.reply import Reply
+    from assistant.dialogue.session import Session
+    from assistant.interfaces.transcript import Outcome, Transcript
 
 
 class UsageError(Exception):
@@ -147,7 +141,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def describe(error: BaseException) -> str:
     """An error the command reports, on one line and without Python's spelling
-    (nor control characters: ``render.safe``)."""
+    (nor control characters: ``core.text.safe``)."""
     return safe(_describe(error))
 
 
@@ -174,6 +168,11 @@ def open_session(
     A bad speaker is refused before the scenario is loaded; raises
     ``ScenarioError`` or ``InputError``.
     """
+    from assistant.core.resources import default_scenario
+    from assistant.dialogue.session import Session
+    from assistant.interfaces.transcript import parse_speaker
+    from assistant.world.scenario import load_scenario
+
     vp: int | None = speaker if not isinstance(speaker, str) else None
     if isinstance(speaker, str):
         try:
@@ -217,6 +216,9 @@ def _main(argv: Sequence[str] | None) -> int:
     if getattr(args, "run", None) is not None:
         code: int = args.run(args)
         return code
+    from assistant.interfaces.repl import run_chat
+    from assistant.interfaces.transcript import read_transcript
+
     try:
         if args.command == "replay":
             transcript = read_transcript(args.file)
@@ -273,6 +275,9 @@ def run_ask(
     waits for the answer, read from ``answers`` (``confirmations()``); an order
     still waiting when they end is not given.  Without it the command line is
     the confirmation: an order takes effect at once."""
+    from assistant.interfaces.render import console, show_echo, show_reply
+    from assistant.interfaces.repl import interrupted, not_confirmed, readable, safe_handle
+
     out = console()
     ok = True
 
@@ -307,6 +312,8 @@ def run_ask(
 def _replayed(session: Session, transcript: Transcript) -> Iterator[Outcome]:
     """The transcript said to the session; an ``@interrupt at step N`` stops the
     next run of time after step N, as Ctrl-C there would."""
+    from assistant.interfaces.repl import safe_handle
+    from assistant.interfaces.transcript import replay
 
     def interrupt(step: int) -> None:
         session.stop_after = (step, "interrupt", "interrupted")
@@ -319,6 +326,8 @@ def _replayed(session: Session, transcript: Transcript) -> Iterator[Outcome]:
 def run_replay(session: Session, transcript: Transcript, check: bool, as_json: bool) -> int:
     """Replay a transcript: the dialogue, or with ``check`` only the replies that
     differ (as diffs) and a summary on standard error."""
+    from assistant.interfaces.render import console, show_exchange
+
     out = console()
     differ: list[int] = []
     checked = 0
@@ -351,6 +360,8 @@ def run_replay(session: Session, transcript: Transcript, check: bool, as_json: b
 
 def run_update(session: Session, transcript: Transcript) -> int:
     """Replay a transcript and write the replies given now into it."""
+    from assistant.interfaces.transcript import rewrite
+
     outcomes = list(_replayed(session, transcript))
     changed = sum(not o.matches or not o.checked for o in outcomes)
     transcript.path.write_text(rewrite(transcript.path, outcomes), encoding="utf-8")
