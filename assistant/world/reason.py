@@ -165,33 +165,27 @@ def _signature(lit: ast.AST) -> tuple[str, int]:
     return ("", -1)  # a classically negated atom, or another term: not an input
 
 
-def _functions(node: ast.AST) -> Iterator[ast.AST]:
-    """The function names of a statement (predicates and constants), in order."""
-    if node.ast_type == ast.ASTType.Function:
-        yield node.name
+def _nodes(node: ast.AST) -> Iterator[ast.AST]:
+    """A statement's nodes, depth first, in order."""
+    yield node
     for key in node.child_keys:
         child = getattr(node, key)
         if isinstance(child, ast.AST):
-            yield from _functions(child)
+            yield from _nodes(child)
         elif isinstance(child, Iterable) and not isinstance(child, str):
             for item in child:
                 if isinstance(item, ast.AST):
-                    yield from _functions(item)
+                    yield from _nodes(item)
+
+
+def _functions(node: ast.AST) -> Iterator[str]:
+    """The function names of a statement (predicates and constants), in order."""
+    return (str(n.name) for n in _nodes(node) if n.ast_type == ast.ASTType.Function)
 
 
 def _variables(node: ast.AST) -> Iterator[ast.AST]:
     """The variables of a statement, in order."""
-    if node.ast_type == ast.ASTType.Variable:
-        yield node
-        return
-    for key in node.child_keys:
-        child = getattr(node, key)
-        if isinstance(child, ast.AST):
-            yield from _variables(child)
-        elif isinstance(child, Iterable) and not isinstance(child, str):
-            for item in child:
-                if isinstance(item, ast.AST):
-                    yield from _variables(item)
+    return (n for n in _nodes(node) if n.ast_type == ast.ASTType.Variable)
 
 
 class Model:
