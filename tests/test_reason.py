@@ -11,7 +11,7 @@ from typing import Any
 import clingo
 import pytest
 
-from assistant.core.resources import default_scenario
+from assistant.core.resources import default_scenario, encoding_path
 from assistant.dialogue.session import Session
 from assistant.world import reason
 from assistant.world.scenario import load_scenario
@@ -172,8 +172,6 @@ def test_the_grounder_gets_every_rule_with_no_anonymous_variable() -> None:
 
 
 def _session_atoms(scenario: str, speaker: int, sentences: tuple[str, ...]) -> frozenset[str]:
-    from assistant.core.resources import encoding_path
-
     path = default_scenario() if scenario == "paper" else encoding_path(f"scenarios/{scenario}.lp")
     session = Session(load_scenario(path), speaker=speaker)
     for sentence in sentences:
@@ -196,7 +194,8 @@ def test_the_grounder_text_gives_the_same_answer_set(
     monkeypatch: pytest.MonkeyPatch, scenario: str, speaker: int, sentences: tuple[str, ...]
 ) -> None:
     """The encodings as the grounder is given them and as they are written give the
-    same atoms, every one a fact, over a session that grounds every kind of part."""
+    same atoms that hold (the facts of every control), over a session that grounds
+    every kind of part."""
     given = _session_atoms(scenario, speaker, sentences)
     monkeypatch.setattr(reason, "grounding_text", reason.encoding_text)
     written = _session_atoms(scenario, speaker, sentences)

@@ -98,7 +98,7 @@ def grounding_text(name: str) -> str:
       ``not _none_F1(r, X)`` (F the file), with ``_none_F1(r, X) :- I, p(X, _Any1).`` in the same
       part, where ``I`` are the rule's positive literals of input predicates
       (facts given, never derived: they bind the variables, and cannot depend
-      on the rule). Where the rule's body holds, ``_none1(r, X)`` holds exactly
+      on the rule). Where the rule's body holds, ``_none_F1(r, X)`` holds exactly
       when some ``p(X, _)`` does, and the part is grounded in one call with the
       rule, so the answer set is the same but for the ``_none`` atoms, which
       the model leaves out.
@@ -109,10 +109,10 @@ def grounding_text(name: str) -> str:
     stem = name.removesuffix(".lp")
     out: list[str] = []
     params: list[str] = []
-    projections: list[ast.AST] = []
+    made = 0  # the file's auxiliary predicates so far
 
     def statement(stm: ast.AST) -> None:
-        nonlocal params
+        nonlocal params, made
         if stm.ast_type == ast.ASTType.Comment:
             return
         if stm.ast_type == ast.ASTType.Program:
@@ -135,10 +135,10 @@ def grounding_text(name: str) -> str:
                 body.append(str(lit))
             elif lit.sign == ast.Sign.NoSign:
                 body.append(str(named.visit(lit)))
-            elif any(str(v) == "_" for v in _variables(lit)):
+            elif lit.sign == ast.Sign.Negation and any(str(v) == "_" for v in _variables(lit)):
                 kept = list(dict.fromkeys(str(v) for v in _variables(lit) if str(v) != "_"))
-                projections.append(lit)
-                head = f"{PROJECTED}_{stem}{len(projections)}({', '.join([*params, *kept])})"
+                made += 1
+                head = f"{PROJECTED}_{stem}{made}({', '.join([*params, *kept])})"
                 own = _Named()  # the auxiliary rule's own names
                 aux = [str(own.visit(x)) for x in given] + [str(own.visit(lit.atom))]
                 out.append(f"{head} :- {'; '.join(aux)}.")
@@ -766,8 +766,9 @@ class Reasoner:
             raise RuntimeError("the reasoner was not reset")
         t = self.now + 1
         self._ground([("settle", [Number(t - 1)])], ())
-        grown = len(self._control().symbolic_atoms) >= self.window * self._opened
-        if self.window and (checkpoint or grown):
+        if self.window and (
+            checkpoint or len(self._control().symbolic_atoms) >= self.window * self._opened
+        ):
             self._next_window()
         self._watch()
         self._fresh.atoms = []
