@@ -326,6 +326,8 @@ _KIND_OF |= {"vertiport": "vp", "port": "vp"}
 _NAME = re.compile(rf"(?i)\b({_KINDS})\s*(\d+)")
 _NEGATION = re.compile(
     r"(?i)\bnot\b|n't\b|\b(was|is|did|are|were|does|do)nt\b|\bnever\b"
+    # "not" one letter off (but "now", "nor", "no"): a suggestion keeps it as "not"
+    r"|\b(nt|n[a-z]ot|no[a-z]t|not[a-z]|n[a-z]t|nto)\b"
     r"|\bun-?(covered|rerouted|reached|clear|congested)"
 )
 _QUESTION = re.compile(
@@ -462,6 +464,47 @@ def test_the_check_sees_a_suggestion_that_drops_a_not() -> None:
     assert not keeps_meaning(
         features("When will agent 3 land?"), features("Run until agent 3 lands?")
     )
+
+
+@pytest.mark.parametrize("typed", ["nt", "nott", "nto", "noot", "NOtt"])
+@pytest.mark.parametrize(
+    "sentence",
+    ["Why was agent 8 {} rerouted?", "Which agents are {} covered by UATM 1?"],
+)
+def test_a_mistyped_not_is_suggested_as_not(typed: str, sentence: str) -> None:
+    """A "not" one letter off is read as the "not" it was meant to be: the
+    suggestion keeps it (once it was dropped: "Why was agent 8 rerouted?")."""
+    suggestion = _check_suggestion(sentence.format(typed))
+    assert suggestion == sentence.format("not")
+
+
+@pytest.mark.parametrize(
+    "said",
+    [
+        "Why was agent8 nt rerouted in detail?",  # kept its "not"
+        "Do ? it",  # was suggested as "Do it": a question made an order
+        "Do ? it.",
+        "not nUdo",  # was suggested as "undo", whose "un" was read as a negation
+        "This is'nt is the manager of vp3.",  # was "This is the manager of vp3."
+        "Why did UATM 1 nxot reach agent 10",
+    ],
+)
+def test_what_the_fuzzer_found_keeps_its_meaning(said: str) -> None:
+    """Mutated sentences the fuzz above once found a wrong suggestion for."""
+    _check_suggestion(said)
+
+
+def test_a_mistyped_do_it_is_still_suggested() -> None:
+    """An order "Do it." with a typo in it (and no question mark) is repaired."""
+    assert _check_suggestion("Do itt.") == "Do it."
+
+
+def test_a_word_near_not_that_is_another_word_is_not_made_a_not() -> None:
+    """The words "now", "no" and "nor" are one letter off "not" too, but mean others:
+    they never become a negation."""
+    for word in ("now", "nor", "no"):
+        suggestion = _check_suggestion(f"Why was agent 8 {word} rerouted?")
+        assert suggestion is not None and " not " not in f" {suggestion} "
 
 
 # --- 7. What does not exist is named first ---------------------------------------------------

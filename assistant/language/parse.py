@@ -1479,6 +1479,7 @@ def _rewrites(text: str) -> Iterator[str]:
     """Whole-phrase fixes of near-misses the word-by-word search cannot make."""
     keywords = "|".join(sorted(w for w in _keywords() if len(w) >= 4))
     yield re.sub(rf"(?i)\bun-?({keywords})\b", r"not \1", text)
+    yield re.sub(r"(?i)\b([a-z]+)['\u2019]nt\b", r"\1n't", text)  # "is'nt": "isn't"
     yield re.sub(r"(?i)\b(?:cleared\s+(?:to|for)\s+)?take[\s-]?off\b", "cleared for take-off", text)
     yield re.sub(
         r"(?i)\b(?:cleared\s+(?:to|for)\s+)?land(?:ing)?\s+at\b", "cleared to land at", text
@@ -1590,6 +1591,23 @@ _CONVERSATION_WORDS = frozenset(
 #: After an addressee, a word that asks for information rather than orders.
 _ASKING_VERBS = frozenset(["report", "say", "tell", "state", "confirm", "give"])
 _NEGATIONS = frozenset({"not", "n't", "never"})
+
+
+def _misspelt_not(word: str) -> bool:
+    """``word`` is "not" typed one letter off (``nott``, ``nto``, ``noot``, ``nt``):
+    an n and a t, one edit from "not", and no other English word this language
+    reads (``now``, ``nor`` and ``no`` have no t; ``net``, ``nut`` and ``note``
+    are not words of its sentences). A suggestion must keep it as the "not" it
+    was meant to be, never drop it."""
+    return (
+        word != "not"
+        and word.isalpha()
+        and word.startswith("n")
+        and "t" in word
+        and DamerauLevenshtein.distance(word, "not") <= 1
+    )
+
+
 #: The words that say what an order or a command does, each as the act it names.
 _ACTS = {
     **{
@@ -1621,7 +1639,7 @@ class Features:
     """What a sentence means, as far as a suggestion must keep it.
 
     ``polarity``: how many negations (``not``, ``n't``, ``never``, ``un-`` before
-    a keyword: ``uncovered``); ``entities``: the (kind, number) of each name
+    a keyword: ``uncovered``, and "not" misspelt: ``nott``); ``entities``: the (kind, number) of each name
     (``agent``, ``uatm``, ``vp``, ``step``, ``waypoint``; a kind without a number
     or a number without a kind has None there, and a number that can name
     nothing, as ``agent 0``, None); ``addressee``: the name it opens with;
@@ -1641,8 +1659,8 @@ class Features:
 
 def _mood_of(utterance: Utterance) -> str:
     clause = utterance.clauses[0]
-    if utterance.addressee is not None:
-        return ORDER
+    if utterance.addressee is not None or isinstance(clause, DoIt):
+        return ORDER  # "Do it": the order of the last what-if, given
     if isinstance(clause, (NextStep, RunTo, RunUntilLands)):
         return TIME
     if isinstance(clause, (Identify, Undo, Confirm, Help, SayAgain, Acknowledge)):
@@ -1719,7 +1737,11 @@ def features(text: str) -> Features:
             or said in _NEGATIONS
             or token.type == "WORD"
             and said.replace("'", "").replace("\u2019", "") == "nt"  # "wasnt'": was + nt'
+            or token.type == "WORD"
+            and (_misspelt_not(said) or re.fullmatch(r"[a-z]+['\u2019]nt['\u2019]?", said))
             or said.startswith("un")
+            and said not in keywords  # "undo" is no "un-" "do"
+            and len(said[2:].lstrip("-")) >= 4
             and said[2:].lstrip("-") in keywords
         ):
             polarity += 1
@@ -1765,6 +1787,8 @@ def features(text: str) -> Features:
         rest = [t for t in words[2:] if t.type != "COMMA"]
         verb = str(rest[0]).lower() if rest else ""
         moods = frozenset({QUESTION if _close(verb, _ASKING_VERBS) else ORDER})
+    elif first == "do" and "?" not in clean:
+        moods = frozenset({QUESTION, ORDER})  # "Do agents ... ?" asks, "Do it." orders
     elif _close(first, _QUESTION_WORDS):
         moods = frozenset({QUESTION})
     elif _close(first, _TIME_WORDS):
