@@ -23,7 +23,7 @@ from lark import Lark
 
 from assistant.core.errors import InputError
 from assistant.core.resources import grammar_path
-from assistant.dialogue.session import ACTING_CLAUSES
+from assistant.dialogue.kinds import ACTING_CLAUSES
 from assistant.language.clauses import Clause, Utterance
 from assistant.language.parse import EXAMPLES, features, keeps_meaning, normalized, parse, postlex
 

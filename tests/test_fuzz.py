@@ -285,6 +285,7 @@ def test_a_refused_why_leaves_the_question_facts(monkeypatch: pytest.MonkeyPatch
     """An explanation refused after its question was grounded (the fuzz found
     ``Why?`` growing the session's question facts) leaves them as they were."""
     from assistant.core.errors import InputError
+    from assistant.dialogue import why
 
     session = Session(load_scenario(default_scenario()), speaker=3)
     assert session.handle("Which agents are covered by UATM 1?").ok
@@ -293,7 +294,7 @@ def test_a_refused_why_leaves_the_question_facts(monkeypatch: pytest.MonkeyPatch
     def refuse(*_: object, **__: object) -> Reply:
         raise InputError("Unable: reasoning took longer than 10 s")
 
-    monkeypatch.setattr(session, "_explained", refuse)
+    monkeypatch.setattr(why, "explained", refuse)
     for sentence in ("Why?", "Why is agent 3 not covered by UATM 1?", "Where is agent 5?"):
         reply = session.handle(sentence)
         if reply.kind == ERROR:

@@ -3,6 +3,10 @@ modules of its own stage or of the stages before it, there is no import cycle
 (imports inside functions counted too), only the interfaces render with rich,
 and the audit reports read the journal model, nothing imports back.
 
+An import under ``if TYPE_CHECKING:`` must follow the stage order too, but it makes
+no cycle: it is never run. (The handlers of ``assistant/dialogue`` name the
+``Session`` that calls them that way.)
+
 The order: core, language, world, explain, dialogue, audit, interfaces.
 """
 
@@ -31,13 +35,30 @@ def modules() -> dict[str, Path]:
     return found
 
 
-def imports(name: str, path: Path) -> set[str]:
-    """The modules of the package that ``name`` imports, anywhere in its code."""
+def _type_only(tree: ast.Module) -> set[ast.AST]:
+    """The import statements under ``if TYPE_CHECKING:``."""
+    out: set[ast.AST] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and ast.unparse(node.test) in (
+            "TYPE_CHECKING",
+            "typing.TYPE_CHECKING",
+        ):
+            for child in node.body:
+                out.update(ast.walk(child))
+    return out
+
+
+def imports(name: str, path: Path, typing: bool = True) -> set[str]:
+    """The modules of the package that ``name`` imports, anywhere in its code
+    (but, without ``typing``, under ``if TYPE_CHECKING:``)."""
     tree = ast.parse(path.read_text(encoding="utf-8"))
     package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
     out: set[str] = set()
     known = modules()
+    skipped = set() if typing else _type_only(tree)
     for node in ast.walk(tree):
+        if node in skipped:
+            continue
         targets: list[str] = []
         if isinstance(node, ast.Import):
             targets = [a.name for a in node.names]
@@ -81,7 +102,9 @@ def test_imports_follow_the_stage_order(name: str) -> None:
 
 def test_no_import_cycle() -> None:
     found = modules()
-    graph = {name: imports(name, path) - {"assistant"} for name, path in found.items()}
+    graph = {
+        name: imports(name, path, typing=False) - {"assistant"} for name, path in found.items()
+    }
     done: set[str] = set()
     path: list[str] = []
 

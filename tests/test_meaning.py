@@ -35,8 +35,9 @@ from hypothesis import strategies as st
 
 from assistant.core.errors import InputError
 from assistant.core.resources import encoding_path
+from assistant.dialogue.kinds import ACTING_CLAUSES, TIME_CLAUSES
 from assistant.dialogue.reply import ANSWER, ERROR, EXPLANATION, ORDER
-from assistant.dialogue.session import ACTING_CLAUSES, TIME_CLAUSES, Session
+from assistant.dialogue.session import Session
 from assistant.language.clauses import (
     AskCorridor,
     AskCovered,

@@ -25,8 +25,9 @@ from prompt_toolkit.output import DummyOutput
 
 from assistant.audit import journal
 from assistant.core.resources import default_scenario
+from assistant.dialogue.phrasing import said_back
 from assistant.dialogue.reply import Reply
-from assistant.dialogue.session import Session, said_back
+from assistant.dialogue.session import Session
 from assistant.interfaces import cli, repl
 from assistant.interfaces.render import console
 from assistant.interfaces.transcript import read_transcript

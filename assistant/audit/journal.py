@@ -360,7 +360,7 @@ def keyed_header(header: dict[str, Any], key: bytes | None) -> dict[str, Any]:
 def network_of(scenario: Scenario) -> dict[str, Any]:
     """What a report draws: vertiports, corridors and their waypoints, coverage,
     and where the agents are and go at the first step."""
-    from assistant.dialogue.session import chain
+    from assistant.dialogue.phrasing import chain
 
     def ints(name: str, arity: int) -> list[tuple[int, ...]]:
         out = []
@@ -442,7 +442,7 @@ def readable(value: Any) -> Any:
 def decision_record(session: Session, order: CommittedOrder, reply: Reply) -> dict[str, Any]:
     """A committed order: what it decided, why (the justification graph of its
     ``rerouted`` atoms in the session's answer set), where the agents were."""
-    from assistant.dialogue.session import chain
+    from assistant.dialogue.phrasing import chain
     from assistant.world.facts import fn
 
     d = order.decision
