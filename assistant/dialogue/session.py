@@ -780,7 +780,7 @@ class Session:
         """What the scenario decides of the manager's words, before anything is
         done: a corridor named ``between`` two vertiports is the one corridor
         between them (with two, the manager is asked which; with none, told so),
-        and ``proceed direct vp7`` the ``ChangeRoute`` it makes (``_route_via``),
+        and ``proceed direct vp7`` the ``ChangeRoute`` it makes (``whatif.route_via``),
         which is what the readback says."""
         clauses: list[Clause] = []
         for c in utterance.clauses:
