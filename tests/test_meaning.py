@@ -491,8 +491,9 @@ def test_a_mistyped_not_is_suggested_as_not(typed: str, sentence: str) -> None:
     ],
 )
 def test_what_the_fuzzer_found_keeps_its_meaning(said: str) -> None:
-    """Mutated sentences the fuzz above once found a wrong suggestion for."""
-    _check_suggestion(said)
+    """Mutated sentences the fuzz above once found a wrong suggestion for (none
+    parses, so each gets a suggestion to check)."""
+    assert _check_suggestion(said) is not None
 
 
 def test_a_mistyped_do_it_is_still_suggested() -> None:

@@ -160,7 +160,7 @@ def order_reply(
     rest = sorted(set(d.unreachable) - set(d.pending))
     if rest:
         parts.append(f"Not reached: no UATM covers {en.agents(rest)}; plan unchanged.")
-    parts.extend(clearance_texts(session, clauses, d, through))
+    parts.extend(_clearance_texts(session, clauses, d, through))
     reasons: dict[str, list[int]] = {}
     for u in d.unable:
         reasons.setdefault(u.reason, []).append(u.agent)
@@ -206,7 +206,9 @@ def unable(
     return replace(reply, text=text, extra=extra)
 
 
-def clearance_texts(session: Session, clauses: list[Order], d: Decision, through: int) -> list[str]:
+def _clearance_texts(
+    session: Session, clauses: list[Order], d: Decision, through: int
+) -> list[str]:
     """What an order about a corridor, a clearance or a hold says it did."""
     out: list[str] = []
     agent = session._addressed

@@ -17,6 +17,8 @@ from assistant.dialogue.why import (
     NO_ANSWER,
     Answered,
     answers_of,
+    plan_of,
+    position_of,
     reached_by,
     relay_path,
     shown_by,
@@ -52,7 +54,7 @@ if TYPE_CHECKING:
 
 
 #: How an ``AskAgents`` question says its state or place.
-AGENT_STATES = {
+_AGENT_STATES = {
     "holding": "holding",
     "waiting_takeoff": "waiting for take-off",
     "waiting_landing": "waiting to land",
@@ -62,7 +64,7 @@ AGENT_STATES = {
 }
 
 
-NO_CLOSURE = "No order has been given, so no corridor is closed: there is nothing to explain."
+_NO_CLOSURE = "No order has been given, so no corridor is closed: there is nothing to explain."
 
 
 def ask_covered(session: Session, utterance: Utterance, clause: AskCovered) -> Reply:
@@ -74,7 +76,7 @@ def ask_covered(session: Session, utterance: Utterance, clause: AskCovered) -> R
     m, group = clause.uatm, ""
     if clause.heading_to is not None:
         group = f" heading to vp{clause.heading_to}"
-    if not ids and (clause.negated or group) and not any_flying(session, model, clause.heading_to):
+    if not ids and (clause.negated or group) and not _any_flying(session, model, clause.heading_to):
         # Nobody to cover or not: say so, not "every flying agent is covered".
         text = f"No flying agent is heading to vp{clause.heading_to}."
         if clause.heading_to is None:
@@ -94,7 +96,7 @@ def ask_covered(session: Session, utterance: Utterance, clause: AskCovered) -> R
     return Reply(input=utterance.text, ok=True, kind=ANSWER, text=text, agents=ids)
 
 
-def any_flying(session: Session, model: Model, heading_to: int | None) -> bool:
+def _any_flying(session: Session, model: Model, heading_to: int | None) -> bool:
     """Whether some agent flies now (heading to ``heading_to``, when given)."""
     last = len(session.orders)
     return any(
@@ -105,6 +107,14 @@ def any_flying(session: Session, model: Model, heading_to: int | None) -> bool:
 
 
 def ask_where(session: Session, utterance: Utterance, clause: AskWhere) -> Reply:
+    """``Where is agent A?``; ``Why?`` then asks it again (``why_asked``)."""
+    reply = _where(session, utterance, clause)
+    origin = Origin(session.turn, utterance.text, clause.span)
+    session._why_next = why_asked(fn("where", clause.agent), origin, reply.text, position_of)
+    return reply
+
+
+def _where(session: Session, utterance: Utterance, clause: AskWhere) -> Reply:
     a = clause.agent
     origin = Origin(session.turn + 1, utterance.text, clause.span)
     q, model = session._query(fn("where", a), origin)
@@ -139,6 +149,14 @@ def ask_where(session: Session, utterance: Utterance, clause: AskWhere) -> Reply
 
 
 def ask_route(session: Session, utterance: Utterance, clause: AskRoute) -> Reply:
+    """``What is agent A's route?``; ``Why?`` then asks it again (``why_asked``)."""
+    reply = _route(session, utterance, clause)
+    origin = Origin(session.turn, utterance.text, clause.span)
+    session._why_next = why_asked(fn("route", clause.agent), origin, reply.text, plan_of)
+    return reply
+
+
+def _route(session: Session, utterance: Utterance, clause: AskRoute) -> Reply:
     a = clause.agent
     origin = Origin(session.turn + 1, utterance.text, clause.span)
     q, model = session._query(fn("route", a), origin)
@@ -155,7 +173,7 @@ def ask_route(session: Session, utterance: Utterance, clause: AskRoute) -> Reply
     return Reply(utterance.text, True, ANSWER, text, extra={"route": list(stops)})
 
 
-def corridor_state(session: Session, frm: int, to: int) -> tuple[bool, Symbol | None, str]:
+def _corridor_state(session: Session, frm: int, to: int) -> tuple[bool, Symbol | None, str]:
     """Whether the corridor ``frm -> to`` is closed by the orders in force, the
     atom that says so (``closed/3`` of the last order kept; None before any
     order), and a sentence saying it."""
@@ -183,7 +201,7 @@ def corridor_state(session: Session, frm: int, to: int) -> tuple[bool, Symbol | 
 def ask_corridor(session: Session, utterance: Utterance, clause: AskCorridor) -> Reply:
     """``Is the corridor from vp2 to vp3 still congested?``: whether an order in
     force closes it (a report of congestion not cleared since)."""
-    closed, atom, said = corridor_state(session, clause.frm, clause.to)
+    closed, atom, said = _corridor_state(session, clause.frm, clause.to)
     session._commit_turn()
     answer = "Yes" if closed == clause.closed else "No"
     reply = Reply(
@@ -194,7 +212,7 @@ def ask_corridor(session: Session, utterance: Utterance, clause: AskCorridor) ->
         extra={"corridor": [clause.frm, clause.to], "closed": closed},
     )
     session._why_next = why_fact(
-        reply.text, (atom,) if atom is not None else (), closed, NO_CLOSURE
+        reply.text, (atom,) if atom is not None else (), closed, _NO_CLOSURE
     )
     return reply
 
@@ -233,22 +251,22 @@ def ask_shift(
     encodings/questions.lp, answered from its atoms and explained by ``Why?``
     from them (``why_asked``: the question asked again)."""
     origin = Origin(session.turn + 1, utterance.text, clause.span)
-    form, answered = shift_form(session, clause)
+    form, answered = _shift_form(session, clause)
     q, model = session._query(form, origin)
-    text, extra, agents = shift_answer(session, clause, q, model)
+    text, extra, agents = _shift_answer(session, clause, q, model)
     session._commit_turn()
     session._why_next = why_asked(form, origin, text, answered)
     return Reply(utterance.text, True, ANSWER, text, agents=agents, extra=extra)
 
 
-def shift_form(session: Session, clause: Shift) -> tuple[Symbol, Answered]:
+def _shift_form(session: Session, clause: Shift) -> tuple[Symbol, Answered]:
     """The form of a shift question's ``query/2`` and what its ``Why?`` explains."""
     if isinstance(clause, AskAgents):
         return fn(clause.state, *clause.vps), answers_of
     if isinstance(clause, AskCoveringPlace):
         if clause.corridor is not None:
             u, v = clause.corridor
-            waypoint_exists(session, u, v, clause.waypoint or 0)
+            _waypoint_exists(session, u, v, clause.waypoint or 0)
             form = fn("covers_wp", u, v, clause.waypoint or 0)
         else:
             form = fn("covers_vp", clause.vp or 0)
@@ -259,7 +277,7 @@ def shift_form(session: Session, clause: Shift) -> tuple[Symbol, Answered]:
     if isinstance(clause, AskStep):
         return Function("step"), shown_by("current_step", [])
     if isinstance(clause, AskWhen):
-        return fn("when", clause.agent, when_to(session, clause)), shown_by(
+        return fn("when", clause.agent, _when_to(session, clause)), shown_by(
             "eta", [], "I made no prediction, so there is nothing to explain."
         )
     if isinstance(clause, AskOrders):
@@ -271,7 +289,7 @@ def shift_form(session: Session, clause: Shift) -> tuple[Symbol, Answered]:
     )
 
 
-def when_to(session: Session, clause: AskWhen) -> int:
+def _when_to(session: Session, clause: AskWhen) -> int:
     """The vertiport ``When will agent A ...?`` asks about: the one named, or
     the end of its plan in force (0 when it has none)."""
     if clause.vp is not None:
@@ -283,15 +301,15 @@ def when_to(session: Session, clause: AskWhen) -> int:
     return ends[0] if ends else 0
 
 
-def when_answer(
+def _when_answer(
     session: Session, clause: AskWhen, etas: list[tuple[int, ...]], model: Model
 ) -> tuple[str, dict[str, Any], tuple[int, ...] | None]:
     """When agent A reaches a vertiport: a prediction (``eta/4``), or where
     it is when none can be made (on the ground, waiting to land, landed)."""
-    a, t, v = clause.agent, session.now, when_to(session, clause)
+    a, t, v = clause.agent, session.now, _when_to(session, clause)
     land = clause.vp is None
     extra: dict[str, Any] = {"agent": a, "vertiport": v or None, "step": None}
-    state = agent_state(session, a, t)
+    state = _agent_state(session, a, t)
     if state is not None:
         name, at = state
         said = {
@@ -321,7 +339,7 @@ def when_answer(
     return text, extra, None
 
 
-def waypoint_exists(session: Session, u: int, v: int, p: int) -> None:
+def _waypoint_exists(session: Session, u: int, v: int, p: int) -> None:
     """A waypoint asked about must be one of its corridor's (``wp/3``)."""
     points = sorted(r[2] for r in session.state_model().rows("wp", 3) if r[:2] == (u, v))
     if p not in points:
@@ -331,7 +349,7 @@ def waypoint_exists(session: Session, u: int, v: int, p: int) -> None:
         )
 
 
-def shift_answer(
+def _shift_answer(
     session: Session,
     clause: Shift,
     q: int,
@@ -345,7 +363,7 @@ def shift_answer(
 
     if isinstance(clause, AskAgents):
         ids = tuple(a for (a,) in of("answer", 2))
-        where = AGENT_STATES[clause.state].format(*clause.vps)
+        where = _AGENT_STATES[clause.state].format(*clause.vps)
         verb = "is" if len(ids) == 1 else "are"
         if not ids:
             text = f"No agent is {where} at step {t}."
@@ -368,12 +386,12 @@ def shift_answer(
             text = f"No UATM covers {place}."
         return text, {"uatms": list(ids)}, None
     if isinstance(clause, AskReach):
-        return reach_answer(session, clause.agent, [m for (m,) in of("reaches", 2)], model)
+        return _reach_answer(session, clause.agent, [m for (m,) in of("reaches", 2)], model)
     if isinstance(clause, AskStep):
         step = next((s for (s,) in of("current_step", 2)), t)
         return f"It is step {step}.", {"step": step}, None
     if isinstance(clause, AskWhen):
-        return when_answer(session, clause, [r for r in of("eta", 4)], model)
+        return _when_answer(session, clause, [r for r in of("eta", 4)], model)
     if isinstance(clause, AskOrders):
         standing: dict[int, int] = {r: t for (r, t) in of("standing", 3)}
         kept = [o for o in session.orders if o.number in standing]
@@ -393,11 +411,11 @@ def shift_answer(
     if not corridors:
         why = "no order has been given" if not session.orders else "no order in force closes one"
         return f"No corridor is closed; {why}.", {"closed": []}, None
-    lines = [corridor_state(session, u, v)[2] + "." for (u, v) in corridors]
+    lines = [_corridor_state(session, u, v)[2] + "." for (u, v) in corridors]
     return "\n".join(lines), {"closed": [list(c) for c in corridors]}, None
 
 
-def reach_answer(
+def _reach_answer(
     session: Session, a: int, ids: list[int], model: Model
 ) -> tuple[str, dict[str, Any], tuple[int, ...] | None]:
     """Who can reach agent ``a`` now and through whom: each covering UATM the
@@ -428,7 +446,7 @@ def asked(session: Session, utterance: Utterance) -> Reply:
     corridors: list[dict[str, object]] = []
     for c in utterance.clauses:
         if isinstance(c, CORRIDOR_CLAUSES):
-            closed, _, said = corridor_state(session, c.frm, c.to)
+            closed, _, said = _corridor_state(session, c.frm, c.to)
             answers.append(said)
             corridors.append({"corridor": [c.frm, c.to], "closed": closed})
         elif isinstance(c, TIME_CLAUSES):
@@ -495,12 +513,12 @@ def asked(session: Session, utterance: Utterance) -> Reply:
         atom = fn("closed", session.orders[-1].number, c.frm, c.to)
         session._why_next = why_fact(reply.text, (atom,), bool(corridors[0]["closed"]), "")
     else:
-        instead = NO_CLOSURE if corridor else "Nothing was done, so there is nothing to explain."
+        instead = _NO_CLOSURE if corridor else "Nothing was done, so there is nothing to explain."
         session._why_next = instead
     return reply
 
 
-def agent_state(session: Session, a: int, t: int) -> tuple[str, int] | None:
+def _agent_state(session: Session, a: int, t: int) -> tuple[str, int] | None:
     """Where agent ``a`` is at step ``t`` when not in the air: (state, vertiport)."""
     model = session.reasoner.model()
     for name in ("landed", "arrived", "waiting"):

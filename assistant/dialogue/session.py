@@ -41,7 +41,7 @@ from assistant.dialogue.kinds import (
 )
 from assistant.dialogue.phrasing import chain, corridors, names, read_decision, readback, said_back
 from assistant.dialogue.reply import ANSWER, EXPLANATION, ORDER, Reply, Reroute, error_reply
-from assistant.dialogue.why import WhyOf, plan_of, position_of, why_asked
+from assistant.dialogue.why import WhyOf
 from assistant.dialogue.world import _PLANNER, CommittedOrder, Told, World, _atoms, _told
 from assistant.explain.explainer import Explainer, Explanation
 from assistant.explain.match import Table
@@ -592,18 +592,12 @@ class Session:
     def _on_ask_where(self, utterance: Utterance) -> Reply:
         clause = self._single(utterance)
         assert isinstance(clause, AskWhere)
-        reply = questions.ask_where(self, utterance, clause)
-        origin = Origin(self.turn, utterance.text, clause.span)
-        self._why_next = why_asked(fn("where", clause.agent), origin, reply.text, position_of)
-        return reply
+        return questions.ask_where(self, utterance, clause)
 
     def _on_ask_route(self, utterance: Utterance) -> Reply:
         clause = self._single(utterance)
         assert isinstance(clause, AskRoute)
-        reply = questions.ask_route(self, utterance, clause)
-        origin = Origin(self.turn, utterance.text, clause.span)
-        self._why_next = why_asked(fn("route", clause.agent), origin, reply.text, plan_of)
-        return reply
+        return questions.ask_route(self, utterance, clause)
 
     def _on_ask_corridor(self, utterance: Utterance) -> Reply:
         clause = self._single(utterance)
@@ -1165,8 +1159,10 @@ class Session:
         )
 
 
-#: The handler of each sentence kind (a method of ``Session``, given the utterance),
-#: by the type of the sentence's first clause; ``Session._dispatch`` chooses.
+#: The handler of each sentence kind (given the session and the utterance: a method
+#: of ``Session``, which passes the clause on to the function of its kind's module,
+#: or that function itself), by the type of the sentence's first clause;
+#: ``Session._dispatch`` chooses.
 _HANDLERS: dict[type, Callable[[Session, Utterance], Reply]] = {
     Confirm: Session._on_confirm,
     SayAgain: Session._on_say_again,

@@ -26,7 +26,7 @@ if TYPE_CHECKING:
 STEP_LIMIT = 200
 
 
-def step_atoms(report: StepReport, fresh: Sequence[Symbol]) -> list[Symbol]:
+def _step_atoms(report: StepReport, fresh: Sequence[Symbol]) -> list[Symbol]:
     """What ``Why?`` explains of a step: the atoms of the events its report
     tells, or, when it tells none, the agents' positions."""
     told = {(e.kind, e.agent) for e in report.events}
@@ -76,7 +76,7 @@ def advance(
             )
     else:
         target = start + STEP_LIMIT
-        can_land(session, clause.agent)
+        _can_land(session, clause.agent)
     replayed, session.stop_after = session.stop_after, None
     reasoner = session._reasoner()
     #: Each step done: its report, its messages and its event atoms.
@@ -110,7 +110,7 @@ def advance(
             session._carry = (t, carried_rows(fresh, t))
             busy = False
             if isinstance(clause, RunUntilLands):
-                stop = landing_stop(session, clause.agent)
+                stop = _landing_stop(session, clause.agent)
                 if stop:
                     break
     except (InputError, KeyboardInterrupt) as error:
@@ -165,7 +165,7 @@ def advance(
             lines.append(f"Stopped at step {session.now} of {target}: {reason}.")
         extra["stopped"] = {"step": session.now, "target": target, "by": by, "reason": reason}
     if done:
-        last, atoms = reports[-1].step, step_atoms(reports[-1], done[-1][2])
+        last, atoms = reports[-1].step, _step_atoms(reports[-1], done[-1][2])
         session._why_next = lambda session: (f"Step {last}:", session.explainer().why(*atoms))
     return Reply(utterance.text, stopped is None, STEP, "\n".join(lines), extra=extra)
 
@@ -182,7 +182,7 @@ def carried(session: Session, t: int) -> dict[str, set[tuple[int, ...]]]:
     return out
 
 
-def landing_reason(session: Session, a: int, name: str) -> tuple[str, int] | None:
+def _landing_reason(session: Session, a: int, name: str) -> tuple[str, int] | None:
     """The first (reason, vertiport) of ``name/4`` of encodings/questions.lp
     (``no_landing``, ``run_ends``) for agent ``a`` now, asked as a question
     the assistant puts to itself (``World.probes``); None when none holds."""
@@ -195,10 +195,10 @@ def landing_reason(session: Session, a: int, name: str) -> tuple[str, int] | Non
     return found[0] if found else None
 
 
-def can_land(session: Session, a: int) -> None:
+def _can_land(session: Session, a: int) -> None:
     """Refuse ``Run until agent A lands`` when time alone would not bring it
     down: what ``no_landing/4`` of encodings/questions.lp says."""
-    found = landing_reason(session, a, "no_landing")
+    found = _landing_reason(session, a, "no_landing")
     if found is None:
         return
     reason, v = found
@@ -219,10 +219,10 @@ def can_land(session: Session, a: int) -> None:
     )
 
 
-def landing_stop(session: Session, a: int) -> str:
+def _landing_stop(session: Session, a: int) -> str:
     """Why a run until agent ``a`` lands stops now ('' to go on): what
     ``run_ends/4`` of encodings/questions.lp says at this step."""
-    found = landing_reason(session, a, "run_ends")
+    found = _landing_reason(session, a, "run_ends")
     if found is None:
         return ""
     reason, v = found

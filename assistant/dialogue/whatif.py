@@ -26,7 +26,7 @@ if TYPE_CHECKING:
     from assistant.dialogue.session import Session
 
 
-def what_if_order(session: Session, clause: WhatIfCongested | WhatIfRerouted) -> str:
+def _what_if_order(session: Session, clause: WhatIfCongested | WhatIfRerouted) -> str:
     """The order a what-if asks about, as the statement that gives it: the
     report to the speaker's UATM, or the agent's new route via the vertiport
     (its corridor, the shortest path on to the vertiport, then to its
@@ -81,7 +81,7 @@ def what_if_reply(
     """``What if ...?``: the order reasoned as a readback would (``_order``,
     which decides without committing), then given up: nothing changes.
     ``Why?`` explains the decision; ``Do it.`` gives the order."""
-    statement = what_if_order(session, clause)
+    statement = _what_if_order(session, clause)
     hypothetical = parse(statement)
     order_clauses = [c for c in hypothetical.clauses if isinstance(c, ORDER_CLAUSES)]
     session._check_names(hypothetical)

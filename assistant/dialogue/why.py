@@ -40,7 +40,7 @@ Claim = dict[str, int | str]
 
 
 #: The facts of the order clauses that can give agents new routes.
-ROUTING = ("congested", "detour_via", "detour_route", "reroute_agent")
+_ROUTING = ("congested", "detour_via", "detour_route", "reroute_agent")
 
 
 #: What ``Why?`` says of a reply: a function of the session that makes its
@@ -220,7 +220,7 @@ def explained(
     return Reply(utterance.text, True, EXPLANATION, text, extra=extra)
 
 
-def orders_about(session: Session, agent: int) -> list[CommittedOrder]:
+def _orders_about(session: Session, agent: int) -> list[CommittedOrder]:
     return [o for o in session.orders if agent in o.decision.concerned]
 
 
@@ -253,18 +253,18 @@ def answer_why(session: Session, utterance: Utterance, clause: Clause) -> Reply:
     if isinstance(clause, WhyRerouted):
         return why_rerouted(session, utterance, clause, ex)
     if isinstance(clause, (WhyRelayed, WhyReached)):
-        return why_sent(session, utterance, clause, model, ex)
+        return _why_sent(session, utterance, clause, model, ex)
     raise InputError("I cannot explain that")
 
 
-def decided_about(session: Session, agent: int) -> CommittedOrder:
+def _decided_about(session: Session, agent: int) -> CommittedOrder:
     """The order a why or why-not about ``agent`` cites when no order rerouted
     it: the last that concerned it, else the last that could give routes
     (a report or a detour), else the last order."""
-    about = orders_about(session, agent)
+    about = _orders_about(session, agent)
     if about:
         return about[-1]
-    routing = [o for o in session.orders if any(f.atom[0] in ROUTING for f in o.facts)]
+    routing = [o for o in session.orders if any(f.atom[0] in _ROUTING for f in o.facts)]
     return (routing or session.orders)[-1]
 
 
@@ -284,7 +284,7 @@ def why_rerouted(
         if clause.negated:
             lead = f"Agent {a} was in fact rerouted by order {o.number} (turn {o.turn}):"
         return explained(session, utterance, clause, ex.why(atom), lead, claim, True)
-    o = decided_about(session, a)
+    o = _decided_about(session, a)
     claim = {"fact": "rerouted", "agent": a, "order": o.number}
     atom = fn("rerouted", o.number, a)
     fact = "" if clause.negated else "in fact "
@@ -293,7 +293,7 @@ def why_rerouted(
     return explained(session, utterance, clause, ex.why_not(atom), lead, claim, False)
 
 
-def why_sent(
+def _why_sent(
     session: Session,
     utterance: Utterance,
     clause: WhyRelayed | WhyReached,
@@ -309,7 +309,7 @@ def why_sent(
     a, m = clause.agent, clause.uatm
     relay = isinstance(clause, WhyRelayed)
     rerouted = [o for o in session.orders if any(r.agent == a for r in o.decision.reroutes)]
-    o = rerouted[-1] if rerouted else decided_about(session, a)
+    o = rerouted[-1] if rerouted else _decided_about(session, a)
     given = next((r for r in o.decision.reroutes if r.agent == a), None)
     speaker = next((t for (r, t) in model.rows("speaks_through", 2) if r == o.number), None)
     sent = given is not None and given.via[-1] == m
@@ -361,7 +361,7 @@ def why_delivered(
             f"no order held a route for agent {a}: "
             + (
                 "it was reached when the order was given"
-                if orders_about(session, a)
+                if _orders_about(session, a)
                 else "no order concerned it"
             ),
             suggestion=f"Why was agent {a} rerouted?",

@@ -1593,6 +1593,23 @@ _ASKING_VERBS = frozenset(["report", "say", "tell", "state", "confirm", "give"])
 _NEGATIONS = frozenset({"not", "n't", "never"})
 
 
+def _negates(token: Token, said: str, keywords: Collection[str]) -> bool:
+    """Whether a word (``said``, lower case) is a negation: ``not``, ``n't``,
+    ``never``; ``nt`` (``wasnt'``: was + nt'), "not" misspelt (``nott``) or an
+    auxiliary + ``'nt`` (``is'nt``); ``un-`` before a keyword of four letters or
+    more (``uncovered``), but not a keyword itself (``undo`` is no un- do)."""
+    if token.type == "NOT" or said in _NEGATIONS:
+        return True
+    if token.type == "WORD" and (
+        said.replace("'", "").replace("\u2019", "") == "nt"
+        or _misspelt_not(said)
+        or re.fullmatch(r"[a-z]+['\u2019]nt['\u2019]?", said)
+    ):
+        return True
+    stem = said[2:].lstrip("-")
+    return said.startswith("un") and said not in keywords and len(stem) >= 4 and stem in keywords
+
+
 def _misspelt_not(word: str) -> bool:
     """``word`` is "not" typed one letter off (``nott``, ``nto``, ``noot``, ``nt``):
     an n and a t, one edit from "not", and no other English word this language
@@ -1638,11 +1655,12 @@ _ACT_SYNONYMS = {"affirmative": "affirm", "ok": "correct", "okay": "correct"}
 class Features:
     """What a sentence means, as far as a suggestion must keep it.
 
-    ``polarity``: how many negations (``not``, ``n't``, ``never``, ``un-`` before
-    a keyword: ``uncovered``, and "not" misspelt: ``nott``); ``entities``: the (kind, number) of each name
-    (``agent``, ``uatm``, ``vp``, ``step``, ``waypoint``; a kind without a number
-    or a number without a kind has None there, and a number that can name
-    nothing, as ``agent 0``, None); ``addressee``: the name it opens with;
+    ``polarity``: how many negations (``_negates``: ``not``, ``n't``, ``never``,
+    "not" misspelt as ``nott``, ``un-`` before a keyword: ``uncovered``);
+    ``entities``: the (kind, number) of each name (``agent``, ``uatm``, ``vp``,
+    ``step``, ``waypoint``; a kind without a number or a number without a kind
+    has None there, and a number that can name nothing, as ``agent 0``, None);
+    ``addressee``: the name it opens with;
     ``moods``: what saying it may do (one of ``QUESTION``, ``ORDER``, ``TIME``,
     ``CONVERSATION`` when it parses; guessed from its first words otherwise);
     ``asked``: said as a question (a ``?``, an opening ``can`` / ``what if``,
@@ -1732,18 +1750,7 @@ def features(text: str) -> Features:
     i = 0
     while i < len(tokens):
         token, said = tokens[i], str(tokens[i]).lower()
-        if (
-            token.type == "NOT"
-            or said in _NEGATIONS
-            or token.type == "WORD"
-            and said.replace("'", "").replace("\u2019", "") == "nt"  # "wasnt'": was + nt'
-            or token.type == "WORD"
-            and (_misspelt_not(said) or re.fullmatch(r"[a-z]+['\u2019]nt['\u2019]?", said))
-            or said.startswith("un")
-            and said not in keywords  # "undo" is no "un-" "do"
-            and len(said[2:].lstrip("-")) >= 4
-            and said[2:].lstrip("-") in keywords
-        ):
+        if _negates(token, said, keywords):
             polarity += 1
         if said == "cleared":  # "cleared to" land, "cleared for" take-off, "is cleared": clear
             acts.add({"to": "land", "for": "takeoff"}.get(following_word(i), "clear"))
