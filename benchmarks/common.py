@@ -121,19 +121,20 @@ def save_calls(
 class BareCalls:
     """The bare baseline: the calls ``save_calls`` wrote, done again by clingo alone
     on a fresh ``Control`` (the scenario and the encodings as program text, as the
-    reasoner gives them to the grounder: ``grounding_text``; each call's facts
+    reasoner gives them to the grounder: ``reason.encodings()``, each rule of an
+    order part a part of its own; each call's facts
     through the backend, then its parts grounded), one solve, and
     the atoms of the predicates ``read`` counted (``counts``)."""
 
     def __init__(self, calls_file: str) -> None:
         import clingo
 
-        from assistant.world.reason import ENCODINGS, grounding_text
+        from assistant.world.reason import encodings
 
         spec = json.loads(Path(calls_file).read_text(encoding="utf-8"))
         self.spec = spec
         self.program = Path(spec["scenario"]).read_text(encoding="utf-8")
-        self.encodings = [grounding_text(name) for name in ENCODINGS]
+        self.encodings = encodings().statements
         self.calls = [
             (
                 [(name, [clingo.parse_term(a) for a in args]) for name, args in parts],
@@ -149,12 +150,14 @@ class BareCalls:
     def once(self) -> float:
         """One run; its seconds, from the call ``timed_from`` on."""
         import clingo
+        import clingo.ast
 
         t0 = time.perf_counter()
         ctl = clingo.Control(["--warn=none", "--models=1"])
         ctl.add("base", [], self.program)
-        for text in self.encodings:
-            ctl.add("base", [], text)
+        with clingo.ast.ProgramBuilder(ctl) as builder:
+            for statement in self.encodings:
+                builder.add(statement)
         for i, (parts, facts) in enumerate(self.calls):
             if i == self.timed_from and i > 0:  # what came before the measured sentence
                 ctl.solve()

@@ -6,6 +6,7 @@ expected it gives way to the Python API."""
 from __future__ import annotations
 
 import re
+from pathlib import Path
 from typing import Any
 
 import clingo
@@ -201,3 +202,78 @@ def test_the_grounder_text_gives_the_same_answer_set(
     written = _session_atoms(scenario, speaker, sentences)
     assert given == written
     assert len(given) > 500
+
+
+# --- An order grounds only the rules that can hold for it (reason.PRUNE) ------------------
+
+
+def _orders_session(path: Path, speaker: int, rounds: int) -> tuple[list[Any], frozenset[str]]:
+    """A session that gives every order form ``forms`` finds (some refused, some
+    kept, some read back and confirmed), then a step, ``rounds`` times: its
+    structured replies, and the atoms of every control."""
+    from test_authority import forms, sentence
+
+    session = Session(load_scenario(path), speaker=speaker)
+    replies: list[Any] = []
+    for _ in range(rounds):
+        for addressee, text, _allowed in list(forms(session))[:12]:
+            reply = session.handle(sentence(session, addressee, text))
+            replies.append(reply.to_json())
+            if session.pending is not None:
+                replies.append(session.handle("Affirm.").to_json())
+        replies.append(session.handle("Next step.").to_json())
+    replies.append(session.handle("Why?").to_json())
+    atoms: set[str] = set()
+    for ctl in session.reasoner.controls:
+        atoms.update(str(a.symbol) for a in ctl.symbolic_atoms if a.is_fact)
+    return replies, frozenset(atoms)
+
+
+@pytest.mark.parametrize(
+    ("scenario", "speaker", "rounds"), [("paper", 3, 3), ("trip", 1, 4), ("trip", 3, 3)]
+)
+def test_an_order_grounds_fewer_rules_and_the_same_atoms(
+    monkeypatch: pytest.MonkeyPatch, scenario: str, speaker: int, rounds: int
+) -> None:
+    """With ``PRUNE`` (only the rules of the order parts that can have an instance
+    for the order) and without (all of them), sessions giving every order form
+    reply the same and ground the same atoms."""
+    path = default_scenario() if scenario == "paper" else encoding_path(f"scenarios/{scenario}.lp")
+    grounded: list[list[tuple[str, list[clingo.Symbol]]]] = []
+    original = reason.Reasoner._ground
+
+    def recording(self: Any, parts: Any, facts: Any, ctl: Any = None) -> None:
+        grounded.append(list(parts))
+        original(self, parts, facts, ctl)
+
+    monkeypatch.setattr(reason.Reasoner, "_ground", recording)
+    pruned = _orders_session(path, speaker, rounds)
+    parts_pruned = sum(len(p) for p in grounded)
+    grounded.clear()
+    monkeypatch.setattr(reason, "PRUNE", False)
+    whole = _orders_session(path, speaker, rounds)
+    assert pruned[0] == whole[0]
+    assert pruned[1] == whole[1]
+    assert len(pruned[1]) > 500
+    assert parts_pruned < 0.8 * sum(len(p) for p in grounded)  # rules were left out
+
+
+def test_a_rule_is_left_out_only_when_a_literal_of_it_cannot_hold() -> None:
+    enc = reason.encodings()
+    order = {"order", "send"}
+    base = {("order", 1), ("order_at", 2), ("order_by", 2)}
+    every = [r for r in enc.order_rules if r.of in order]
+    for given in (base, base | {("congested", 4)}, base | {("takeoff", 2)}):
+        kept, gives = enc.alive(order, given, set())
+        assert 0 < len(kept) < len(every)
+        have = given | gives | enc.elsewhere
+        for rule in every:
+            # kept exactly when each literal's predicate can have an atom for the order
+            assert (rule in kept) == (rule.needs <= have), rule
+        assert gives == {r.gives for r in kept if r.gives is not None}
+    # what the order's rules gave is read by the decision's
+    _, gives = enc.alive(order, base | {("congested", 4)}, set())
+    decide = {"decide", "sent"}
+    with_held, _ = enc.alive(decide, base | {("congested", 4)}, gives)
+    without, _ = enc.alive(decide, base | {("congested", 4)}, set())
+    assert len(without) < len(with_held)

@@ -56,6 +56,7 @@ from collections import Counter
 from collections.abc import Callable, Collection, Iterable, Iterator
 from dataclasses import dataclass, field
 from functools import cache, lru_cache
+from pathlib import Path
 from typing import Any
 
 from lark import Lark, Token, Transformer, v_args
@@ -66,6 +67,7 @@ from lark.parsers.lalr_analysis import Shift
 from lark.tree import Meta
 from rapidfuzz.distance import DamerauLevenshtein, Levenshtein
 
+from assistant.core import cache as core_cache
 from assistant.core.errors import InputError
 from assistant.core.resources import grammar_path
 from assistant.language.clauses import (
@@ -403,8 +405,24 @@ def build_parser(*, debug: bool = False) -> Lark:
 
 @cache
 def parser() -> Lark:
-    """The parser, built once."""
-    return build_parser()
+    """The parser, built once per process; what lark works out of the grammar
+    is kept on disk (``core.cache``: ``Lark.save``, read back by ``Lark.load``)."""
+    path = core_cache.path_of("parser", "lark")
+    if path is not None and core_cache.readable(path):
+        try:
+            with path.open("rb") as f:
+                return Lark.load(f)
+        except Exception:  # noqa: BLE001 (cut short or of another lark: built again)
+            pass
+    built = build_parser()
+    if path is not None:
+
+        def save(aside: Path) -> None:
+            with aside.open("wb") as f:
+                built.save(f)
+
+        core_cache.written(path, save)
+    return built
 
 
 def lex(text: str) -> Iterator[Token]:

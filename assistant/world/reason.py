@@ -31,6 +31,7 @@ from itertools import chain, islice
 import clingo
 from clingo import Number, Symbol, SymbolType, ast
 
+from assistant.core.cache import kept
 from assistant.core.errors import InputError
 from assistant.core.limits import MEMORY_SLACK, size_text
 from assistant.core.limits import resident_bytes as resident_bytes
@@ -79,8 +80,21 @@ class _Named(ast.Transformer):
 PROJECTED = "_none"
 
 
-@cache
 def grounding_text(name: str) -> str:
+    """The text of one encoding file as the grounder is given it (``_grounding``),
+    the encodings' kept on disk (``core.cache``)."""
+    if name in ENCODINGS:
+        return _grounding_texts()[name]
+    return _grounding(name)
+
+
+@cache
+def _grounding_texts() -> dict[str, str]:
+    """``_grounding`` of every encoding, worked out once for all processes."""
+    return kept("grounding", lambda: {name: _grounding(name) for name in ENCODINGS})
+
+
+def _grounding(name: str) -> str:
     """The text of one encoding file as the grounder is given it: the same
     statements, with every anonymous variable of a body literal made explicit
     (no comments).
@@ -149,6 +163,170 @@ def grounding_text(name: str) -> str:
 
     ast.parse_string(encoding_text(name), statement)
     return "\n".join(out) + "\n"
+
+
+#: The parts grounded with an order, their first parameter its number: each of
+#: their rules is also a part of its own (``order__5(r)``), so that a ground call
+#: takes only the rules that can hold for the order (``Encodings.alive``).
+ORDER_PARTS = frozenset({"order", "send", "decide", "sent"})
+
+Signature = tuple[str, int]
+#: Whether an order's ground calls take only the rules that can hold for it
+#: (``Encodings.alive``); off, every rule of the order parts (the tests compare).
+PRUNE = True
+#: In ``Encodings.elsewhere``: a rule whose head is not read there (all are kept).
+ANY: Signature = ("", -1)
+
+
+@dataclass(frozen=True)
+class OrderRule:
+    """A rule of an order part, grounded as a part of its own."""
+
+    #: Its own part (``order__5``) and the order part it is a rule of.
+    part: str
+    of: str
+    #: The predicates of its positive body literals whose first argument is the
+    #: order's number (``congested(r, K, U, V)``): without an atom of each for
+    #: the order, the rule has no instance.
+    needs: frozenset[Signature]
+    #: Its head's predicate when the head's first argument is the order's number.
+    gives: Signature | None
+
+
+@dataclass(frozen=True)
+class Encodings:
+    """What every control is given after the scenario (``statements``), and what
+    the reasoner reads of the order parts' rules to ground only those that can
+    hold for an order."""
+
+    statements: tuple[ast.AST, ...]
+    order_rules: tuple[OrderRule, ...]
+    #: The heads of the rules outside the order parts (any of their atoms may
+    #: have the order's number first).
+    elsewhere: frozenset[Signature]
+
+    def alive(
+        self, parts: Collection[str], given: Collection[Signature], held: Collection[Signature]
+    ) -> tuple[list[OrderRule], set[Signature]]:
+        """The rules of the order ``parts`` that can have an instance for an order
+        whose facts have the predicates ``given``, when rules grounded before for
+        it give ``held``; and what the heads of those give, with ``held``.
+
+        A rule is left out only when one of its ``needs`` is neither ``given``
+        nor the head of a rule elsewhere nor of a rule kept (the least fixpoint):
+        then no atom of that predicate with the order's number exists, and the
+        rule would have no instance; so the ground program is the same."""
+        have = set(given) | set(held) | self.elsewhere
+        gives = set(held)
+        rules = [r for r in self.order_rules if r.of in parts]
+        if ANY in self.elsewhere:
+            return rules, gives | {r.gives for r in rules if r.gives is not None}
+        kept: list[OrderRule] = []
+        left = rules
+        while True:
+            now = [r for r in left if r.needs <= have]
+            if not now:
+                return kept, gives
+            kept += now
+            left = [r for r in left if not r.needs <= have]
+            for r in now:
+                if r.gives is not None:
+                    have.add(r.gives)
+                    gives.add(r.gives)
+
+
+def encodings() -> Encodings:
+    """What every control is given after the scenario (``_encodings`` of the
+    encodings as the grounder is given them)."""
+    return _encodings(tuple(map(grounding_text, ENCODINGS)))
+
+
+def _first_is(term: ast.AST, param: str) -> bool:
+    """Whether an atom's first argument is the part's parameter ``param``."""
+    if term.ast_type != ast.ASTType.SymbolicAtom:
+        return False
+    symbol = term.symbol
+    if symbol.ast_type != ast.ASTType.Function or not symbol.arguments:
+        return False
+    first = symbol.arguments[0]
+    return bool(
+        first.ast_type == ast.ASTType.SymbolicTerm
+        and first.symbol.type == SymbolType.Function
+        and first.symbol.name == param
+        and not first.symbol.arguments
+    )
+
+
+def _atom_signature(term: ast.AST) -> Signature:
+    symbol = term.symbol
+    return (str(symbol.name), len(symbol.arguments))
+
+
+@cache
+def _encodings(encodings: tuple[str, ...]) -> Encodings:
+    """The statements every control is given after the scenario, parsed once per
+    process (a new control is given them as they are, not as text to parse
+    again: about 4 ms less a control on the paper's network): the texts of the
+    ``encodings`` (as the grounder is given them: ``grounding_text``), each rule
+    of an order part preceded by its own part; then, for each part with
+    parameters, ``part(Name, Params...)`` in that part. Each part instance
+    grounded says so: the guard the explainer puts on the part's rules
+    (assistant/world/rules.py). A question form's part is guarded by the
+    question part's, grounded with it."""
+    texts = list(encodings)
+    for name, params in parameterized_parts():
+        if guard_part(name) == name:
+            args = ", ".join(params)
+            texts.append(f"#program {name}({args}). {PART}({name}, {args}).")
+    statements: list[ast.AST] = []
+    order_rules: list[OrderRule] = []
+    elsewhere: set[Signature] = set()
+    part: ast.AST | None = None
+
+    def head_of(stm: ast.AST) -> ast.AST | None:
+        """A rule's head atom ``p(...)``, or None (another statement or head)."""
+        if stm.ast_type != ast.ASTType.Rule or stm.head.ast_type != ast.ASTType.Literal:
+            return None
+        atom = stm.head.atom
+        if atom.ast_type != ast.ASTType.SymbolicAtom:
+            return None
+        return atom if atom.symbol.ast_type == ast.ASTType.Function else None
+
+    def add(stm: ast.AST) -> None:
+        nonlocal part
+        head = head_of(stm)
+        if (
+            stm.ast_type == ast.ASTType.Rule
+            and head is None
+            and stm.head.ast_type != ast.ASTType.BooleanConstant
+        ):
+            elsewhere.add(ANY)  # a head not read here: nothing is left out
+        if stm.ast_type == ast.ASTType.Program:
+            part = stm
+        elif part is not None and part.name in ORDER_PARTS:
+            if head is not None:
+                param = part.parameters[0].name
+                own = f"{part.name}__{len(order_rules) + 1}"
+                needs = frozenset(
+                    _atom_signature(lit.atom)
+                    for lit in stm.body
+                    if lit.ast_type == ast.ASTType.Literal
+                    and lit.sign == ast.Sign.NoSign
+                    and _first_is(lit.atom, param)
+                )
+                gives = _atom_signature(head) if _first_is(head, param) else None
+                order_rules.append(OrderRule(own, part.name, needs, gives))
+                statements.append(part.update(name=own))
+                statements.append(stm)
+                return
+            statements.append(part)  # (anything else stays in the order part)
+        elif head is not None:
+            elsewhere.add(_atom_signature(head))
+        statements.append(stm)
+
+    for text in texts:
+        ast.parse_string(text, add)
+    return Encodings(tuple(statements), tuple(order_rules), frozenset(elsewhere))
 
 
 def _symbolic(lit: ast.AST) -> bool:
@@ -580,6 +758,11 @@ class Reasoner:
         self._opened = 0
         #: The parts grounded on the newest control since it was opened.
         self._grounded: set[str] = set()
+        #: Of each order grounded in this control: the predicates of its facts, and
+        #: the heads of its rules grounded (``_alive``).
+        self._order_given: dict[int, set[Signature]] = {}
+        self._order_held: dict[int, set[Signature]] = {}
+        self._in_scenario: set[Signature] | None = None
         #: Increases at every ground call: a model is current while it is equal.
         self.version = 0
         #: The step grounded last (``step(t)``), None before ``reset``.
@@ -610,6 +793,7 @@ class Reasoner:
         self._base = list(base)
         self._inputs = []
         self._grounded = set()
+        self._order_given, self._order_held = {}, {}
         ctl = self._open()
         self._ctls = [ctl]
         self._seeds = [None]
@@ -624,14 +808,9 @@ class Reasoner:
         ``state(0)`` with the facts given to ``reset``, the network's layers."""
         ctl = clingo.Control(["--warn=none", "--models=1"])
         ctl.add("base", [], self.scenario.program)
-        for name in ENCODINGS:
-            ctl.add("base", [], grounding_text(name))
-        for name, params in parameterized_parts():
-            # Each part instance grounded says so: the guard the explainer puts
-            # on the part's rules (assistant/world/rules.py). A question form's
-            # part is guarded by the question part's, grounded with it.
-            if guard_part(name) == name:
-                ctl.add(name, list(params), f"{PART}({name}, {', '.join(params)}).")
+        with ast.ProgramBuilder(ctl) as builder:
+            for statement in self._encodings.statements:
+                builder.add(statement)
         self._ground([("base", []), ("state", [Number(0)])], self._base, ctl)
         d = 1
         while True:
@@ -700,6 +879,7 @@ class Reasoner:
         self._watched = False
         self._inputs = list(seed.inputs)
         self._grounded = set()
+        self._order_given, self._order_held = {}, {}
         self._opened = len(ctl.symbolic_atoms)
         self.version += 1
 
@@ -726,20 +906,81 @@ class Reasoner:
         self.now = seed.step + 1
         return True
 
+    @property
+    def _encodings(self) -> Encodings:
+        return encodings()
+
+    def _alive(
+        self, number: int, parts: list[tuple[str, list[Symbol]]], facts: list[InputFact]
+    ) -> list[tuple[str, list[Symbol]]]:
+        """``parts`` of order ``number``, with the parts of their rules that can
+        have an instance for it (``Encodings.alive``): by the predicates of the
+        order's facts given in this control, and the heads of its rules grounded
+        before (by ``order``, for ``decide``)."""
+        if not PRUNE:
+            return self._whole(parts)
+        r = Number(number)
+        given = self._order_given.setdefault(number, set())
+        given.update(
+            (f.symbol.name, len(f.symbol.arguments))
+            for f in facts
+            if f.symbol.type == SymbolType.Function
+            and f.symbol.arguments
+            and f.symbol.arguments[0] == r
+        )
+        held = self._order_held.get(number, set())
+        names = {name for name, _ in parts}
+        rules, gives = self._encodings.alive(names, given | self._scenario_given(), held)
+        self._order_held[number] = gives
+        args = dict(parts)
+        return parts + [(o.part, args[o.of]) for o in rules]
+
+    def _whole_each(self, parts: list[tuple[str, list[Symbol]]]) -> list[tuple[str, list[Symbol]]]:
+        """``_whole`` of each part of ``parts`` (of several orders)."""
+        return [whole for part in parts for whole in self._whole([part])]
+
+    def _whole(self, parts: list[tuple[str, list[Symbol]]]) -> list[tuple[str, list[Symbol]]]:
+        """``parts`` with the parts of all their rules (an order part's rules are
+        parts of their own: ``Encodings``)."""
+        args = dict(parts)
+        return parts + [(o.part, args[o.of]) for o in self._encodings.order_rules if o.of in args]
+
+    def _scenario_given(self) -> set[Signature]:
+        """The input predicates an order's facts give that the scenario gives too."""
+        if self._in_scenario is None:
+            inputs = load_program(ENCODINGS).inputs
+            self._in_scenario = {
+                sig
+                for o in self._encodings.order_rules
+                for sig in o.needs
+                if sig in inputs and self.scenario.atoms_of(*sig)
+            }
+        return self._in_scenario
+
     def order(self, number: int, step: int, facts: Iterable[InputFact]) -> Model:
         """Ground order ``number`` (given at ``step``): whom it concerns, who can be reached."""
         r = Number(number)
+        facts = list(facts)
         self._fresh.atoms = []
         if not self._watched:  # the messages there are already, to tell the new ones
             self._sent = set(_facts_of(self._control(), *MESSAGE))
-        self._observed([("order", [r]), ("send", [r, Number(step)])], facts)
+        self._order_given.pop(number, None)
+        self._order_held.pop(number, None)
+        parts = self._alive(number, [("order", [r]), ("send", [r, Number(step)])], facts)
+        self._observed(parts, facts)
         return self.model()
 
     def decide(self, number: int, step: int, facts: Iterable[InputFact]) -> Model:
         """Ground the rest of order ``number`` with the planner's ``facts`` and solve;
         ``fresh`` then holds the messages the order sent."""
         r = Number(number)
-        self._observed([("decide", [r]), ("state", [r]), ("sent", [r, Number(step)])], facts)
+        facts = list(facts)
+        parts: list[tuple[str, list[Symbol]]] = [("decide", [r]), ("sent", [r, Number(step)])]
+        if number in self._order_held:
+            parts = self._alive(number, parts, facts)
+        else:  # (its ``order`` was not grounded in this control: every rule)
+            parts = self._whole(parts)
+        self._observed([*parts, ("state", [r])], facts)
         if self._watched:
             self._fresh.atoms = [a for a in self._fresh.atoms if a.name == MESSAGE[0]]
         else:
@@ -806,7 +1047,7 @@ class Reasoner:
             parts: list[tuple[str, list[Symbol]]] = []
             for r in waiting:
                 parts += [("send", [Number(r), Number(t)]), ("sent", [Number(r), Number(t)])]
-            self._ground(parts, ())
+            self._ground(self._whole_each(parts), ())
 
     def query(self, number: int, facts: Iterable[InputFact]) -> Model:
         """Ground question ``number`` and solve: the part ``query(q)`` with the

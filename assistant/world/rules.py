@@ -36,6 +36,7 @@ from pathlib import Path
 import clingo.ast as ast
 from clingo import Function, SymbolType
 
+from assistant.core.cache import kept
 from assistant.core.resources import encoding_path
 from assistant.core.values import Value, native
 
@@ -380,5 +381,6 @@ def read_program(paths: Iterable[Path]) -> Program:
 
 @cache
 def load_program(names: tuple[str, ...]) -> Program:
-    """The program of the named encoding files (cached)."""
-    return read_program(encoding_path(n) for n in names)
+    """The program of the named encoding files (kept on disk too: ``core.cache``)."""
+    kind = "program_" + "_".join(n.removesuffix(".lp") for n in names)
+    return kept(kind, lambda: read_program(encoding_path(n) for n in names))

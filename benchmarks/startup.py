@@ -1,0 +1,101 @@
+"""A new process's start (``assistant/core/cache.py``): ``uatm ask`` of one question
+on the built-in scenario, with the cache on disk and without it
+(``UATM_CACHE_DIR=off``), alternated run by run so that the machine's drift
+falls on both; and, in this process, what the cache saves: the parse tables,
+the rules and the grounder's text worked out against read back.
+
+    .venv/bin/python benchmarks/startup.py [--runs 7]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from figures import median, seconds, spread, table  # noqa: E402
+
+QUESTION = "Which agents are covered by UATM 1?"
+
+
+def ask(cache: str) -> float:
+    """Seconds of one ``uatm ask`` in a child process."""
+    uatm = Path(sys.executable).parent / "uatm"
+    env = {**os.environ, "UATM_CACHE_DIR": cache}
+    start = time.perf_counter()
+    done = subprocess.run(
+        [str(uatm), "ask", QUESTION], env=env, capture_output=True, text=True, check=False
+    )
+    taken = time.perf_counter() - start
+    if done.returncode != 0:
+        raise SystemExit(done.stderr)
+    return taken
+
+
+def in_process(folder: str) -> dict[str, tuple[float, float]]:
+    """Each kept value: (seconds worked out, seconds read back)."""
+    from assistant.language import parse
+    from assistant.world import reason, rules
+
+    os.environ["UATM_CACHE_DIR"] = folder
+    values: dict[str, Callable[[], object]] = {
+        "parse tables": parse.parser,
+        "rules": lambda: rules.load_program(reason.ENCODINGS),
+        "grounder's text": reason._grounding_texts,
+    }
+    clear = {
+        "parse tables": parse.parser.cache_clear,
+        "rules": rules.load_program.cache_clear,
+        "grounder's text": reason._grounding_texts.cache_clear,
+    }
+    out = {}
+    for name, get in values.items():
+        taken = []
+        for _ in range(2):  # worked out (and written), then read back
+            clear[name]()
+            start = time.perf_counter()
+            get()
+            taken.append(time.perf_counter() - start)
+        out[name] = (taken[0], taken[1])
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--runs", type=int, default=7)
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as folder:
+        ask(folder)  # the first run writes the cache
+        runs: dict[str, list[float]] = {"off": [], "on": []}
+        for _ in range(args.runs):
+            runs["off"].append(ask("off"))
+            runs["on"].append(ask(folder))
+    with tempfile.TemporaryDirectory() as folder:
+        kept = in_process(folder)
+    ratio = median(runs["off"]) / median(runs["on"])
+    print(
+        "\n".join(
+            table(
+                [
+                    ["uatm ask, no cache", spread(runs["off"])],
+                    ["uatm ask, cache kept", spread(runs["on"])],
+                    ["ratio", f"{ratio:.2f} x"],
+                ],
+                ["one question in a new process", "time"],
+            )
+        )
+    )
+    print()
+    rows = [[n, seconds(a), seconds(b), f"{a / b:.0f} x"] for n, (a, b) in kept.items()]
+    print("\n".join(table(rows, ["value", "worked out", "read back", "ratio"])))
+
+
+if __name__ == "__main__":
+    main()
