@@ -10,6 +10,7 @@ import stat
 from collections.abc import Callable
 from pathlib import Path
 
+import clingo.ast
 import pytest
 from conftest import Run
 
@@ -137,14 +138,10 @@ def test_the_digest_covers_the_code_the_grammar_and_the_encodings() -> None:
 def test_what_is_read_back_is_what_is_worked_out(folder: Path) -> None:
     """The parser, the rules and the grounder's text, read back from a fresh
     cache, equal those worked out without one."""
-    parse.parser.cache_clear()
-    rules.load_program.cache_clear()
-    reason._grounding_texts.cache_clear()
+    clear()
     try:
         for _ in range(2):  # worked out and written, then read back
-            parse.parser.cache_clear()
-            rules.load_program.cache_clear()
-            reason._grounding_texts.cache_clear()
+            clear()
             built = parse.build_parser()
             for sentence in SENTENCES:
                 assert parse.parser().parse(sentence) == built.parse(sentence)
@@ -154,15 +151,29 @@ def test_what_is_read_back_is_what_is_worked_out(folder: Path) -> None:
             )
             for name in names:
                 assert reason.grounding_text(name) == reason._grounding(name)
+            texts = tuple(reason._grounding(n) for n in names)
+            reason._encodings.cache_clear()
+            read, made = reason._encodings(texts), reason._split(texts)
+            again: list[object] = []
+            clingo.ast.parse_string(made[0], again.append)
+            assert list(map(str, read.statements)) == list(map(str, again))
+            assert (read.order_rules, read.elsewhere) == made[1:]
         assert {p.name.split("-")[0] for p in folder.iterdir()} == {
             "parser",
             "grounding",
+            "encodings",
             "program_" + "_".join(n.removesuffix(".lp") for n in reason.ENCODINGS),
         }
     finally:
-        parse.parser.cache_clear()
-        rules.load_program.cache_clear()
-        reason._grounding_texts.cache_clear()
+        clear()
+
+
+def clear() -> None:
+    """Forget what this process worked out or read back."""
+    parse.parser.cache_clear()
+    rules.load_program.cache_clear()
+    reason._grounding_texts.cache_clear()
+    reason._encodings.cache_clear()
 
 
 def test_a_second_process_answers_the_same_from_the_cache(
@@ -177,7 +188,7 @@ def test_a_second_process_answers_the_same_from_the_cache(
         "Why was agent 3 rerouted?",
     )
     first = uatm(*said)
-    assert len(list((tmp_path / "cache").iterdir())) == 3
+    assert len(list((tmp_path / "cache").iterdir())) == 4
     second = uatm(*said)
     monkeypatch.setenv("UATM_CACHE_DIR", "off")
     third = uatm(*said)

@@ -266,13 +266,30 @@ def _atom_signature(term: ast.AST) -> Signature:
 def _encodings(encodings: tuple[str, ...]) -> Encodings:
     """The statements every control is given after the scenario, parsed once per
     process (a new control is given them as they are, not as text to parse
-    again: about 4 ms less a control on the paper's network): the texts of the
+    again: about 4 ms less a control on the paper's network), and what the
+    reasoner reads of the order parts (``_split``: kept on disk for the
+    encodings as the grounder is given them, since reading it takes a new
+    process about 0.15 s)."""
+    if encodings == tuple(_grounding_texts()[name] for name in ENCODINGS):
+        text, order_rules, elsewhere = kept("encodings", lambda: _split(encodings))
+    else:
+        text, order_rules, elsewhere = _split(encodings)
+    statements: list[ast.AST] = []
+    ast.parse_string(text, statements.append)
+    return Encodings(tuple(statements), order_rules, elsewhere)
+
+
+def _split(
+    encodings: tuple[str, ...],
+) -> tuple[str, tuple[OrderRule, ...], frozenset[Signature]]:
+    """The text every control is given after the scenario: the texts of the
     ``encodings`` (as the grounder is given them: ``grounding_text``), each rule
-    of an order part preceded by its own part; then, for each part with
+    of an order part preceded by a part of its own; then, for each part with
     parameters, ``part(Name, Params...)`` in that part. Each part instance
     grounded says so: the guard the explainer puts on the part's rules
     (assistant/world/rules.py). A question form's part is guarded by the
-    question part's, grounded with it."""
+    question part's, grounded with it. With it, the order parts' rules
+    (``OrderRule``) and the heads of the rules elsewhere."""
     texts = list(encodings)
     for name, params in parameterized_parts():
         if guard_part(name) == name:
@@ -326,7 +343,7 @@ def _encodings(encodings: tuple[str, ...]) -> Encodings:
 
     for text in texts:
         ast.parse_string(text, add)
-    return Encodings(tuple(statements), tuple(order_rules), frozenset(elsewhere))
+    return "\n".join(map(str, statements)) + "\n", tuple(order_rules), frozenset(elsewhere)
 
 
 def _symbolic(lit: ast.AST) -> bool:
