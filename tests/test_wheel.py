@@ -58,9 +58,15 @@ def installed(tmp_path_factory: pytest.TempPathFactory) -> Path:
     assert built.returncode == 0, built.stdout + built.stderr
     [wheel] = dist.glob("uatm_assistant-*.whl")
     env_dir = tmp / "venv"
-    venv.EnvBuilder(with_pip=True, clear=True).create(env_dir)
+    # No pip of its own (this one installs into it: ``pip --python``), and no
+    # byte code compiled at install: 5 s and 7 s less, of the test's 20.
+    venv.EnvBuilder(with_pip=False, clear=True).create(env_dir)
     bin_dir = env_dir / ("Scripts" if os.name == "nt" else "bin")
-    pip = run([str(bin_dir / "python"), "-m", "pip", "install", "--quiet", str(wheel)], cwd=tmp)
+    pip = run(
+        [sys.executable, "-m", "pip", "--python", str(bin_dir / "python"), "install"]
+        + ["--quiet", "--no-compile", str(wheel)],
+        cwd=tmp,
+    )
     assert pip.returncode == 0, pip.stderr
     return bin_dir
 
