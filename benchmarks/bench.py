@@ -887,7 +887,8 @@ def tier_notes(r: TierResult) -> list[str]:
     if bare:
         notes.append(
             f"bare clingo makes the session's {bare['calls']} ground calls (of the parts "
-            f"{', '.join(dict.fromkeys(bare['parts']))}), then one solve"
+            f"{', '.join(dict.fromkeys(bare['parts']))}; of an order's parts, the rules that "
+            "can hold for it, as the reasoner grounds them), then one solve"
         )
     if explained:
         notes.append(

@@ -179,11 +179,13 @@ class BareCalls:
         return elapsed
 
     def parts(self) -> list[str]:
-        """The parts of the timed calls, as ``name(args)``."""
+        """The parts of the timed calls, as ``name(args)``; an order part's rules,
+        each a part of its own (``order__5``: ``reason.Encodings``), are not named."""
         return [
             f"{n}({', '.join(a)})" if a else n
             for parts, _ in self.spec["calls"][self.timed_from :]
             for n, a in parts
+            if "__" not in n
         ]
 
 

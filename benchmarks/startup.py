@@ -2,7 +2,8 @@
 on the built-in scenario, with the cache on disk and without it
 (``UATM_CACHE_DIR=off``), alternated run by run so that the machine's drift
 falls on both; and, in this process, what the cache saves: the parse tables,
-the rules and the grounder's text worked out against read back.
+the rules, the grounder's text and the order parts' rules (with the
+statements every control is given, parsed) worked out against read back.
 
     .venv/bin/python benchmarks/startup.py [--runs 7]
 """
@@ -49,11 +50,13 @@ def in_process(folder: str) -> dict[str, tuple[float, float]]:
         "parse tables": parse.parser,
         "rules": lambda: rules.load_program(reason.ENCODINGS),
         "grounder's text": reason._grounding_texts,
+        "order parts' rules": reason.encodings,
     }
     clear = {
         "parse tables": parse.parser.cache_clear,
         "rules": rules.load_program.cache_clear,
         "grounder's text": reason._grounding_texts.cache_clear,
+        "order parts' rules": reason._encodings.cache_clear,
     }
     out = {}
     for name, get in values.items():
