@@ -41,28 +41,22 @@ def ask(cache: str) -> float:
 
 
 def in_process(folder: str) -> dict[str, tuple[float, float]]:
-    """Each kept value: (seconds worked out, seconds read back)."""
+    """Each kept value: (seconds worked out and written, seconds read back)."""
     from assistant.language import parse
     from assistant.world import reason, rules
 
     os.environ["UATM_CACHE_DIR"] = folder
+    texts = tuple(reason.grounding_text(n) for n in reason.ENCODINGS)
     values: dict[str, Callable[[], object]] = {
-        "parse tables": parse.parser,
-        "rules": lambda: rules.load_program(reason.ENCODINGS),
-        "grounder's text": reason._grounding_texts,
-        "order parts' rules": reason.encodings,
-    }
-    clear = {
-        "parse tables": parse.parser.cache_clear,
-        "rules": rules.load_program.cache_clear,
-        "grounder's text": reason._grounding_texts.cache_clear,
-        "order parts' rules": reason._encodings.cache_clear,
+        "parse tables": parse.kept_parser,
+        "rules": lambda: rules.kept_program(reason.ENCODINGS),
+        "grounder's text": reason.kept_grounding,
+        "order parts' rules": lambda: reason.kept_encodings(texts),
     }
     out = {}
     for name, get in values.items():
         taken = []
         for _ in range(2):  # worked out (and written), then read back
-            clear[name]()
             start = time.perf_counter()
             get()
             taken.append(time.perf_counter() - start)

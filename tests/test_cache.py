@@ -136,44 +136,31 @@ def test_the_digest_covers_the_code_the_grammar_and_the_encodings() -> None:
 
 
 def test_what_is_read_back_is_what_is_worked_out(folder: Path) -> None:
-    """The parser, the rules and the grounder's text, read back from a fresh
-    cache, equal those worked out without one."""
-    clear()
-    try:
-        for _ in range(2):  # worked out and written, then read back
-            clear()
-            built = parse.build_parser()
-            for sentence in SENTENCES:
-                assert parse.parser().parse(sentence) == built.parse(sentence)
-            names = reason.ENCODINGS
-            assert rules.load_program(names) == rules.read_program(
-                reason.encoding_path(n) for n in names
-            )
-            for name in names:
-                assert reason.grounding_text(name) == reason._grounding(name)
-            texts = tuple(reason._grounding(n) for n in names)
-            reason._encodings.cache_clear()
-            read, made = reason._encodings(texts), reason._split(texts)
-            again: list[object] = []
-            clingo.ast.parse_string(made[0], again.append)
-            assert list(map(str, read.statements)) == list(map(str, again))
-            assert (read.order_rules, read.elsewhere) == made[1:]
-        assert {p.name.split("-")[0] for p in folder.iterdir()} == {
-            "parser",
-            "grounding",
-            "encodings",
-            "program_" + "_".join(n.removesuffix(".lp") for n in reason.ENCODINGS),
-        }
-    finally:
-        clear()
-
-
-def clear() -> None:
-    """Forget what this process worked out or read back."""
-    parse.parser.cache_clear()
-    rules.load_program.cache_clear()
-    reason._grounding_texts.cache_clear()
-    reason._encodings.cache_clear()
+    """The parser, the rules, the grounder's text and the order parts' rules,
+    read back from a fresh cache, equal those worked out without one (the
+    process's own copies, ``parse.parser`` and the like, are left alone)."""
+    names = reason.ENCODINGS
+    built = parse.build_parser()
+    texts = tuple(reason._grounding(n) for n in names)
+    for _ in range(2):  # worked out and written, then read back
+        kept = parse.kept_parser()
+        for sentence in SENTENCES:
+            assert kept.parse(sentence) == built.parse(sentence)
+        assert rules.kept_program(names) == rules.read_program(
+            reason.encoding_path(n) for n in names
+        )
+        assert reason.kept_grounding() == dict(zip(names, texts))
+        read, made = reason.kept_encodings(texts), reason._split(texts)
+        again: list[object] = []
+        clingo.ast.parse_string(made[0], again.append)
+        assert list(map(str, read.statements)) == list(map(str, again))
+        assert (read.order_rules, read.elsewhere) == made[1:]
+    assert {p.name.split("-")[0] for p in folder.iterdir()} == {
+        "parser",
+        "grounding",
+        "encodings",
+        "program_" + "_".join(n.removesuffix(".lp") for n in names),
+    }
 
 
 def test_a_second_process_answers_the_same_from_the_cache(

@@ -405,8 +405,13 @@ def build_parser(*, debug: bool = False) -> Lark:
 
 @cache
 def parser() -> Lark:
-    """The parser, built once per process; what lark works out of the grammar
-    is kept on disk (``core.cache``: ``Lark.save``, read back by ``Lark.load``)."""
+    """The parser, built once per process (``kept_parser``)."""
+    return kept_parser()
+
+
+def kept_parser() -> Lark:
+    """A parser whose tables, what lark works out of the grammar, are kept on
+    disk (``core.cache``: ``Lark.save``, read back by ``Lark.load``)."""
     path = core_cache.path_of("parser", "lark")
     if path is not None and core_cache.readable(path):
         try:

@@ -90,7 +90,12 @@ def grounding_text(name: str) -> str:
 
 @cache
 def _grounding_texts() -> dict[str, str]:
-    """``_grounding`` of every encoding, worked out once for all processes."""
+    """``_grounding`` of every encoding, once per process (``kept_grounding``)."""
+    return kept_grounding()
+
+
+def kept_grounding() -> dict[str, str]:
+    """``_grounding`` of every encoding, kept on disk (``core.cache``)."""
     return kept("grounding", lambda: {name: _grounding(name) for name in ENCODINGS})
 
 
@@ -264,12 +269,16 @@ def _atom_signature(term: ast.AST) -> Signature:
 
 @cache
 def _encodings(encodings: tuple[str, ...]) -> Encodings:
-    """The statements every control is given after the scenario, parsed once per
-    process (a new control is given them as they are, not as text to parse
-    again: about 4 ms less a control on the paper's network), and what the
-    reasoner reads of the order parts (``_split``: kept on disk for the
-    encodings as the grounder is given them, since reading it takes a new
-    process about 0.15 s)."""
+    """``kept_encodings``, once per process."""
+    return kept_encodings(encodings)
+
+
+def kept_encodings(encodings: tuple[str, ...]) -> Encodings:
+    """The statements every control is given after the scenario, parsed (a new
+    control is given them as they are, not as text to parse again: about 4 ms
+    less a control on the paper's network), and what the reasoner reads of the
+    order parts (``_split``: kept on disk for the encodings as the grounder is
+    given them, since reading it takes a new process about 0.15 s)."""
     if encodings == tuple(_grounding_texts()[name] for name in ENCODINGS):
         text, order_rules, elsewhere = kept("encodings", lambda: _split(encodings))
     else:

@@ -381,6 +381,11 @@ def read_program(paths: Iterable[Path]) -> Program:
 
 @cache
 def load_program(names: tuple[str, ...]) -> Program:
-    """The program of the named encoding files (kept on disk too: ``core.cache``)."""
+    """The program of the named encoding files (once per process: ``kept_program``)."""
+    return kept_program(names)
+
+
+def kept_program(names: tuple[str, ...]) -> Program:
+    """``read_program`` of the named encoding files, kept on disk (``core.cache``)."""
     kind = "program_" + "_".join(n.removesuffix(".lp") for n in names)
     return kept(kind, lambda: read_program(encoding_path(n) for n in names))
