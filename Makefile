@@ -17,7 +17,10 @@ $(STAMP): $(BIN)/python pyproject.toml
 demo: $(STAMP)
 	$(BIN)/uatm replay transcripts/paper.txt
 
+# The package's byte code is written first: with PYTHONDONTWRITEBYTECODE set, every
+# `uatm` the tests start would compile it again (a quarter of a second each).
 test: $(STAMP)
+	$(BIN)/python -m compileall -q assistant
 	$(BIN)/python -m pytest -n auto --dist loadgroup
 
 lint: $(STAMP)
