@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
+import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -14,6 +16,19 @@ from typing import Any
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """The cache on disk (``assistant/core/cache.py``) of this run is a folder of
+    its own, shared by the workers and the ``uatm`` they start (they inherit the
+    environment): a run never reads what another left in the user's cache, nor
+    leaves there what a test made. ``UATM_CACHE_DIR`` set beforehand is kept."""
+    if hasattr(config, "workerinput") or "UATM_CACHE_DIR" in os.environ:
+        return
+    folder = tempfile.mkdtemp(prefix="uatm-cache-")  # (made 0700)
+    os.environ["UATM_CACHE_DIR"] = folder
+    config.add_cleanup(lambda: shutil.rmtree(folder, ignore_errors=True))
+
 
 #: A scenario of our own in the paper's vocabulary: vp1 -> vp2 -> vp3 with a detour
 #: vp2 -> vp4 -> vp3.  UATM 1 covers vp3 and waypoints 1-4 of vp1 -> vp2; UATM 2
