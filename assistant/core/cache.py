@@ -33,7 +33,7 @@ import tempfile
 from collections.abc import Callable
 from functools import cache
 from pathlib import Path
-from typing import TypeVar
+from typing import Any, BinaryIO, TypeVar
 
 from assistant.core.resources import data_dir
 
@@ -147,16 +147,29 @@ def written(path: Path, write: Callable[[Path], None]) -> None:
         return
 
 
-def kept(kind: str, make: Callable[[], T]) -> T:
-    """The value ``kind``: read back when this digest kept it, else ``make()``
-    (then kept). ``make`` must give the same value in every process that has
-    the same digest."""
-    path = path_of(kind)
+def _load_pickle(f: BinaryIO) -> Any:
+    return pickle.load(f)
+
+
+def _dump_pickle(value: Any, f: BinaryIO) -> None:
+    pickle.dump(value, f, protocol=pickle.HIGHEST_PROTOCOL)
+
+
+def kept(
+    kind: str,
+    make: Callable[[], T],
+    load: Callable[[BinaryIO], T] = _load_pickle,
+    dump: Callable[[T, BinaryIO], None] = _dump_pickle,
+    suffix: str = "pickle",
+) -> T:
+    """The value ``kind``: read back (``load``) when this digest kept it, else
+    ``make()``, then kept (``dump``). ``make`` must give the same value in
+    every process that has the same digest."""
+    path = path_of(kind, suffix)
     if path is not None and readable(path):
         try:
             with path.open("rb") as f:
-                value: T = pickle.load(f)
-            return value
+                return load(f)
         except Exception:  # noqa: BLE001 (a file cut short or of an old shape: made again)
             pass
     value = make()
@@ -164,7 +177,7 @@ def kept(kind: str, make: Callable[[], T]) -> T:
 
         def write(aside: Path) -> None:
             with aside.open("wb") as f:
-                pickle.dump(value, f, protocol=pickle.HIGHEST_PROTOCOL)
+                dump(value, f)
 
         written(path, write)
     return value

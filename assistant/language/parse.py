@@ -56,7 +56,6 @@ from collections import Counter
 from collections.abc import Callable, Collection, Iterable, Iterator
 from dataclasses import dataclass, field
 from functools import cache, lru_cache
-from pathlib import Path
 from typing import Any
 
 from lark import Lark, Token, Transformer, v_args
@@ -412,22 +411,9 @@ def parser() -> Lark:
 def kept_parser() -> Lark:
     """A parser whose tables, what lark works out of the grammar, are kept on
     disk (``core.cache``: ``Lark.save``, read back by ``Lark.load``)."""
-    path = core_cache.path_of("parser", "lark")
-    if path is not None and core_cache.readable(path):
-        try:
-            with path.open("rb") as f:
-                return Lark.load(f)
-        except Exception:  # noqa: BLE001 (cut short or of another lark: built again)
-            pass
-    built = build_parser()
-    if path is not None:
-
-        def save(aside: Path) -> None:
-            with aside.open("wb") as f:
-                built.save(f)
-
-        core_cache.written(path, save)
-    return built
+    return core_cache.kept(
+        "parser", build_parser, load=Lark.load, dump=lambda p, f: p.save(f), suffix="lark"
+    )
 
 
 def lex(text: str) -> Iterator[Token]:

@@ -268,42 +268,42 @@ def _atom_signature(term: ast.AST) -> Signature:
 
 
 @cache
-def _encodings(encodings: tuple[str, ...]) -> Encodings:
+def _encodings(texts: tuple[str, ...]) -> Encodings:
     """``kept_encodings``, once per process."""
-    return kept_encodings(encodings)
+    return kept_encodings(texts)
 
 
-def kept_encodings(encodings: tuple[str, ...]) -> Encodings:
+def kept_encodings(texts: tuple[str, ...]) -> Encodings:
     """The statements every control is given after the scenario, parsed (a new
     control is given them as they are, not as text to parse again: about 4 ms
     less a control on the paper's network), and what the reasoner reads of the
-    order parts (``_split``: kept on disk for the encodings as the grounder is
-    given them, since reading it takes a new process about 0.15 s)."""
-    if encodings == tuple(_grounding_texts()[name] for name in ENCODINGS):
-        text, order_rules, elsewhere = kept("encodings", lambda: _split(encodings))
+    order parts (``_split``: kept on disk for the encodings' ``texts`` as the
+    grounder is given them, since reading it takes a new process about 0.15 s)."""
+    if texts == tuple(_grounding_texts()[name] for name in ENCODINGS):
+        text, order_rules, elsewhere = kept("encodings", lambda: _split(texts))
     else:
-        text, order_rules, elsewhere = _split(encodings)
+        text, order_rules, elsewhere = _split(texts)
     statements: list[ast.AST] = []
     ast.parse_string(text, statements.append)
     return Encodings(tuple(statements), order_rules, elsewhere)
 
 
 def _split(
-    encodings: tuple[str, ...],
+    texts: tuple[str, ...],
 ) -> tuple[str, tuple[OrderRule, ...], frozenset[Signature]]:
-    """The text every control is given after the scenario: the texts of the
-    ``encodings`` (as the grounder is given them: ``grounding_text``), each rule
+    """The text every control is given after the scenario: the encodings'
+    ``texts`` (as the grounder is given them: ``grounding_text``), each rule
     of an order part preceded by a part of its own; then, for each part with
     parameters, ``part(Name, Params...)`` in that part. Each part instance
     grounded says so: the guard the explainer puts on the part's rules
     (assistant/world/rules.py). A question form's part is guarded by the
     question part's, grounded with it. With it, the order parts' rules
     (``OrderRule``) and the heads of the rules elsewhere."""
-    texts = list(encodings)
+    given = [*texts]
     for name, params in parameterized_parts():
         if guard_part(name) == name:
             args = ", ".join(params)
-            texts.append(f"#program {name}({args}). {PART}({name}, {args}).")
+            given.append(f"#program {name}({args}). {PART}({name}, {args}).")
     statements: list[ast.AST] = []
     order_rules: list[OrderRule] = []
     elsewhere: set[Signature] = set()
@@ -350,7 +350,7 @@ def _split(
             elsewhere.add(_atom_signature(head))
         statements.append(stm)
 
-    for text in texts:
+    for text in given:
         ast.parse_string(text, add)
     return "\n".join(map(str, statements)) + "\n", tuple(order_rules), frozenset(elsewhere)
 
@@ -784,10 +784,9 @@ class Reasoner:
         self._opened = 0
         #: The parts grounded on the newest control since it was opened.
         self._grounded: set[str] = set()
-        #: Of each order grounded in this control: the predicates of its facts, and
-        #: the heads of its rules grounded (``_alive``).
-        self._order_given: dict[int, set[Signature]] = {}
-        self._order_held: dict[int, set[Signature]] = {}
+        #: The order grounded last in this control: its number, the predicates of
+        #: its facts, and those its rules grounded give (``_alive``, for ``decide``).
+        self._order: tuple[int, set[Signature], set[Signature]] | None = None
         self._in_scenario: set[Signature] | None = None
         #: Increases at every ground call: a model is current while it is equal.
         self.version = 0
@@ -819,7 +818,7 @@ class Reasoner:
         self._base = list(base)
         self._inputs = []
         self._grounded = set()
-        self._order_given, self._order_held = {}, {}
+        self._order = None
         ctl = self._open()
         self._ctls = [ctl]
         self._seeds = [None]
@@ -905,7 +904,7 @@ class Reasoner:
         self._watched = False
         self._inputs = list(seed.inputs)
         self._grounded = set()
-        self._order_given, self._order_held = {}, {}
+        self._order = None
         self._opened = len(ctl.symbolic_atoms)
         self.version += 1
 
@@ -946,30 +945,28 @@ class Reasoner:
         if not PRUNE:
             return self._whole(parts)
         r = Number(number)
-        given = self._order_given.setdefault(number, set())
-        given.update(
+        given: set[Signature] = set()
+        held: set[Signature] = set()
+        if self._order is not None and self._order[0] == number:
+            _, given, held = self._order
+        given = given | {
             (f.symbol.name, len(f.symbol.arguments))
             for f in facts
             if f.symbol.type == SymbolType.Function
             and f.symbol.arguments
             and f.symbol.arguments[0] == r
-        )
-        held = self._order_held.get(number, set())
+        }
         names = {name for name, _ in parts}
         rules, gives = self._encodings.alive(names, given | self._scenario_given(), held)
-        self._order_held[number] = gives
+        self._order = (number, given, gives)
         args = dict(parts)
         return parts + [(o.part, args[o.of]) for o in rules]
 
-    def _whole_each(self, parts: list[tuple[str, list[Symbol]]]) -> list[tuple[str, list[Symbol]]]:
-        """``_whole`` of each part of ``parts`` (of several orders)."""
-        return [whole for part in parts for whole in self._whole([part])]
-
     def _whole(self, parts: list[tuple[str, list[Symbol]]]) -> list[tuple[str, list[Symbol]]]:
-        """``parts`` with the parts of all their rules (an order part's rules are
-        parts of their own: ``Encodings``)."""
-        args = dict(parts)
-        return parts + [(o.part, args[o.of]) for o in self._encodings.order_rules if o.of in args]
+        """``parts`` (of one order or several) with the parts of all their rules
+        (an order part's rules are parts of their own: ``Encodings``)."""
+        rules = self._encodings.order_rules
+        return parts + [(o.part, args) for name, args in parts for o in rules if o.of == name]
 
     def _scenario_given(self) -> set[Signature]:
         """The input predicates an order's facts give that the scenario gives too."""
@@ -990,8 +987,7 @@ class Reasoner:
         self._fresh.atoms = []
         if not self._watched:  # the messages there are already, to tell the new ones
             self._sent = set(_facts_of(self._control(), *MESSAGE))
-        self._order_given.pop(number, None)
-        self._order_held.pop(number, None)
+        self._order = None
         parts = self._alive(number, [("order", [r]), ("send", [r, Number(step)])], facts)
         self._observed(parts, facts)
         return self.model()
@@ -1002,7 +998,7 @@ class Reasoner:
         r = Number(number)
         facts = list(facts)
         parts: list[tuple[str, list[Symbol]]] = [("decide", [r]), ("sent", [r, Number(step)])]
-        if number in self._order_held:
+        if self._order is not None and self._order[0] == number:
             parts = self._alive(number, parts, facts)
         else:  # (its ``order`` was not grounded in this control: every rule)
             parts = self._whole(parts)
@@ -1073,7 +1069,7 @@ class Reasoner:
             parts: list[tuple[str, list[Symbol]]] = []
             for r in waiting:
                 parts += [("send", [Number(r), Number(t)]), ("sent", [Number(r), Number(t)])]
-            self._ground(self._whole_each(parts), ())
+            self._ground(self._whole(parts), ())
 
     def query(self, number: int, facts: Iterable[InputFact]) -> Model:
         """Ground question ``number`` and solve: the part ``query(q)`` with the
