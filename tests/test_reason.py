@@ -11,6 +11,7 @@ from typing import Any
 
 import clingo
 import pytest
+from clingo import ast
 
 from assistant.core.resources import default_scenario, encoding_path
 from assistant.dialogue.session import Session
@@ -236,8 +237,10 @@ def test_an_order_grounds_fewer_rules_and_the_same_atoms(
     monkeypatch: pytest.MonkeyPatch, scenario: str, speaker: int, rounds: int
 ) -> None:
     """With ``PRUNE`` (only the rules of the order parts that can have an instance
-    for the order) and without (all of them), sessions giving every order form
-    reply the same and ground the same atoms."""
+    for the order) and ``LAZY`` (a control given a part's statements when it first
+    grounds it), and without either (all rules, all statements when a control is
+    opened), sessions giving every order form reply the same and ground the same
+    atoms."""
     path = default_scenario() if scenario == "paper" else encoding_path(f"scenarios/{scenario}.lp")
     grounded: list[list[tuple[str, list[clingo.Symbol]]]] = []
     original = reason.Reasoner._ground
@@ -251,11 +254,24 @@ def test_an_order_grounds_fewer_rules_and_the_same_atoms(
     parts_pruned = sum(len(p) for p in grounded)
     grounded.clear()
     monkeypatch.setattr(reason, "PRUNE", False)
+    monkeypatch.setattr(reason, "LAZY", False)
     whole = _orders_session(path, speaker, rounds)
     assert pruned[0] == whole[0]
     assert pruned[1] == whole[1]
     assert len(pruned[1]) > 500
     assert parts_pruned < 0.8 * sum(len(p) for p in grounded)  # rules were left out
+
+
+def test_the_parts_hold_every_statement_once_after_their_program() -> None:
+    enc = reason.encodings()
+    runs = enc.parts
+    assert {"base", "step", "settle", "query", "order__1"} <= set(runs)
+    program = ast.ASTType.Program
+    for name, run in runs.items():
+        assert run[0].ast_type == program and run[0].name == name
+        assert all(s.name == name for s in run if s.ast_type == program)
+    given = sorted(str(s) for run in runs.values() for s in run if s.ast_type != program)
+    assert given == sorted(str(s) for s in enc.statements if s.ast_type != program)
 
 
 def test_a_rule_is_left_out_only_when_a_literal_of_it_cannot_hold() -> None:

@@ -23,9 +23,10 @@ import gc
 import re
 import resource
 import time
+import weakref
 from collections.abc import Collection, Iterable, Iterator, Mapping
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, cached_property
 from itertools import chain, islice
 
 import clingo
@@ -179,6 +180,9 @@ Signature = tuple[str, int]
 #: Whether an order's ground calls take only the rules that can hold for it
 #: (``Encodings.alive``); off, every rule of the order parts (the tests compare).
 PRUNE = True
+#: Whether a control is given a part's statements when it first grounds the part
+#: (``Encodings.parts``); off, all of them when it is opened (the tests compare).
+LAZY = True
 #: In ``Encodings.elsewhere``: a rule whose head is not read there (all are kept).
 ANY: Signature = ("", -1)
 
@@ -198,6 +202,10 @@ class OrderRule:
     gives: Signature | None
 
 
+_NOWHERE = ast.Position("<encodings>", 1, 1)
+_BASE = ast.Program(ast.Location(_NOWHERE, _NOWHERE), "base", [])
+
+
 @dataclass(frozen=True)
 class Encodings:
     """What every control is given after the scenario (``statements``), and what
@@ -209,6 +217,26 @@ class Encodings:
     #: The heads of the rules outside the order parts (any of their atoms may
     #: have the order's number first).
     elsewhere: frozenset[Signature]
+
+    @cached_property
+    def parts(self) -> Mapping[str, tuple[ast.AST, ...]]:
+        """``statements`` by the part they belong to, each run of them after its
+        ``#program`` statement: a control is given a part's statements when it
+        first grounds it (``Reasoner._ground``), since clingo prepares every
+        statement it holds at the next ground call, grounded or not."""
+        runs: dict[str, list[ast.AST]] = {}
+        part = _BASE
+        last: dict[str, ast.AST] = {}
+        for stm in self.statements:
+            if stm.ast_type == ast.ASTType.Program:
+                part = stm
+                continue
+            run = runs.setdefault(part.name, [])
+            if last.get(part.name) is not part:
+                run.append(part)
+                last[part.name] = part
+            run.append(stm)
+        return {name: tuple(run) for name, run in runs.items()}
 
     def alive(
         self, parts: Collection[str], given: Collection[Signature], held: Collection[Signature]
@@ -770,6 +798,10 @@ class Reasoner:
         self._floor = 0
         #: The session's controls, oldest first: the last one is grounded on.
         self._ctls: list[clingo.Control] = []
+        #: The parts whose statements each control was given (``Encodings.parts``).
+        self._added: weakref.WeakKeyDictionary[clingo.Control, set[str]] = (
+            weakref.WeakKeyDictionary()
+        )
         #: What each control was opened with (``None``: the first, by ``reset``).
         self._seeds: list[_Seed | None] = []
         self._fresh = _Fresh()
@@ -833,9 +865,11 @@ class Reasoner:
         ``state(0)`` with the facts given to ``reset``, the network's layers."""
         ctl = clingo.Control(["--warn=none", "--models=1"])
         ctl.add("base", [], self.scenario.program)
-        with ast.ProgramBuilder(ctl) as builder:
-            for statement in self._encodings.statements:
-                builder.add(statement)
+        if not LAZY:
+            with ast.ProgramBuilder(ctl) as builder:
+                for statement in self._encodings.statements:
+                    builder.add(statement)
+            self._added[ctl] = set(self._encodings.parts)
         self._ground([("base", []), ("state", [Number(0)])], self._base, ctl)
         d = 1
         while True:
@@ -1140,6 +1174,15 @@ class Reasoner:
             with ctl.backend() as backend:
                 for fact in facts:
                     backend.add_rule([backend.add_atom(fact.symbol)])
+        added = self._added.setdefault(ctl, set())
+        missing = [name for name in dict.fromkeys(name for name, _ in parts) if name not in added]
+        if missing:
+            runs = self._encodings.parts
+            with ast.ProgramBuilder(ctl) as builder:
+                for name in missing:
+                    for statement in runs.get(name, ()):
+                        builder.add(statement)
+            added.update(missing)
         ctl.ground(parts)
         self.version += 1
         self._check_limits()
