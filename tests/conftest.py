@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 import os
 import shutil
@@ -12,6 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+from unittest import mock
 
 import pytest
 
@@ -84,6 +87,27 @@ def clean_env(tmp: Path) -> dict[str, str]:
     env["XDG_STATE_HOME"] = str(tmp / "state")
     env["PYTHONIOENCODING"] = "utf-8"
     return env
+
+
+def uatm_here(tmp: Path, *args: str, input: str = "", cwd: Path = ROOT) -> Run:
+    """``uatm`` run in this process (``cli.main``), with the environment, the
+    working folder and the standard streams a child gets from ``uatm``: for the
+    tests of what a command does, where a child's start-up (about 0.4 s) would
+    be most of the test. The console script, its start-up, signals and the
+    memory limit are tested with children (``uatm``)."""
+    from assistant.interfaces import cli
+
+    out, err = io.StringIO(), io.StringIO()
+    with (
+        mock.patch.dict(os.environ, clean_env(tmp), clear=True),
+        mock.patch.object(sys, "stdin", io.StringIO(input)),
+        contextlib.redirect_stdout(out),
+        contextlib.redirect_stderr(err),
+        contextlib.chdir(cwd),
+    ):
+        code = cli.main(list(args))
+    assert "Traceback" not in err.getvalue(), err.getvalue()
+    return Run(code, out.getvalue(), err.getvalue())
 
 
 @pytest.fixture

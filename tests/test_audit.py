@@ -21,7 +21,7 @@ from html.parser import HTMLParser
 from pathlib import Path
 
 import pytest
-from conftest import ROOT, Run, clean_env, uatm_command
+from conftest import ROOT, Run, uatm_here
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -35,17 +35,8 @@ ORDER_LINE = 6
 
 
 def uatm_run(tmp: Path, *args: str, cwd: Path = ROOT) -> Run:
-    done = subprocess.run(
-        [*uatm_command(), *args],
-        capture_output=True,
-        text=True,
-        encoding="utf-8",
-        cwd=cwd,
-        env=clean_env(tmp),
-        timeout=300,
-    )
-    assert "Traceback" not in done.stderr, done.stderr
-    return Run(done.returncode, done.stdout, done.stderr)
+    """``uatm`` with ``args``, in this process (``conftest.uatm_here``)."""
+    return uatm_here(tmp, *args, cwd=cwd)
 
 
 @pytest.fixture(scope="module")
