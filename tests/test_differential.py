@@ -36,7 +36,7 @@ import random
 import re
 import tempfile
 from collections.abc import Callable, Sequence
-from functools import partial
+from functools import cache, partial
 from pathlib import Path
 from typing import Any
 
@@ -805,10 +805,12 @@ MATRIX_ORDERS = 3
 MATRIX_MINIMUM = 1000
 
 
+@cache
 def paper_matrix() -> Matrix:
     """The paper's scenario: a report on the corridor every agent is already in,
     from vp1 (the closure concerns none of them, and every reply says so), then
-    the paper's report from vp3, and a detour from vp3; every question after each."""
+    the paper's report from vp3, and a detour from vp3; every question after each.
+    Made once for the two tests that read it (one worker runs both: their group)."""
     journal_mod = pytest.importorskip("assistant.audit.journal")
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "paper.lp"
@@ -830,6 +832,7 @@ def paper_matrix() -> Matrix:
     return matrix
 
 
+@pytest.mark.xdist_group("paper_matrix")
 def test_consistency_matrix_paper() -> None:
     matrix = paper_matrix()
     # No agent heads to vp5: not "every flying agent heading to vp5 is covered".
@@ -841,6 +844,7 @@ def test_consistency_matrix_paper() -> None:
     assert len(matrix.kept) >= 2 and matrix.checked >= 300
 
 
+@pytest.mark.xdist_group("paper_matrix")
 def test_explanations_agree_with_coverage() -> None:
     """What the explanations' sentences say of coverage now (``UATM 1 covers agent
     3's waypoint at step 1``, ``the speaker's UATM does not cover agent 1 at step

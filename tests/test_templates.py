@@ -27,10 +27,13 @@ answer set; a claim found to hold is a sentence that lies.
 from __future__ import annotations
 
 import re
+import tempfile
+from functools import cache
 from pathlib import Path
 from typing import Any
 
 import clingo
+import pytest
 from clingo import Symbol
 from support import OPEN, step_atom
 from test_explain import generated_session
@@ -365,16 +368,29 @@ def sessions(folder: Path) -> list[Session]:
     return [paper, vp1, trip, *(generated_session(seed, folder) for seed in range(8))]
 
 
-def test_every_negative_sentence_is_true(tmp_path: Path) -> None:
+@cache
+def explained() -> list[tuple[frozenset[Symbol], list[dict[str, Any]]]]:
+    """Each of ``sessions``' answer set (after its sentences) and the replies to
+    every why and why-not it can be asked that are explanations: asked once for
+    the two tests that read them (one worker runs both: their group)."""
+    out = []
+    with tempfile.TemporaryDirectory() as folder:
+        for session in sessions(Path(folder)):
+            replies = [session.handle(q).to_json() for q in questions(session)]
+            kept = [r for r in replies if r["ok"] and r["kind"] == "explanation"]
+            out.append((session.state_model().atoms, kept))
+    return out
+
+
+@pytest.mark.xdist_group("explained")
+def test_every_negative_sentence_is_true() -> None:
     checked = 0
-    for session in sessions(tmp_path):
+    for atoms, replies in explained():
         found: list[tuple[str, str, str]] = []
-        for q in questions(session):
-            reply = session.handle(q).to_json()
-            if reply["ok"] and reply["kind"] == "explanation":
-                found += claims(reply["steps"])
+        for reply in replies:
+            found += claims(reply["steps"])
         checked += len(found)
-        lies = false_claims(session.state_model().atoms, found)
+        lies = false_claims(atoms, found)
         assert not lies, sorted(set(lies))[:10]
     print(f"negative sentences checked: {checked}")
     assert checked >= 1000
@@ -442,7 +458,8 @@ CLAIMS: dict[str, tuple[str, ...]] = {
 }
 
 
-def test_every_compound_positive_sentence_is_true(tmp_path: Path) -> None:
+@pytest.mark.xdist_group("explained")
+def test_every_compound_positive_sentence_is_true() -> None:
     """A positive template that says more than its atom ("which covers it",
     "but no UATM ... covers it") is checked part by part on every step said
     with it; every such template has its parts here."""
@@ -451,12 +468,9 @@ def test_every_compound_positive_sentence_is_true(tmp_path: Path) -> None:
         if doc.text and compound.search(doc.text) and doc.name not in ("uatm_link", "ready"):
             assert doc.text in CLAIMS, ("a compound template with no parts", doc.name, doc.text)
     checked = 0
-    for session in sessions(tmp_path)[:6]:
+    for atoms, replies in explained():
         bodies: list[tuple[str, str]] = []
-        for q in questions(session):
-            reply = session.handle(q).to_json()
-            if not (reply["ok"] and reply["kind"] == "explanation"):
-                continue
+        for reply in replies:
             for s in reply["steps"]:
                 atom = step_atom(s["atom"])
                 said = PROGRAM.doc(atom.name, len(atom.arguments))
@@ -470,7 +484,7 @@ def test_every_compound_positive_sentence_is_true(tmp_path: Path) -> None:
         unique = sorted({b for _, b in bodies})
         ctl = clingo.Control(["--warn=none"])
         with ctl.backend() as backend:
-            for a in session.state_model().atoms:
+            for a in atoms:
                 backend.add_rule([backend.add_atom(a)])
         ctl.add("base", [], "\n".join(f"claim({i}) :- {b}." for i, b in enumerate(unique)))
         ctl.ground([("base", [])])
