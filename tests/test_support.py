@@ -9,11 +9,15 @@ step of every explanation is checked by ``Support.check``.
 
 from __future__ import annotations
 
+import tempfile
 import time
+from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
 from typing import Any
 
 import pytest
+from clingo import Symbol
 from generator import generate
 from support import Support
 
@@ -50,29 +54,79 @@ def questions(session: Session) -> list[str]:
     return out
 
 
-def check_session(session: Session, orders: list[str], detail: int = 3) -> tuple[int, int]:
-    """Give the orders, ask ``Why?`` after each, then every why question; check
-    every explanation. (replies, steps) checked."""
-    replies: list[tuple[Support, dict[str, Any]]] = []
+@dataclass(frozen=True)
+class Asked:
+    """A session's replies: ``Why?`` after each of its orders, with the answer set
+    it was asked in; then every why question (``questions``, the first ``detail``
+    of them in detail), with the answer set after them (the questions only add
+    their own atoms, tests/test_shift.py checks it: one grounding of it supports
+    every reply)."""
+
+    name: str
+    after_orders: tuple[tuple[frozenset[Symbol], dict[str, Any]], ...]
+    atoms: frozenset[Symbol]
+    replies: tuple[dict[str, Any], ...]
+
+
+def ask_session(name: str, session: Session, orders: list[str], detail: int = 3) -> Asked:
+    """Give the orders, ask ``Why?`` after each, then every why question."""
+    after: list[tuple[frozenset[Symbol], dict[str, Any]]] = []
     for order in orders:
         session.handle(order)
         # As the order left the model (one not kept is explained before it is given up).
-        support = Support(session.reasoner.model().atoms)
-        replies.append((support, session.handle("Why?").to_json()))
+        atoms = session.reasoner.model().atoms
+        after.append((atoms, session.handle("Why?").to_json()))
     asked = []
     for k, q in enumerate(questions(session)):
         if k < detail:
             q = q[:-1] + " in detail?"
         asked.append(session.handle(q).to_json())
-    # The questions only add their own atoms (tests/test_shift.py checks it): one
-    # grounding of the model as it stands after them supports every reply.
-    support = Support(session.state_model().atoms)
-    replies += [(support, r) for r in asked]
+    return Asked(name, tuple(after), session.state_model().atoms, tuple(asked))
+
+
+def check_session(asked: Asked) -> tuple[int, int]:
+    """Check every explanation of ``asked``: (replies, steps) checked."""
+    replies = [(Support(atoms), r) for atoms, r in asked.after_orders]
+    support = Support(asked.atoms)
+    replies += [(support, r) for r in asked.replies]
     explained = [(s, r) for s, r in replies if r["ok"] and r["kind"] == "explanation"]
     began = time.perf_counter()
     steps = sum(s.check(r["steps"], r["roots"]) for s, r in explained)
     CHECKING.append(time.perf_counter() - began)
     return len(explained), steps
+
+
+@cache
+def asked_sessions() -> tuple[Asked, ...]:
+    """The sessions of the check, asked once: the paper's (two orders from vp3,
+    one from vp1), the trip's (a report, then two steps), ten generated ones.
+    ``tests/test_templates.py`` reads them too (one worker runs both: their
+    group)."""
+    cases: list[tuple[str, Session, list[str]]] = [
+        (
+            "paper",
+            Session(load_scenario(default_scenario()), speaker=3),
+            [
+                "UATM 1, the corridor from vp2 to vp3 is congested.",
+                "UATM 1, detour all agents heading to vp3 via vp7.",
+            ],
+        ),
+        (
+            "paper vp1",
+            Session(load_scenario(default_scenario()), speaker=1),
+            ["UATM 1, the corridor from vp1 to vp2 is congested."],
+        ),
+        (
+            "trip",
+            Session(load_scenario(encoding_path("scenarios/trip.lp")), speaker=3),
+            ["UATM 1, the corridor from vp2 to vp3 is congested.", "Next step.", "Next step."],
+        ),
+    ]
+    with tempfile.TemporaryDirectory() as folder:
+        for seed in range(10):
+            session, orders = generated(seed, Path(folder))
+            cases.append((f"seed {seed}", session, orders))
+        return tuple(ask_session(*case) for case in cases)
 
 
 #: The time each ``check_session`` spent checking (not asking).
@@ -104,35 +158,13 @@ MINIMUM_REPLIES = 1000
 MINIMUM_STEPS = 20_000
 
 
-def test_every_step_is_a_ground_rule_instance(tmp_path: Path) -> None:
+@pytest.mark.xdist_group("asked_sessions")
+def test_every_step_is_a_ground_rule_instance() -> None:
     began = time.perf_counter()
     total_replies = total_steps = 0
-    cases: list[tuple[str, Session, list[str]]] = [
-        (
-            "paper",
-            Session(load_scenario(default_scenario()), speaker=3),
-            [
-                "UATM 1, the corridor from vp2 to vp3 is congested.",
-                "UATM 1, detour all agents heading to vp3 via vp7.",
-            ],
-        ),
-        (
-            "paper vp1",
-            Session(load_scenario(default_scenario()), speaker=1),
-            ["UATM 1, the corridor from vp1 to vp2 is congested."],
-        ),
-        (
-            "trip",
-            Session(load_scenario(encoding_path("scenarios/trip.lp")), speaker=3),
-            ["UATM 1, the corridor from vp2 to vp3 is congested.", "Next step.", "Next step."],
-        ),
-    ]
-    for seed in range(10):
-        session, orders = generated(seed, tmp_path)
-        cases.append((f"seed {seed}", session, orders))
-    for name, session, orders in cases:
-        replies, steps = check_session(session, orders)
-        print(f"{name}: {replies} explanations, {steps} steps")
+    for asked in asked_sessions():
+        replies, steps = check_session(asked)
+        print(f"{asked.name}: {replies} explanations, {steps} steps")
         total_replies += replies
         total_steps += steps
     took = time.perf_counter() - began

@@ -27,19 +27,15 @@ answer set; a claim found to hold is a sentence that lies.
 from __future__ import annotations
 
 import re
-import tempfile
-from functools import cache
-from pathlib import Path
 from typing import Any
 
 import clingo
 import pytest
 from clingo import Symbol
 from support import OPEN, step_atom
-from test_explain import generated_session
-from test_support import questions
+from test_support import asked_sessions, questions
 
-from assistant.core.resources import default_scenario, encoding_path
+from assistant.core.resources import default_scenario
 from assistant.dialogue.session import Session
 from assistant.explain.explainer import _FIELD
 from assistant.world.reason import ENCODINGS
@@ -351,38 +347,17 @@ def false_claims(model_atoms: frozenset[Symbol], found: list[tuple[str, str, str
     return [(text, template) for text, template, body in found if body in true]
 
 
-def sessions(folder: Path) -> list[Session]:
-    paper = Session(load_scenario(default_scenario()), speaker=3)
-    paper.handle(
-        "UATM 1, the corridor from vp2 to vp3 is congested; detour all agents heading to vp3 via vp7."
-    )
-    vp1 = Session(load_scenario(default_scenario()), speaker=1)
-    vp1.handle("UATM 1, the corridor from vp1 to vp2 is congested.")
-    trip = Session(load_scenario(encoding_path("scenarios/trip.lp")), speaker=3)
-    for sentence in (
-        "UATM 1, the corridor from vp2 to vp3 is congested.",
-        "Next step.",
-        "Next step.",
-    ):
-        trip.handle(sentence)
-    return [paper, vp1, trip, *(generated_session(seed, folder) for seed in range(8))]
-
-
-@cache
 def explained() -> list[tuple[frozenset[Symbol], list[dict[str, Any]]]]:
-    """Each of ``sessions``' answer set (after its sentences) and the replies to
-    every why and why-not it can be asked that are explanations: asked once for
-    the two tests that read them (one worker runs both: their group)."""
-    out = []
-    with tempfile.TemporaryDirectory() as folder:
-        for session in sessions(Path(folder)):
-            replies = [session.handle(q).to_json() for q in questions(session)]
-            kept = [r for r in replies if r["ok"] and r["kind"] == "explanation"]
-            out.append((session.state_model().atoms, kept))
-    return out
+    """Each session of ``tests/test_support.py`` (asked once, for its test and
+    these: their group), its answer set after its questions, and the replies to
+    them that are explanations."""
+    return [
+        (asked.atoms, [r for r in asked.replies if r["ok"] and r["kind"] == "explanation"])
+        for asked in asked_sessions()
+    ]
 
 
-@pytest.mark.xdist_group("explained")
+@pytest.mark.xdist_group("asked_sessions")
 def test_every_negative_sentence_is_true() -> None:
     checked = 0
     for atoms, replies in explained():
@@ -458,7 +433,7 @@ CLAIMS: dict[str, tuple[str, ...]] = {
 }
 
 
-@pytest.mark.xdist_group("explained")
+@pytest.mark.xdist_group("asked_sessions")
 def test_every_compound_positive_sentence_is_true() -> None:
     """A positive template that says more than its atom ("which covers it",
     "but no UATM ... covers it") is checked part by part on every step said
