@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
-from conftest import ROOT, clean_env, uatm_command
+from conftest import ROOT, clean_env, uatm_command, uatm_here
 
 from assistant.audit import journal
 from assistant.core.errors import InputError, ScenarioError
@@ -347,11 +347,11 @@ def test_a_step_to_come_is_a_clear_error() -> None:
 @pytest.mark.parametrize(
     "control", ["\x1b[2J", "\x00", "\x07", "\x9b31m", "\u202e", "\x1b]0;x\x07"]
 )
-def test_control_characters_reach_the_terminal_escaped(uatm: Any, control: str) -> None:
+def test_control_characters_reach_the_terminal_escaped(tmp_path: Path, control: str) -> None:
     sentence = f"Where is agent {control}3?"
-    runs = [uatm("chat", input=sentence + "\n")]
+    runs = [uatm_here(tmp_path, "chat", input=sentence + "\n")]
     if "\x00" not in control:  # no NUL in a command line
-        runs.append(uatm("ask", sentence))
+        runs.append(uatm_here(tmp_path, "ask", sentence))
     for run in runs:
         shown = run.out + run.err
         assert control not in shown
