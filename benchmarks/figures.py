@@ -14,11 +14,45 @@ from __future__ import annotations
 import math
 import re
 import statistics
-from collections.abc import Sequence
+import time
+from collections.abc import Callable, Sequence
+from typing import Any
 
 
 def median(times: Sequence[float]) -> float:
     return statistics.median(times)
+
+
+def median_of(fn: Callable[[], Any], times: int) -> float:
+    """The median seconds of ``times`` calls of ``fn``."""
+    taken = []
+    for _ in range(times):
+        t = time.perf_counter()
+        fn()
+        taken.append(time.perf_counter() - t)
+    return median(taken)
+
+
+def alternated(
+    names: Sequence[str],
+    ways: tuple[str, str],
+    runs: int,
+    measure: Callable[[str, str], dict[str, float]],
+) -> list[list[str]]:
+    """A/B rows: ``measure(name, way)`` (figures in seconds, by what is measured)
+    for each of ``names``, the two ``ways`` alternated run by run in this process
+    so that the machine's drift falls on both; a row per name and figure: the
+    name, the figure, each way's median in ms, and the second's ratio to the first."""
+    rows = []
+    for name in names:
+        got: dict[str, list[dict[str, float]]] = {way: [] for way in ways}
+        for k in range(runs):
+            for way in ways if k % 2 == 0 else ways[::-1]:
+                got[way].append(measure(name, way))
+        for what in got[ways[1]][0]:
+            a, b = (median([r[what] for r in got[way]]) for way in ways)
+            rows.append([name, what, f"{1e3 * a:.3f}", f"{1e3 * b:.3f}", f"{b / a:.2f}x"])
+    return rows
 
 
 def seconds(t: float | None) -> str:

@@ -22,28 +22,16 @@ from __future__ import annotations
 
 import argparse
 import sys
-import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from figures import median, table  # noqa: E402
+from figures import alternated, median_of, table  # noqa: E402
 from tiers import TIERS, WORK, plan_tier, report_sentence, scenario_file  # noqa: E402
 
 #: The two texts: as the encodings are written, and as the grounder is given them.
 TEXTS = ("written", "given")
-
-
-def _timed(fn: Callable[[], Any], times: int) -> float:
-    """The median seconds of ``times`` calls of ``fn``."""
-    taken = []
-    for _ in range(times):
-        t = time.perf_counter()
-        fn()
-        taken.append(time.perf_counter() - t)
-    return median(taken)
 
 
 def measure(path: Path, plan: dict[str, Any], text: str) -> dict[str, float]:
@@ -78,10 +66,10 @@ def measure(path: Path, plan: dict[str, Any], text: str) -> dict[str, float]:
         empty()  # the first call after an ``add`` also reads the program again
         question = f"Which agents are covered by UATM {plan['uatm']}?"
         return {
-            "empty ground call": _timed(empty, 30),
-            "backend block": _timed(block, 30),
-            "question": _timed(lambda: session.handle(question), 5),
-            "step": _timed(lambda: session.handle("Next step."), 3),
+            "empty ground call": median_of(empty, 30),
+            "backend block": median_of(block, 30),
+            "question": median_of(lambda: session.handle(question), 5),
+            "step": median_of(lambda: session.handle("Next step."), 3),
         }
     finally:
         reason.grounding_text = given
@@ -92,26 +80,9 @@ def main() -> None:
     parser.add_argument("--tiers", default="paper,S,M")
     parser.add_argument("--runs", type=int, default=5)
     args = parser.parse_args()
-    tiers = [t for t in TIERS if t.name in args.tiers.split(",")]
-    rows = []
-    for tier in tiers:
-        path, plan = scenario_file(tier, WORK), plan_tier(tier.name)
-        runs: dict[str, list[dict[str, float]]] = {t: [] for t in TEXTS}
-        for k in range(args.runs):
-            for text in TEXTS if k % 2 == 0 else TEXTS[::-1]:
-                runs[text].append(measure(path, plan, text))
-        for what in runs["given"][0]:
-            written = median([r[what] for r in runs["written"]])
-            given = median([r[what] for r in runs["given"]])
-            rows.append(
-                [
-                    tier.name,
-                    what,
-                    f"{1e3 * written:.3f}",
-                    f"{1e3 * given:.3f}",
-                    f"{given / written:.2f}x",
-                ]
-            )
+    tiers = {t.name: t for t in TIERS if t.name in args.tiers.split(",")}
+    files = {n: (scenario_file(t, WORK), plan_tier(n)) for n, t in tiers.items()}
+    rows = alternated(list(tiers), TEXTS, args.runs, lambda n, text: measure(*files[n], text))
     for line in table(rows, ["tier", "measured", "written (ms)", "given (ms)", "given / written"]):
         print(line)
 

@@ -25,26 +25,15 @@ from __future__ import annotations
 import argparse
 import sys
 import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from figures import median, table  # noqa: E402
+from figures import alternated, median, median_of, table  # noqa: E402
 from tiers import TIERS, WORK, plan_tier, report_sentence, scenario_file  # noqa: E402
 
 MODES = ("at open", "lazy")
-
-
-def _timed(fn: Callable[[], Any], times: int) -> float:
-    """The median seconds of ``times`` calls of ``fn``."""
-    taken = []
-    for _ in range(times):
-        t = time.perf_counter()
-        fn()
-        taken.append(time.perf_counter() - t)
-    return median(taken)
 
 
 def measure(path: Path, plan: dict[str, Any], mode: str) -> dict[str, float]:
@@ -76,9 +65,9 @@ def measure(path: Path, plan: dict[str, Any], mode: str) -> dict[str, float]:
             Session(scenario, speaker=plan["speaker"]).handle(report_sentence(plan))
 
         return {
-            "control opened": _timed(session.reasoner._open, 10),
+            "control opened": median_of(session.reasoner._open, 10),
             "question after a what-if": median(taken),
-            "report on a fresh session": _timed(report, 3),
+            "report on a fresh session": median_of(report, 3),
         }
     finally:
         reason.LAZY = True
@@ -89,18 +78,9 @@ def main() -> None:
     parser.add_argument("--tiers", default="paper,S,M")
     parser.add_argument("--runs", type=int, default=5)
     args = parser.parse_args()
-    rows = []
-    for tier in [t for t in TIERS if t.name in args.tiers.split(",")]:
-        path, plan = scenario_file(tier, WORK), plan_tier(tier.name)
-        runs: dict[str, list[dict[str, float]]] = {m: [] for m in MODES}
-        for k in range(args.runs):
-            for mode in MODES if k % 2 == 0 else MODES[::-1]:
-                runs[mode].append(measure(path, plan, mode))
-        for what in runs["lazy"][0]:
-            eager = median([r[what] for r in runs["at open"]])
-            lazy = median([r[what] for r in runs["lazy"]])
-            rows.append([tier.name, what, f"{1e3 * eager:.2f}", f"{1e3 * lazy:.2f}"])
-            rows[-1].append(f"{lazy / eager:.2f}x")
+    tiers = {t.name: t for t in TIERS if t.name in args.tiers.split(",")}
+    files = {n: (scenario_file(t, WORK), plan_tier(n)) for n, t in tiers.items()}
+    rows = alternated(list(tiers), MODES, args.runs, lambda n, mode: measure(*files[n], mode))
     for line in table(rows, ["tier", "measured", "at open (ms)", "lazy (ms)", "lazy / at open"]):
         print(line)
 
