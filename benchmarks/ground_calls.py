@@ -20,15 +20,14 @@ process, so that the machine's drift falls on both.
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from figures import alternated, median_of, table  # noqa: E402
-from tiers import TIERS, WORK, plan_tier, report_sentence, scenario_file  # noqa: E402
+from figures import median_of  # noqa: E402
+from tiers import ab_on_tiers, report_sentence  # noqa: E402
 
 #: The two texts: as the encodings are written, and as the grounder is given them.
 TEXTS = ("written", "given")
@@ -76,15 +75,7 @@ def measure(path: Path, plan: dict[str, Any], text: str) -> dict[str, float]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--tiers", default="paper,S,M")
-    parser.add_argument("--runs", type=int, default=5)
-    args = parser.parse_args()
-    tiers = {t.name: t for t in TIERS if t.name in args.tiers.split(",")}
-    files = {n: (scenario_file(t, WORK), plan_tier(n)) for n, t in tiers.items()}
-    rows = alternated(list(tiers), TEXTS, args.runs, lambda n, text: measure(*files[n], text))
-    for line in table(rows, ["tier", "measured", "written (ms)", "given (ms)", "given / written"]):
-        print(line)
+    ab_on_tiers(__doc__, TEXTS, measure)
 
 
 if __name__ == "__main__":

@@ -22,7 +22,6 @@ machine's drift falls on both.
 
 from __future__ import annotations
 
-import argparse
 import sys
 import time
 from pathlib import Path
@@ -30,8 +29,8 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from figures import alternated, median, median_of, table  # noqa: E402
-from tiers import TIERS, WORK, plan_tier, report_sentence, scenario_file  # noqa: E402
+from figures import median, median_of  # noqa: E402
+from tiers import ab_on_tiers, report_sentence  # noqa: E402
 
 MODES = ("at open", "lazy")
 
@@ -74,15 +73,7 @@ def measure(path: Path, plan: dict[str, Any], mode: str) -> dict[str, float]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--tiers", default="paper,S,M")
-    parser.add_argument("--runs", type=int, default=5)
-    args = parser.parse_args()
-    tiers = {t.name: t for t in TIERS if t.name in args.tiers.split(",")}
-    files = {n: (scenario_file(t, WORK), plan_tier(n)) for n, t in tiers.items()}
-    rows = alternated(list(tiers), MODES, args.runs, lambda n, mode: measure(*files[n], mode))
-    for line in table(rows, ["tier", "measured", "at open (ms)", "lazy (ms)", "lazy / at open"]):
-        print(line)
+    ab_on_tiers(__doc__, MODES, measure)
 
 
 if __name__ == "__main__":

@@ -10,15 +10,18 @@ report.
 
 from __future__ import annotations
 
+import argparse
 import heapq
 import subprocess
 import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from itertools import pairwise
 from pathlib import Path
 from typing import Any
 
 from common import PAPER_SCENARIO, ROOT
+from figures import alternated, table
 
 sys.path.insert(0, str(ROOT / "tests"))
 sys.path.insert(0, str(ROOT))
@@ -219,3 +222,23 @@ def first_relayed(report: dict[str, Any]) -> int:
     """The first relayed agent of a report's reroutes (else the first rerouted)."""
     relayed = [r[0] for r in report["reroutes"] if len(r[3]) >= 2]
     return int((relayed or [r[0] for r in report["reroutes"]])[0])
+
+
+def ab_on_tiers(
+    doc: str,
+    ways: tuple[str, str],
+    measure: Callable[[Path, dict[str, Any], str], dict[str, float]],
+) -> None:
+    """The command of an A/B script (``ground_calls.py``, ``opens.py``): for each
+    tier of ``--tiers``, ``measure(scenario file, plan_tier, way)`` of the two
+    ``ways`` alternated ``--runs`` times (``figures.alternated``), printed as a table."""
+    parser = argparse.ArgumentParser(description=doc.split("\n\n")[0])
+    parser.add_argument("--tiers", default="paper,S,M")
+    parser.add_argument("--runs", type=int, default=5)
+    args = parser.parse_args()
+    tiers = {t.name: t for t in TIERS if t.name in args.tiers.split(",")}
+    files = {n: (scenario_file(t, WORK), plan_tier(n)) for n, t in tiers.items()}
+    rows = alternated(list(tiers), ways, args.runs, lambda n, way: measure(*files[n], way))
+    a, b = ways
+    for line in table(rows, ["tier", "measured", f"{a} (ms)", f"{b} (ms)", f"{b} / {a}"]):
+        print(line)
