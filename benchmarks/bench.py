@@ -888,7 +888,8 @@ def tier_notes(r: TierResult) -> list[str]:
         notes.append(
             f"bare clingo makes the session's {bare['calls']} ground calls (of the parts "
             f"{', '.join(dict.fromkeys(bare['parts']))}; of an order's parts, the rules that "
-            "can hold for it, as the reasoner grounds them), then one solve"
+            "can hold for it, as the reasoner grounds them; a part's statements given before "
+            "the call that first grounds it, as the reasoner gives them), then one solve"
         )
     if explained:
         notes.append(

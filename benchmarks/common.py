@@ -122,9 +122,10 @@ class BareCalls:
     """The bare baseline: the calls ``save_calls`` wrote, done again by clingo alone
     on a fresh ``Control`` (the scenario and the encodings as program text, as the
     reasoner gives them to the grounder: ``reason.encodings()``, each rule of an
-    order part a part of its own; each call's facts
-    through the backend, then its parts grounded), one solve, and
-    the atoms of the predicates ``read`` counted (``counts``)."""
+    order part a part of its own, a part's statements given before the call that
+    first grounds it; each call's facts through the backend, then its parts
+    grounded), one solve, and the atoms of the predicates ``read`` counted
+    (``counts``)."""
 
     def __init__(self, calls_file: str) -> None:
         import clingo
@@ -134,7 +135,7 @@ class BareCalls:
         spec = json.loads(Path(calls_file).read_text(encoding="utf-8"))
         self.spec = spec
         self.program = Path(spec["scenario"]).read_text(encoding="utf-8")
-        self.encodings = encodings().statements
+        self.encodings = encodings().parts
         self.calls = [
             (
                 [(name, [clingo.parse_term(a) for a in args]) for name, args in parts],
@@ -155,9 +156,7 @@ class BareCalls:
         t0 = time.perf_counter()
         ctl = clingo.Control(["--warn=none", "--models=1"])
         ctl.add("base", [], self.program)
-        with clingo.ast.ProgramBuilder(ctl) as builder:
-            for statement in self.encodings:
-                builder.add(statement)
+        added: set[str] = set()
         for i, (parts, facts) in enumerate(self.calls):
             if i == self.timed_from and i > 0:  # what came before the measured sentence
                 ctl.solve()
@@ -166,6 +165,13 @@ class BareCalls:
                 with ctl.backend() as backend:
                     for symbol in facts:
                         backend.add_rule([backend.add_atom(symbol)])
+            new = [n for n in dict.fromkeys(n for n, _ in parts) if n not in added]
+            if new:
+                with clingo.ast.ProgramBuilder(ctl) as builder:
+                    for name in new:
+                        for statement in self.encodings.get(name, ()):
+                            builder.add(statement)
+                added.update(new)
             ctl.ground(parts)
         ctl.solve()
         self.counts = {}
