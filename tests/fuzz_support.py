@@ -314,6 +314,7 @@ class Grammar:
             self.rules.setdefault(rule.origin.name, []).append(rule)
         self.terminals = {t.name: t.pattern for t in lark.terminals}
         self.depth = self._depths()
+        self.below = self._below()
 
     def _depths(self) -> dict[str, int]:
         """How deep the shallowest derivation of each symbol goes."""
@@ -334,16 +335,42 @@ class Grammar:
                         changed = True
         return depth
 
+    def _below(self) -> dict[str, set[str]]:
+        """The rules each rule (``origin:k``) can lead to, itself included."""
+        own = {
+            f"{name}:{k}": [s.name for s in rule.expansion if isinstance(s, NonTerminal)]
+            for name, rules in self.rules.items()
+            for k, rule in enumerate(rules)
+        }
+        below = {r: {r} for r in own}
+        changed = True
+        while changed:
+            changed = False
+            for r, inner in own.items():
+                for name in inner:
+                    for k in range(len(self.rules[name])):
+                        more = below[f"{name}:{k}"] - below[r]
+                        if more:
+                            below[r] |= more
+                            changed = True
+        return below
+
     def all_rules(self) -> set[str]:
         """Every rule of the grammar, as ``sentence`` names those it takes."""
         return {f"{name}:{k}" for name, rules in self.rules.items() for k in range(len(rules))}
 
     def sentence(
-        self, rng: random.Random, ids: dict[str, list[int]], used: set[str] | None = None
+        self,
+        rng: random.Random,
+        ids: dict[str, list[int]],
+        used: set[str] | None = None,
+        seek: bool = False,
     ) -> str:
-        """One derivation, as text; the rules taken are added to ``used`` (``origin:k``)."""
+        """One derivation, as text; the rules taken are added to ``used`` (``origin:k``).
+        ``seek``: of a symbol's rules, one that leads to a rule not in ``used`` yet
+        when there is one."""
         words: list[str] = []
-        self._expand("start", rng, ids, words, 0, used)
+        self._expand("start", rng, ids, words, 0, used, seek)
         out = ""
         for word in words:
             glue = not out or word in {",", ".", "?", "!", ";"} or word.lower() == "'s"
@@ -358,18 +385,22 @@ class Grammar:
         words: list[str],
         depth: int,
         used: set[str] | None,
+        seek: bool = False,
     ) -> None:
         rules = self.rules[name]
         if depth > 12:  # deep enough: the shallowest ways out
             least = min(self._cost(r) for r in rules)
             rules = [r for r in rules if self._cost(r) == least]
+        if seek and used is not None:
+            ahead = [r for r in rules if self.below[f"{name}:{self.rules[name].index(r)}"] - used]
+            rules = ahead or rules
         k = rng.randrange(len(rules))
         rule = rules[k]
         if used is not None:
             used.add(f"{name}:{self.rules[name].index(rule)}")
         for symbol in rule.expansion:
             if isinstance(symbol, NonTerminal):
-                self._expand(symbol.name, rng, ids, words, depth + 1, used)
+                self._expand(symbol.name, rng, ids, words, depth + 1, used, seek)
             else:
                 assert isinstance(symbol, Terminal)
                 words.append(self._terminal(symbol.name, rng, ids, words))

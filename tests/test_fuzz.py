@@ -199,7 +199,9 @@ def test_why_relay_after_an_order_doing_nothing() -> None:
 
 def test_the_grammar_generator_takes_every_rule_and_says_valid_sentences() -> None:
     """Derived from the grammar's rules, not from a list: a form added to the
-    grammar is generated too.  Every sentence (ids of the scenario) is understood."""
+    grammar is generated too.  Every sentence (ids of the scenario) is understood.
+    The derivations seek the rules not taken yet (about 200 sentences take all of
+    them; at random it took 13,748)."""
     from fuzz_support import Grammar, scenario_ids
 
     from assistant.language.parse import parse
@@ -209,8 +211,8 @@ def test_the_grammar_generator_takes_every_rule_and_says_valid_sentences() -> No
     rng = random.Random(17)
     used: set[str] = set()
     every = grammar.all_rules()
-    for _ in range(20_000):
-        sentence = grammar.sentence(rng, ids, used)
+    for _ in range(2_000):
+        sentence = grammar.sentence(rng, ids, used, seek=True)
         parse(sentence)  # raises InputError if the generator strayed from the grammar
         if used == every:
             break
