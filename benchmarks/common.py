@@ -135,7 +135,7 @@ class BareCalls:
         spec = json.loads(Path(calls_file).read_text(encoding="utf-8"))
         self.spec = spec
         self.program = Path(spec["scenario"]).read_text(encoding="utf-8")
-        self.encodings = encodings().parts
+        self.encodings = encodings()
         self.calls = [
             (
                 [(name, [clingo.parse_term(a) for a in args]) for name, args in parts],
@@ -151,7 +151,6 @@ class BareCalls:
     def once(self) -> float:
         """One run; its seconds, from the call ``timed_from`` on."""
         import clingo
-        import clingo.ast
 
         t0 = time.perf_counter()
         ctl = clingo.Control(["--warn=none", "--models=1"])
@@ -165,13 +164,7 @@ class BareCalls:
                 with ctl.backend() as backend:
                     for symbol in facts:
                         backend.add_rule([backend.add_atom(symbol)])
-            new = [n for n in dict.fromkeys(n for n, _ in parts) if n not in added]
-            if new:
-                with clingo.ast.ProgramBuilder(ctl) as builder:
-                    for name in new:
-                        for statement in self.encodings.get(name, ()):
-                            builder.add(statement)
-                added.update(new)
+            self.encodings.give(ctl, (n for n, _ in parts), added)
             ctl.ground(parts)
         ctl.solve()
         self.counts = {}

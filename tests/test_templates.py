@@ -332,18 +332,23 @@ def _value(arg: Symbol) -> str:
     return "_" if arg == OPEN else str(arg)
 
 
-def false_claims(model_atoms: frozenset[Symbol], found: list[tuple[str, str, str]]) -> list[Any]:
-    """The claims of ``found`` that the answer set makes true (sentences that lie)."""
-    bodies = sorted({body for _, _, body in found})
+def holding(model_atoms: frozenset[Symbol], bodies: set[str]) -> set[str]:
+    """The ASP ``bodies`` that hold in the answer set ``model_atoms``."""
+    ordered = sorted(bodies)
     ctl = clingo.Control(["--warn=none"])
     with ctl.backend() as backend:
         for a in model_atoms:
             backend.add_rule([backend.add_atom(a)])
-    ctl.add("base", [], "\n".join(f"claim({i}) :- {b}." for i, b in enumerate(bodies)))
+    ctl.add("base", [], "\n".join(f"claim({i}) :- {b}." for i, b in enumerate(ordered)))
     ctl.ground([("base", [])])
-    true = {
-        bodies[a.symbol.arguments[0].number] for a in ctl.symbolic_atoms.by_signature("claim", 1)
+    return {
+        ordered[a.symbol.arguments[0].number] for a in ctl.symbolic_atoms.by_signature("claim", 1)
     }
+
+
+def false_claims(model_atoms: frozenset[Symbol], found: list[tuple[str, str, str]]) -> list[Any]:
+    """The claims of ``found`` that the answer set makes true (sentences that lie)."""
+    true = holding(model_atoms, {body for _, _, body in found})
     return [(text, template) for text, template, body in found if body in true]
 
 
@@ -456,17 +461,7 @@ def test_every_compound_positive_sentence_is_true() -> None:
                 values = {p: _value(a) for p, a in zip(said.params, atom.arguments)}
                 bodies += [(s["text"], _filled(b, values)) for b in CLAIMS[said.text]]
         checked += len(bodies)
-        unique = sorted({b for _, b in bodies})
-        ctl = clingo.Control(["--warn=none"])
-        with ctl.backend() as backend:
-            for a in atoms:
-                backend.add_rule([backend.add_atom(a)])
-        ctl.add("base", [], "\n".join(f"claim({i}) :- {b}." for i, b in enumerate(unique)))
-        ctl.ground([("base", [])])
-        true = {
-            unique[a.symbol.arguments[0].number]
-            for a in ctl.symbolic_atoms.by_signature("claim", 1)
-        }
+        true = holding(atoms, {b for _, b in bodies})
         assert not [(text, b) for text, b in bodies if b not in true][:5]
     print(f"compound positive claims checked: {checked}")
     assert checked >= 100

@@ -238,6 +238,18 @@ class Encodings:
             run.append(stm)
         return {name: tuple(run) for name, run in runs.items()}
 
+    def give(self, ctl: clingo.Control, names: Iterable[str], given: set[str]) -> None:
+        """Give ``ctl`` the statements of the parts ``names`` it was not ``given``
+        yet (``parts``), before a ground call of them; ``given`` then has them."""
+        missing = [name for name in dict.fromkeys(names) if name not in given]
+        if not missing:
+            return
+        with ast.ProgramBuilder(ctl) as builder:
+            for name in missing:
+                for statement in self.parts.get(name, ()):
+                    builder.add(statement)
+        given.update(missing)
+
     def alive(
         self, parts: Collection[str], given: Collection[Signature], held: Collection[Signature]
     ) -> tuple[list[OrderRule], set[Signature]]:
@@ -1174,15 +1186,7 @@ class Reasoner:
             with ctl.backend() as backend:
                 for fact in facts:
                     backend.add_rule([backend.add_atom(fact.symbol)])
-        added = self._added.setdefault(ctl, set())
-        missing = [name for name in dict.fromkeys(name for name, _ in parts) if name not in added]
-        if missing:
-            runs = self._encodings.parts
-            with ast.ProgramBuilder(ctl) as builder:
-                for name in missing:
-                    for statement in runs.get(name, ()):
-                        builder.add(statement)
-            added.update(missing)
+        self._encodings.give(ctl, (name for name, _ in parts), self._added.setdefault(ctl, set()))
         ctl.ground(parts)
         self.version += 1
         self._check_limits()
