@@ -1,6 +1,7 @@
 """What a new control costs (issue 19): every statement of the encodings given when
 it is opened, against each part's statements given when it first grounds the part
-(``reason.LAZY``).
+(``reason.LAZY``); and (``--compare carry``) the opening parts grounded in every
+control, against a control opened again given the atoms they derived (``reason.CARRY``).
 
 clingo prepares every statement a control holds at its next ground call, grounded
 or not, so a control that never grounds an order or a question form still paid
@@ -14,10 +15,10 @@ what-if). This measures, on each tier:
   the session again without it;
 - a fresh session's congestion report end to end;
 
-with ``LAZY`` on and off, alternated run by run in one process, so that the
-machine's drift falls on both.
+with ``LAZY`` (or ``CARRY``) on and off, alternated run by run in one process, so
+that the machine's drift falls on both.
 
-    .venv/bin/python benchmarks/opens.py [--tiers paper,S,M] [--runs 5]
+    .venv/bin/python benchmarks/opens.py [--tiers paper,S,M] [--runs 5] [--compare carry]
 """
 
 from __future__ import annotations
@@ -32,7 +33,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from figures import median, median_of  # noqa: E402
 from tiers import ab_on_tiers, report_sentence  # noqa: E402
 
-MODES = ("at open", "lazy")
+#: The ways compared: ``LAZY`` off and on (``CARRY`` off), ``CARRY`` off and on.
+MODES = {"lazy": ("at open", "lazy"), "carry": ("grounded", "carried")}
 
 
 def measure(path: Path, plan: dict[str, Any], mode: str) -> dict[str, float]:
@@ -41,7 +43,8 @@ def measure(path: Path, plan: dict[str, Any], mode: str) -> dict[str, float]:
     from assistant.world import reason
     from assistant.world.scenario import load_scenario
 
-    reason.LAZY = mode == "lazy"
+    reason.LAZY = mode != "at open"
+    reason.CARRY = mode == "carried"
     try:
         scenario = load_scenario(path)
         x, y = plan["corridor"]
@@ -69,7 +72,7 @@ def measure(path: Path, plan: dict[str, Any], mode: str) -> dict[str, float]:
             "report on a fresh session": median_of(report, 3),
         }
     finally:
-        reason.LAZY = True
+        reason.LAZY = reason.CARRY = True
 
 
 def main() -> None:

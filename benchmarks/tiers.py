@@ -14,7 +14,7 @@ import argparse
 import heapq
 import subprocess
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from itertools import pairwise
 from pathlib import Path
@@ -226,16 +226,21 @@ def first_relayed(report: dict[str, Any]) -> int:
 
 def ab_on_tiers(
     doc: str,
-    ways: tuple[str, str],
+    ways: tuple[str, str] | Mapping[str, tuple[str, str]],
     measure: Callable[[Path, dict[str, Any], str], dict[str, float]],
 ) -> None:
     """The command of an A/B script (``ground_calls.py``, ``opens.py``): for each
     tier of ``--tiers``, ``measure(scenario file, plan_tier, way)`` of the two
-    ``ways`` alternated ``--runs`` times (``figures.alternated``), printed as a table."""
+    ``ways`` alternated ``--runs`` times (``figures.alternated``), printed as a table.
+    ``ways`` may name several pairs: ``--compare`` chooses one (the first by default)."""
     parser = argparse.ArgumentParser(description=doc.split("\n\n")[0])
     parser.add_argument("--tiers", default="paper,S,M")
     parser.add_argument("--runs", type=int, default=5)
+    pairs = {"": ways} if isinstance(ways, tuple) else dict(ways)
+    if len(pairs) > 1:
+        parser.add_argument("--compare", choices=list(pairs), default=next(iter(pairs)))
     args = parser.parse_args()
+    ways = pairs[getattr(args, "compare", "")]
     tiers = {t.name: t for t in TIERS if t.name in args.tiers.split(",")}
     files = {n: (scenario_file(t, WORK), plan_tier(n)) for n, t in tiers.items()}
     rows = alternated(list(tiers), ways, args.runs, lambda n, way: measure(*files[n], way))

@@ -237,10 +237,11 @@ def test_an_order_grounds_fewer_rules_and_the_same_atoms(
     monkeypatch: pytest.MonkeyPatch, scenario: str, speaker: int, rounds: int
 ) -> None:
     """With ``PRUNE`` (only the rules of the order parts that can have an instance
-    for the order) and ``LAZY`` (a control given a part's statements when it first
-    grounds it), and without either (all rules, all statements when a control is
-    opened), sessions giving every order form reply the same and ground the same
-    atoms."""
+    for the order), ``LAZY`` (a control given a part's statements when it first
+    grounds it) and ``CARRY`` (a control opened again given the opening parts'
+    atoms), and without any (all rules, all statements when a control is opened,
+    the opening parts grounded in each), sessions giving every order form reply
+    the same and ground the same atoms."""
     path = default_scenario() if scenario == "paper" else encoding_path(f"scenarios/{scenario}.lp")
     grounded: list[list[tuple[str, list[clingo.Symbol]]]] = []
     original = reason.Reasoner._ground
@@ -255,11 +256,56 @@ def test_an_order_grounds_fewer_rules_and_the_same_atoms(
     grounded.clear()
     monkeypatch.setattr(reason, "PRUNE", False)
     monkeypatch.setattr(reason, "LAZY", False)
+    monkeypatch.setattr(reason, "CARRY", False)
     whole = _orders_session(path, speaker, rounds)
     assert pruned[0] == whole[0]
     assert pruned[1] == whole[1]
     assert len(pruned[1]) > 500
     assert parts_pruned < 0.8 * sum(len(p) for p in grounded)  # rules were left out
+
+
+def _opened(r: reason.Reasoner, carry: bool) -> clingo.Control:
+    """A control ``r`` opens for its facts, with ``CARRY`` on or off, and then
+    grounds its first step on."""
+    was, reason.CARRY = reason.CARRY, carry
+    try:
+        ctl = r._open()
+    finally:
+        reason.CARRY = was
+    r._encodings.give(ctl, ["step"], r._added[ctl])
+    ctl.ground([("step", [clingo.Number(0)])])
+    return ctl
+
+
+@pytest.mark.parametrize("scenario", ["paper", "trip"])
+def test_a_control_opened_again_holds_the_same_atoms_in_the_same_order(scenario: str) -> None:
+    """``CARRY``: a control opened again for the same facts, given the atoms the
+    opening parts derived the last time, holds every atom of one that grounds
+    them, predicate by predicate in the same order, after its first step too,
+    and shows the same atoms (``base``'s ``#show``)."""
+    path = default_scenario() if scenario == "paper" else encoding_path(f"scenarios/{scenario}.lp")
+    r = Session(load_scenario(path), speaker=3).reasoner
+    r.reset([], 0)  # the first open
+    r._open()  # the second: it reads what the opening parts derived
+    assert r._opening is not None and r._opening.count > 100
+    carried, grounded = _opened(r, True), _opened(r, False)
+    assert r._added[carried] == {"base", "step"}  # no rule of the opening parts was given
+
+    def held(ctl: clingo.Control) -> list[tuple[str, int, bool]]:  # with an atom
+        return sorted(
+            s for s in ctl.symbolic_atoms.signatures if any(ctl.symbolic_atoms.by_signature(*s))
+        )
+
+    signatures = held(grounded)
+    assert held(carried) == signatures
+    for name, arity, positive in signatures:
+        atoms = [a.symbol for a in grounded.symbolic_atoms.by_signature(name, arity, positive)]
+        again = [a.symbol for a in carried.symbolic_atoms.by_signature(name, arity, positive)]
+        assert again == atoms, (name, arity)
+    shown: list[list[clingo.Symbol]] = []
+    for ctl in (carried, grounded):
+        ctl.solve(on_model=lambda m: shown.append(sorted(m.symbols(shown=True))))
+    assert shown[0] == shown[1] and 0 < len(shown[0]) < len(carried.symbolic_atoms)
 
 
 def test_the_parts_hold_every_statement_once_after_their_program() -> None:

@@ -28,6 +28,7 @@ from collections.abc import Collection, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from functools import cache, cached_property
 from itertools import chain, islice
+from typing import Any
 
 import clingo
 from clingo import Number, Symbol, SymbolType, ast
@@ -183,6 +184,11 @@ PRUNE = True
 #: Whether a control is given a part's statements when it first grounds the part
 #: (``Encodings.parts``); off, all of them when it is opened (the tests compare).
 LAZY = True
+#: Whether a control opened again for the same facts (a rebuild, a new window) is
+#: given, as facts, the atoms the opening parts derived in an earlier control,
+#: instead of grounding those parts again (``Reasoner._open``); off, every control
+#: grounds them (the tests compare).
+CARRY = True
 #: In ``Encodings.elsewhere``: a rule whose head is not read there (all are kept).
 ANY: Signature = ("", -1)
 
@@ -237,6 +243,14 @@ class Encodings:
                 last[part.name] = part
             run.append(stm)
         return {name: tuple(run) for name, run in runs.items()}
+
+    @cached_property
+    def directives(self) -> tuple[ast.AST, ...]:
+        """The statements of ``base`` that are not rules (``#show``, ``#defined``):
+        what a control given the opening parts' atoms instead of their rules
+        (``Reasoner._open``) is given of ``base``, since a ``#show`` holds for
+        every ground call (the observer sees only the atoms it shows)."""
+        return tuple(s for s in self.parts.get("base", ()) if s.ast_type != ast.ASTType.Rule)
 
     def give(self, ctl: clingo.Control, names: Iterable[str], given: set[str]) -> None:
         """Give ``ctl`` the statements of the parts ``names`` it was not ``given``
@@ -583,6 +597,59 @@ def _c_facts_of(
     return out
 
 
+def _c_every_fact(ctl: clingo.Control) -> tuple[Any, int] | None:
+    """Every atom of ``ctl``, as a C array of clingo symbols and its length, read
+    through clingo's C API (``_c_facts_of``); ``None`` when one is not a fact or
+    the binding is not as expected."""
+    try:
+        from clingo._internal import _ffi, _lib  # type: ignore[attr-defined]
+
+        rep = ctl.symbolic_atoms._rep
+        count = len(ctl.symbolic_atoms)
+        symbols = _ffi.new("clingo_symbol_t[]", max(count, 1))
+        it = _ffi.new("clingo_symbolic_atom_iterator_t*")
+        valid, fact = _ffi.new("bool*"), _ffi.new("bool*")
+        if not _lib.clingo_symbolic_atoms_begin(rep, _ffi.NULL, it):
+            return None
+        is_valid, is_fact = _lib.clingo_symbolic_atoms_is_valid, _lib.clingo_symbolic_atoms_is_fact
+        symbol_of, step = _lib.clingo_symbolic_atoms_symbol, _lib.clingo_symbolic_atoms_next
+        n = 0
+        at = it[0]
+        while True:
+            if not is_valid(rep, at, valid):
+                return None
+            if not valid[0]:
+                break
+            if n == count or not is_fact(rep, at, fact) or not fact[0]:
+                return None
+            if not symbol_of(rep, at, symbols + n) or not step(rep, at, it):
+                return None
+            n += 1
+            at = it[0]
+    except (AttributeError, TypeError, ImportError):
+        return None
+    return (symbols, n) if n == count else None
+
+
+def _c_add_facts(ctl: clingo.Control, symbols: Any, count: int) -> bool:
+    """Give ``ctl`` the ``count`` symbols of the C array ``symbols`` as facts,
+    through clingo's C API (a rule and an atom an atom, as ``Backend`` does, at a
+    third of its cost); ``False`` when the binding is not as expected."""
+    try:
+        from clingo._internal import _ffi, _lib  # type: ignore[attr-defined]
+
+        with ctl.backend() as backend:
+            rep = backend._rep
+            atom = _ffi.new("clingo_atom_t*")
+            add, rule, none = _lib.clingo_backend_add_atom, _lib.clingo_backend_rule, _ffi.NULL
+            for i in range(count):
+                if not (add(rep, symbols + i, atom) and rule(rep, False, atom, 1, none, 0)):
+                    return False
+    except (AttributeError, TypeError, ImportError):
+        return False
+    return True
+
+
 @cache
 def parameterized_parts() -> tuple[tuple[str, tuple[str, ...]], ...]:
     """The ``#program name(params).`` parts of the encodings that have parameters."""
@@ -632,6 +699,17 @@ class _Seed:
     step: int
     inputs: list[InputFact]
     carried: dict[tuple[str, int], list[Symbol]]
+
+
+@dataclass(frozen=True)
+class _Opening:
+    """The atoms the opening parts derived (``Reasoner._open``) for the facts
+    ``key``: ``count`` clingo symbols in a C array (8 bytes an atom; clingo
+    keeps every symbol for the life of the process, so they stay valid)."""
+
+    key: tuple[Symbol, ...]
+    symbols: Any
+    count: int
 
 
 def _guard(rule: Rule) -> str | None:
@@ -826,6 +904,11 @@ class Reasoner:
         self._inputs: list[InputFact] = []
         #: Symbolic atoms of the newest control when it was opened.
         self._opened = 0
+        #: What the opening parts derived, once a control was opened again for
+        #: the same facts (``_open``); how many were opened for ``_opening_key``.
+        self._opening: _Opening | None = None
+        self._opening_key: tuple[Symbol, ...] = ()
+        self._opens = 0
         #: The parts grounded on the newest control since it was opened.
         self._grounded: set[str] = set()
         #: The order grounded last in this control: its number, the predicates of
@@ -874,7 +957,34 @@ class Reasoner:
 
     def _open(self) -> clingo.Control:
         """A new control with the scenario's own reasoning grounded: ``base`` and
-        ``state(0)`` with the facts given to ``reset``, the network's layers."""
+        ``state(0)`` with the facts given to ``reset``, the network's layers.
+
+        Opened again for the same facts (a rebuild after an order not kept, a
+        new window), a control is given the atoms the opening parts derived the
+        last time they were grounded, as facts, and ``base``'s directives, not
+        its rules (``CARRY``): they are facts (the parts are stratified), and no
+        rule of a later part is a rule of these, so later ground calls find the
+        same atoms. On the paper's network a control then opens in a fifth of
+        the time (``benchmarks/opens.py --compare carry``). They are read from the
+        second control opened, so that a session that never opens one again does
+        not pay the reading."""
+        key = tuple(fact.symbol for fact in self._base)
+        if key != self._opening_key:
+            self._opening_key, self._opening, self._opens = key, None, 0
+        self._opens += 1
+        opening = self._opening
+        if CARRY and opening is not None:
+            ctl = clingo.Control(["--warn=none", "--models=1"])
+            self._added[ctl] = {"base"}
+            with ast.ProgramBuilder(ctl) as builder:
+                for statement in self._encodings.directives:
+                    builder.add(statement)
+            if _c_add_facts(ctl, opening.symbols, opening.count):
+                if not LAZY:
+                    self._encodings.give(ctl, self._encodings.parts, self._added[ctl])
+                self._check_limits()
+                return ctl
+            self._opening = None  # the binding is not as expected: ground them
         ctl = clingo.Control(["--warn=none", "--models=1"])
         ctl.add("base", [], self.scenario.program)
         if not LAZY:
@@ -894,6 +1004,10 @@ class Reasoner:
             self._ground([("near", [Number(d)])], (), ctl)
             d += 1
         self._ground([("lanes", [])], (), ctl)
+        if CARRY and self._opens > 1:
+            every = _c_every_fact(ctl)
+            if every is not None:
+                self._opening = _Opening(key, *every)
         return ctl
 
     def _next_window(self) -> None:
