@@ -15,6 +15,7 @@ from __future__ import annotations
 import ast
 import importlib
 import pkgutil
+from functools import cache
 from pathlib import Path
 
 import pytest
@@ -48,10 +49,16 @@ def _type_only(tree: ast.Module) -> set[ast.AST]:
     return out
 
 
+@cache
+def tree_of(path: Path) -> ast.Module:
+    """The module at ``path``, parsed (once a process: the tests only read it)."""
+    return ast.parse(path.read_text(encoding="utf-8"))
+
+
 def imports(name: str, path: Path, typing: bool = True) -> set[str]:
     """The modules of the package that ``name`` imports, anywhere in its code
     (but, without ``typing``, under ``if TYPE_CHECKING:``)."""
-    tree = ast.parse(path.read_text(encoding="utf-8"))
+    tree = tree_of(path)
     package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
     out: set[str] = set()
     known = modules()
@@ -127,7 +134,7 @@ def test_no_import_cycle() -> None:
 
 def test_only_the_interfaces_render_with_rich() -> None:
     for name, path in modules().items():
-        tree = ast.parse(path.read_text(encoding="utf-8"))
+        tree = tree_of(path)
         rich = any(
             isinstance(n, ast.ImportFrom)
             and (n.module or "").split(".")[0] == "rich"
