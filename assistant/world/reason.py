@@ -24,7 +24,7 @@ import re
 import resource
 import time
 import weakref
-from collections.abc import Collection, Iterable, Iterator, Mapping
+from collections.abc import Collection, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from functools import cache, cached_property
 from itertools import chain, islice
@@ -650,6 +650,23 @@ def _c_add_facts(ctl: clingo.Control, symbols: Any, count: int) -> bool:
     return True
 
 
+def _add_facts(ctl: clingo.Control, symbols: Sequence[Symbol]) -> None:
+    """Give ``ctl`` the ``symbols`` as facts: through clingo's C API
+    (``_c_add_facts``) where its binding is as expected, else through ``Backend``."""
+    if _C_API and symbols:
+        try:
+            from clingo._internal import _ffi  # type: ignore[attr-defined]
+
+            array = _ffi.new("clingo_symbol_t[]", [symbol._rep for symbol in symbols])
+        except (AttributeError, TypeError, ImportError):
+            array = None
+        if array is not None and _c_add_facts(ctl, array, len(symbols)):
+            return
+    with ctl.backend() as backend:  # (a fact given twice is the same fact)
+        for symbol in symbols:
+            backend.add_rule([backend.add_atom(symbol)])
+
+
 @cache
 def parameterized_parts() -> tuple[tuple[str, tuple[str, ...]], ...]:
     """The ``#program name(params).`` parts of the encodings that have parameters."""
@@ -1032,8 +1049,7 @@ class Reasoner:
                 newest = self._seeds[-1]
                 carried[sig] = newest.carried.get(sig, []) if newest else []
                 continue
-            # Every atom is a fact (the parts are stratified): no need to ask.
-            symbols = [a.symbol for a in atoms.by_signature(name, arity)]
+            symbols = _facts_of(old, name, arity)  # all of them (the parts are stratified)
             if at is not None and sig not in plan.whole:
                 keep = self.now + 1 - plan.lag[sig]
                 symbols = [
@@ -1053,12 +1069,9 @@ class Reasoner:
         facts given before it and the atoms carried into it."""
         ctl = self._open()
         self._check_limits()
-        with ctl.backend() as backend:
-            for fact in seed.inputs:
-                backend.add_rule([backend.add_atom(fact.symbol)])
-            for symbols in seed.carried.values():
-                for symbol in symbols:
-                    backend.add_rule([backend.add_atom(symbol)])
+        given = [fact.symbol for fact in seed.inputs]
+        given.extend(chain.from_iterable(seed.carried.values()))
+        _add_facts(ctl, given)
         self._ctls.append(ctl)
         self._seeds.append(seed)
         self._watched = False
