@@ -72,6 +72,21 @@ def test_a_binding_not_as_expected_gives_way_to_the_python_api(
     assert reason._facts_of(ctl, "rerouted", 2) == expected
 
 
+def test_without_the_c_api_controls_are_opened_and_seeded_the_same(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """With the C API off (``_C_API``: a binding not as expected), a control opened
+    again grounds the opening parts and a window is given its atoms through
+    ``Backend``: a session giving every order form (some refused: rebuilds) with
+    windows replies the same and holds the same atoms."""
+    monkeypatch.setattr(reason.Reasoner, "WINDOW", 1.05)  # a window at most steps
+    path = encoding_path("scenarios/trip.lp")
+    through_c = _orders_session(path, 1, 3)
+    monkeypatch.setattr(reason, "_C_API", False)
+    assert reason._c_every_fact(grounded_controls()[0]) is None
+    assert _orders_session(path, 1, 3) == through_c
+
+
 def test_the_atoms_read_a_signature_at_a_time_are_the_symbol_table() -> None:
     """``Model.atoms`` (a signature at a time) is every fact of the symbol
     table, classically negated atoms too; ``atoms_but`` leaves out exactly the

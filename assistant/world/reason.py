@@ -600,7 +600,10 @@ def _c_facts_of(
 def _c_every_fact(ctl: clingo.Control) -> tuple[Any, int] | None:
     """Every atom of ``ctl``, as a C array of clingo symbols and its length, read
     through clingo's C API (``_c_facts_of``); ``None`` when one is not a fact or
-    the binding is not as expected."""
+    the binding is not as expected (then ``_C_API`` is off)."""
+    global _C_API
+    if not _C_API:
+        return None
     try:
         from clingo._internal import _ffi, _lib  # type: ignore[attr-defined]
 
@@ -627,6 +630,7 @@ def _c_every_fact(ctl: clingo.Control) -> tuple[Any, int] | None:
             n += 1
             at = it[0]
     except (AttributeError, TypeError, ImportError):
+        _C_API = False
         return None
     return (symbols, n) if n == count else None
 
@@ -634,7 +638,11 @@ def _c_every_fact(ctl: clingo.Control) -> tuple[Any, int] | None:
 def _c_add_facts(ctl: clingo.Control, symbols: Any, count: int) -> bool:
     """Give ``ctl`` the ``count`` symbols of the C array ``symbols`` as facts,
     through clingo's C API (a rule and an atom an atom, as ``Backend`` does, at a
-    third of its cost); ``False`` when the binding is not as expected."""
+    third of its cost); ``False`` when the binding is not as expected (then
+    ``_C_API`` is off)."""
+    global _C_API
+    if not _C_API:
+        return False
     try:
         from clingo._internal import _ffi, _lib  # type: ignore[attr-defined]
 
@@ -644,8 +652,10 @@ def _c_add_facts(ctl: clingo.Control, symbols: Any, count: int) -> bool:
             add, rule, none = _lib.clingo_backend_add_atom, _lib.clingo_backend_rule, _ffi.NULL
             for i in range(count):
                 if not (add(rep, symbols + i, atom) and rule(rep, False, atom, 1, none, 0)):
+                    _C_API = False
                     return False
     except (AttributeError, TypeError, ImportError):
+        _C_API = False
         return False
     return True
 
