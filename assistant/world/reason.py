@@ -274,7 +274,22 @@ class Encodings:
         A rule is left out only when one of its ``needs`` is neither ``given``
         nor the head of a rule elsewhere nor of a rule kept (the least fixpoint):
         then no atom of that predicate with the order's number exists, and the
-        rule would have no instance; so the ground program is the same."""
+        rule would have no instance; so the ground program is the same. (Kept
+        by its arguments: an order of each form asks with the same ones.)"""
+        key = (frozenset(parts), frozenset(given), frozenset(held))
+        found = self._alive_kept.get(key)
+        if found is None:
+            found = self._alive_kept[key] = self._alive(*key)
+        return list(found[0]), set(found[1])
+
+    @cached_property
+    def _alive_kept(self) -> dict[Any, tuple[list[OrderRule], set[Signature]]]:
+        return {}
+
+    def _alive(
+        self, parts: Collection[str], given: Collection[Signature], held: Collection[Signature]
+    ) -> tuple[list[OrderRule], set[Signature]]:
+        """``alive``, worked out."""
         have = set(given) | set(held) | self.elsewhere
         gives = set(held)
         rules = [r for r in self.order_rules if r.of in parts]
