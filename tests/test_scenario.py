@@ -884,3 +884,58 @@ def test_source_of_picks_the_first_statement_among_interval_lines_and_rules(
     assert scenario.source_of(atom("plan", 7, 2, 1, 2)) is None
     # Not in the model: the first rule whose head matches, though its body fails.
     assert scenario.source_of(atom("plan", 20, 1, 1, 2)).line == 9  # type: ignore[union-attr]
+
+
+# --- A rule's nodes read through clingo's C API (scenario._Node.read) ------------------
+
+
+def _nodes(text: str) -> list[Any]:
+    found: list[Any] = []
+    clingo.ast.parse_string(text, found.append)
+    return found
+
+
+def _shape(node: Any) -> Any:
+    """A node read into Python, as plain values: its type, its attributes, its text."""
+    from assistant.world.scenario import _Node
+
+    if isinstance(node, _Node):
+        attrs = tuple((k, _shape(v)) for k, v in sorted(node._attrs.items()))
+        return (node.ast_type, attrs, tuple(node.child_keys), str(node))
+    if isinstance(node, list):
+        return tuple(map(_shape, node))
+    return node
+
+
+def test_nodes_read_through_the_c_api_are_those_read_by_clingo_ast(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """``_Node.read`` gives every statement of the shipped scenarios, of generated
+    ones and of rules of every construct the same node, attribute for attribute,
+    as ``_Node`` reading through ``clingo.ast``; where the binding is not as
+    expected it gives way to ``_Node``."""
+    from generator import generate
+
+    from assistant.world import scenario as module
+
+    texts = [default_scenario().read_text(encoding="utf-8")]
+    texts += [p.read_text(encoding="utf-8") for p in encoding_path("scenarios").glob("*.lp")]
+    texts += [generate(seed).to_asp() for seed in range(5)]
+    texts.append(
+        'p(X) :- q(X, "a"), not r(X), X = 1..3, -s(X), |X| < 4, #count { Y : t(Y) } > 1.\n'
+        "{ u(X) : q(X, _) } :- v(X; X + 1), w(@f(X)), X != (2, a).\n"
+        "x(X) :- y(X) : z(X); #sum { A, B : q(A, B) } = S, S \\ 2 = 0, X = -S ** 2.\n"
+    )
+    nodes = [n for text in texts for n in _nodes(text)]
+    assert len(nodes) > 300
+    for node in nodes:
+        assert _shape(module._Node.read(node)) == _shape(module._Node(node)), str(node)
+    assert module._C_AST
+
+    def changed(self: Any, node: Any) -> Any:
+        raise AttributeError("_rep")
+
+    monkeypatch.setattr(module, "_C_AST", True)  # (restored after the test)
+    monkeypatch.setattr(module._CReader, "node", changed)
+    assert _shape(module._Node.read(nodes[-1])) == _shape(module._Node(nodes[-1]))
+    assert module._C_AST is False  # and clingo.ast from then on

@@ -881,6 +881,105 @@ class _Node:
     def __str__(self) -> str:
         return str(self._source)
 
+    @staticmethod
+    def read(node: Any) -> _Node:
+        """``_Node(node)``, its attributes read through clingo's C API directly
+        (``clingo.ast``'s functions, called as its ``AST.__getattr__`` calls them,
+        without the three calls and buffers a read costs there): a third of the
+        time. Where the binding is not as expected, ``_Node(node)``."""
+        global _C_AST
+        if _C_AST:
+            try:
+                return _CReader().node(node)
+            except (AttributeError, TypeError, ImportError, KeyError, RuntimeError):
+                _C_AST = False
+        return _Node(node)
+
+
+#: The node a C pointer got from clingo points to (clingo's ``AST`` owns it).
+_wrap: Callable[[Any], Any] = cast.AST
+
+#: Whether ``_Node.read`` reads through clingo's C API (until its binding is not as expected).
+_C_AST = True
+
+
+class _CReader:
+    """``_Node.read``'s reading of a node and its children, with the result
+    buffers made once."""
+
+    #: Of each type of node: (name, attribute id, attribute type) of its attributes.
+    kinds: dict[int, tuple[Any, list[tuple[str, int, int]], list[str]]] = {}
+
+    def __init__(self) -> None:
+        from clingo._internal import _ffi, _lib  # type: ignore[attr-defined]
+
+        self.ffi, self.lib = _ffi, _lib
+        self.number = _ffi.new("int*")
+        self.kind = _ffi.new("clingo_ast_type_t*")
+        self.string = _ffi.new("char**")
+        self.symbol = _ffi.new("clingo_symbol_t*")
+        self.child = _ffi.new("clingo_ast_t**")
+        self.size = _ffi.new("size_t*")
+        self.type = _ffi.new("clingo_ast_attribute_type_t*")
+
+    def _kind(self, node: Any) -> tuple[Any, list[tuple[str, int, int]], list[str]]:
+        lib = self.lib
+        if not lib.clingo_ast_get_type(node._rep, self.kind):
+            raise RuntimeError("clingo_ast_get_type")
+        found = self.kinds.get(self.kind[0])
+        if found is None:
+            names = node.keys()  # noqa: SIM118 (a clingo AST node is not iterable)
+            attrs = []
+            for name in names:
+                if name == "location":
+                    continue
+                attr = cast._attribute_names[name]
+                if not lib.clingo_ast_attribute_type(node._rep, attr, self.type):
+                    raise RuntimeError("clingo_ast_attribute_type")
+                attrs.append((name, attr, self.type[0]))
+            found = self.kinds[self.kind[0]] = (node.ast_type, attrs, node.child_keys)
+        return found
+
+    def node(self, node: Any) -> _Node:
+        lib, ffi, rep, wrap = self.lib, self.ffi, node._rep, _wrap
+        kind, attrs, child_keys = self._kind(node)
+        values: dict[str, Any] = {}
+        for name, attr, type_ in attrs:
+            if type_ == lib.clingo_ast_attribute_type_number:
+                ok = lib.clingo_ast_attribute_get_number(rep, attr, self.number)
+                value: Any = self.number[0]
+            elif type_ == lib.clingo_ast_attribute_type_string:
+                ok = lib.clingo_ast_attribute_get_string(rep, attr, self.string)
+                value = ffi.string(self.string[0]).decode()
+            elif type_ == lib.clingo_ast_attribute_type_symbol:
+                ok = lib.clingo_ast_attribute_get_symbol(rep, attr, self.symbol)
+                value = Symbol(self.symbol[0])  # type: ignore[no-untyped-call]
+            elif type_ == lib.clingo_ast_attribute_type_ast:
+                ok = lib.clingo_ast_attribute_get_ast(rep, attr, self.child)
+                value = self.node(wrap(self.child[0])) if ok else None
+            elif type_ == lib.clingo_ast_attribute_type_optional_ast:
+                ok = lib.clingo_ast_attribute_get_optional_ast(rep, attr, self.child)
+                child = self.child[0]
+                value = None if child == ffi.NULL else self.node(wrap(child))
+            elif type_ == lib.clingo_ast_attribute_type_ast_array:
+                ok = lib.clingo_ast_attribute_size_ast_array(rep, attr, self.size)
+                value = []
+                for i in range(self.size[0] if ok else 0):
+                    if not lib.clingo_ast_attribute_get_ast_at(rep, attr, i, self.child):
+                        raise RuntimeError("clingo_ast_attribute_get_ast_at")
+                    value.append(self.node(wrap(self.child[0])))
+            else:  # a string array (no rule has one): as clingo reads it
+                ok, value = True, getattr(node, name)
+            if not ok:
+                raise RuntimeError(f"reading {name}")
+            values[name] = value
+        out = object.__new__(_Node)
+        out._source = node
+        out.ast_type = kind
+        out.child_keys = child_keys
+        out._attrs = values
+        return out
+
 
 def _children(node: _Node) -> Iterator[_Node]:
     for key in node.child_keys:
@@ -1022,7 +1121,7 @@ class _Reader:
         self._rule(node, begin, end)
 
     def _rule(self, node: Any, begin: int, end: int) -> None:
-        node = _Node(node)
+        node = _Node.read(node)
         for sub in _walk(node):
             kind = sub.ast_type
             if kind == cast.ASTType.TheoryAtom:
