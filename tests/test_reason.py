@@ -83,7 +83,8 @@ def test_without_the_c_api_controls_are_opened_and_seeded_the_same(
     path = encoding_path("scenarios/trip.lp")
     through_c = _orders_session(path, 1, 3)
     monkeypatch.setattr(reason, "_C_API", False)
-    assert reason._c_every_fact(grounded_controls()[0]) is None
+    every = reason._every_fact(grounded_controls()[0])
+    assert every and reason._symbol_array(every) is None  # so no opening is kept
     assert _orders_session(path, 1, 3) == through_c
 
 

@@ -612,42 +612,30 @@ def _c_facts_of(
     return out
 
 
-def _c_every_fact(ctl: clingo.Control) -> tuple[Any, int] | None:
-    """Every atom of ``ctl``, as a C array of clingo symbols and its length, read
-    through clingo's C API (``_c_facts_of``); ``None`` when one is not a fact or
-    the binding is not as expected (then ``_C_API`` is off)."""
-    global _C_API
-    if not _C_API:
+def _every_fact(ctl: clingo.Control) -> list[Symbol] | None:
+    """Every atom of ``ctl``, predicate by predicate in the grounder's order
+    (``_facts_of``); ``None`` when one is not a fact."""
+    atoms = ctl.symbolic_atoms
+    found: list[Symbol] = []
+    for name, arity, positive in atoms.signatures:
+        if positive:
+            found.extend(_facts_of(ctl, name, arity))
+        else:  # classically negated: -p(...)
+            found.extend(a.symbol for a in atoms.by_signature(name, arity, False) if a.is_fact)
+    return found if len(found) == len(atoms) else None
+
+
+def _symbol_array(symbols: Sequence[Symbol]) -> Any | None:
+    """``symbols`` as a C array of clingo symbols, for ``_c_add_facts``; ``None``
+    when the C API is off or its binding is not as expected."""
+    if not (_C_API and symbols):
         return None
     try:
-        from clingo._internal import _ffi, _lib  # type: ignore[attr-defined]
+        from clingo._internal import _ffi  # type: ignore[attr-defined]
 
-        rep = ctl.symbolic_atoms._rep
-        count = len(ctl.symbolic_atoms)
-        symbols = _ffi.new("clingo_symbol_t[]", max(count, 1))
-        it = _ffi.new("clingo_symbolic_atom_iterator_t*")
-        valid, fact = _ffi.new("bool*"), _ffi.new("bool*")
-        if not _lib.clingo_symbolic_atoms_begin(rep, _ffi.NULL, it):
-            return None
-        is_valid, is_fact = _lib.clingo_symbolic_atoms_is_valid, _lib.clingo_symbolic_atoms_is_fact
-        symbol_of, step = _lib.clingo_symbolic_atoms_symbol, _lib.clingo_symbolic_atoms_next
-        n = 0
-        at = it[0]
-        while True:
-            if not is_valid(rep, at, valid):
-                return None
-            if not valid[0]:
-                break
-            if n == count or not is_fact(rep, at, fact) or not fact[0]:
-                return None
-            if not symbol_of(rep, at, symbols + n) or not step(rep, at, it):
-                return None
-            n += 1
-            at = it[0]
+        return _ffi.new("clingo_symbol_t[]", [symbol._rep for symbol in symbols])
     except (AttributeError, TypeError, ImportError):
-        _C_API = False
         return None
-    return (symbols, n) if n == count else None
 
 
 def _c_add_facts(ctl: clingo.Control, symbols: Any, count: int) -> bool:
@@ -678,15 +666,9 @@ def _c_add_facts(ctl: clingo.Control, symbols: Any, count: int) -> bool:
 def _add_facts(ctl: clingo.Control, symbols: Sequence[Symbol]) -> None:
     """Give ``ctl`` the ``symbols`` as facts: through clingo's C API
     (``_c_add_facts``) where its binding is as expected, else through ``Backend``."""
-    if _C_API and symbols:
-        try:
-            from clingo._internal import _ffi  # type: ignore[attr-defined]
-
-            array = _ffi.new("clingo_symbol_t[]", [symbol._rep for symbol in symbols])
-        except (AttributeError, TypeError, ImportError):
-            array = None
-        if array is not None and _c_add_facts(ctl, array, len(symbols)):
-            return
+    array = _symbol_array(symbols)
+    if array is not None and _c_add_facts(ctl, array, len(symbols)):
+        return
     with ctl.backend() as backend:  # (a fact given twice is the same fact)
         for symbol in symbols:
             backend.add_rule([backend.add_atom(symbol)])
@@ -1047,9 +1029,10 @@ class Reasoner:
             d += 1
         self._ground([("lanes", [])], (), ctl)
         if CARRY and self._opens > 1:
-            every = _c_every_fact(ctl)
-            if every is not None:
-                self._opening = _Opening(key, *every)
+            every = _every_fact(ctl)
+            array = None if every is None else _symbol_array(every)
+            if every is not None and array is not None:
+                self._opening = _Opening(key, array, len(every))
         return ctl
 
     def _next_window(self) -> None:

@@ -959,8 +959,8 @@ class _CReader:
                 value = self.node(wrap(self.child[0])) if ok else None
             elif type_ == lib.clingo_ast_attribute_type_optional_ast:
                 ok = lib.clingo_ast_attribute_get_optional_ast(rep, attr, self.child)
-                child = self.child[0]
-                value = None if child == ffi.NULL else self.node(wrap(child))
+                child = self.child[0]  # (only when ``ok``: else what an earlier read left)
+                value = None if not ok or child == ffi.NULL else self.node(wrap(child))
             elif type_ == lib.clingo_ast_attribute_type_ast_array:
                 ok = lib.clingo_ast_attribute_size_ast_array(rep, attr, self.size)
                 value = []
