@@ -19,13 +19,12 @@ import re
 from pathlib import Path
 
 import pytest
-from lark import Lark
+from ambiguity import ambiguous
 
 from assistant.core.errors import InputError
-from assistant.core.resources import grammar_path
 from assistant.dialogue.kinds import ACTING_CLAUSES
 from assistant.language.clauses import Clause, Utterance
-from assistant.language.parse import EXAMPLES, features, keeps_meaning, normalized, parse, postlex
+from assistant.language.parse import EXAMPLES, features, keeps_meaning, parse
 
 ROOT = Path(__file__).resolve().parent.parent
 CORPUS = ROOT / "tests" / "corpus"
@@ -121,18 +120,5 @@ def test_no_sentence_of_the_corpus_is_ambiguous() -> None:
     LALR parser), gives one tree for every utterance and suggestion of the corpus:
     no ``_ambig`` node, so no sentence has two meanings differing in kind,
     polarity or entities."""
-    earley = Lark(
-        grammar_path().read_text(encoding="utf-8"),
-        parser="earley",
-        lexer="basic",
-        ambiguity="explicit",
-        g_regex_flags=re.ASCII,
-        postlex=postlex(),
-    )
     sentences = [s for _, s, _ in VALID] + [c for _, _, c in VALID + NEAR if not _HELP.fullmatch(c)]
-    ambiguous = []
-    for sentence in dict.fromkeys(sentences):
-        tree = earley.parse(normalized(sentence))
-        if any(sub.data == "_ambig" for sub in tree.iter_subtrees()):
-            ambiguous.append(sentence)
-    assert ambiguous == []
+    assert ambiguous(sentences) == []

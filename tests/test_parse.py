@@ -20,6 +20,8 @@ from pathlib import Path
 from typing import Any, cast
 
 import pytest
+from ambiguity import ambiguous
+from ambiguity import earley as earley_parser
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from lark import Lark, Token, Tree
@@ -92,7 +94,6 @@ from assistant.language.parse import (
     normalized,
     parse,
     parser,
-    postlex,
     read_forms,
     words_for,
 )
@@ -819,27 +820,18 @@ def test_the_example_corpus_is_large() -> None:
 def test_earley_finds_no_ambiguous_sentence() -> None:
     """An Earley parser with explicit ambiguity, on the same grammar and tokens, finds
     one tree for every sentence of the example corpus: no ``_ambig`` node."""
-    earley = Lark(
-        grammar_path().read_text(encoding="utf-8"),
-        parser="earley",
-        lexer="basic",
-        ambiguity="explicit",
-        g_regex_flags=re.ASCII,
-        postlex=postlex(),  # "wasn't": "was" and NOT, as the LALR parser reads it
-    )
-    ambiguous = []
-    for sentence in _valid_sentences():
-        tree = earley.parse(normalized(sentence))
-        if any(sub.data == "_ambig" for sub in tree.iter_subtrees()):
-            ambiguous.append(sentence)
-    assert ambiguous == []
+    assert ambiguous(_valid_sentences()) == []
 
 
 def test_earley_would_see_an_ambiguity() -> None:
-    """The check above can fail: an ambiguous grammar gives an ``_ambig`` node."""
+    """The check above can fail: an ambiguous grammar gives an ``_ambig`` node, and
+    a sentence of the corpus is parsed as every sentence of its token types."""
     earley = Lark('start: e\ne: e "+" e | "1"\n', parser="earley", ambiguity="explicit")
     tree = earley.parse("1+1+1")
     assert any(sub.data == "_ambig" for sub in tree.iter_subtrees())
+    shape = [t.type for t in earley_parser().lex(normalized("Why was agent 3 rerouted?"))]
+    other = [t.type for t in earley_parser().lex(normalized("Why was agent 12 rerouted?"))]
+    assert shape == other
 
 
 # --- The transcripts ------------------------------------------------------------------------
