@@ -154,7 +154,7 @@ def test_what_is_read_back_is_what_is_worked_out(folder: Path) -> None:
         again: list[object] = []
         clingo.ast.parse_string(made[0], again.append)
         assert list(map(str, read.statements)) == list(map(str, again))
-        assert (read.order_rules, read.elsewhere) == made[1:]
+        assert (read.order_rules, read.elsewhere, read.step_rules, read.step_heads) == made[1:]
     assert {p.name.split("-")[0] for p in folder.iterdir()} == {
         "parser",
         "grounding",

@@ -253,7 +253,7 @@ def test_an_order_grounds_fewer_rules_and_the_same_atoms(
     monkeypatch: pytest.MonkeyPatch, scenario: str, speaker: int, rounds: int
 ) -> None:
     """With ``PRUNE`` (only the rules of the order parts that can have an instance
-    for the order), ``LAZY`` (a control given a part's statements when it first
+    for the order, and of the step parts whose body predicates have atoms), ``LAZY`` (a control given a part's statements when it first
     grounds it) and ``CARRY`` (a control opened again given the opening parts'
     atoms), and without any (all rules, all statements when a control is opened,
     the opening parts grounded in each), sessions giving every order form reply
@@ -267,9 +267,21 @@ def test_an_order_grounds_fewer_rules_and_the_same_atoms(
         original(self, parts, facts, ctl)
 
     monkeypatch.setattr(reason.Reasoner, "_ground", recording)
+    steps: list[int] = []  # the rules of step parts each ground call takes
+    rules = {r.part for r in reason.encodings().step_rules}
+    step_parts = reason.Reasoner._step_parts
+
+    def counting(self: Any, parts: Any) -> Any:
+        taken = step_parts(self, parts)
+        steps.append(sum(name in rules for name, _ in taken))
+        return taken
+
+    monkeypatch.setattr(reason.Reasoner, "_step_parts", counting)
     pruned = _orders_session(path, speaker, rounds)
     parts_pruned = sum(len(p) for p in grounded)
+    steps_pruned = sum(steps)
     grounded.clear()
+    steps.clear()
     monkeypatch.setattr(reason, "PRUNE", False)
     monkeypatch.setattr(reason, "LAZY", False)
     monkeypatch.setattr(reason, "CARRY", False)
@@ -278,6 +290,8 @@ def test_an_order_grounds_fewer_rules_and_the_same_atoms(
     assert pruned[1] == whole[1]
     assert len(pruned[1]) > 500
     assert parts_pruned < 0.8 * sum(len(p) for p in grounded)  # rules were left out
+    # and of the steps' rules too
+    assert 0 < steps_pruned < 0.8 * sum(steps)
 
 
 def _opened(r: reason.Reasoner, carry: bool) -> clingo.Control:
@@ -327,7 +341,9 @@ def test_a_control_opened_again_holds_the_same_atoms_in_the_same_order(scenario:
 def test_the_parts_hold_every_statement_once_after_their_program() -> None:
     enc = reason.encodings()
     runs = enc.parts
-    assert {"base", "step", "settle", "query", "order__1"} <= set(runs)
+    assert {"base", "query", "order__1"} <= set(runs)
+    assert {r.part for r in enc.step_rules} <= set(runs)
+    assert {r.of for r in enc.step_rules} == reason.STEP_PARTS
     program = ast.ASTType.Program
     for name, run in runs.items():
         assert run[0].ast_type == program and run[0].name == name

@@ -176,10 +176,16 @@ def _grounding(name: str) -> str:
 #: their rules is also a part of its own (``order__5(r)``), so that a ground call
 #: takes only the rules that can hold for the order (``Encodings.alive``).
 ORDER_PARTS = frozenset({"order", "send", "decide", "sent"})
+#: The parts of a step. Each of their rules with a head atom is also a part of its
+#: own (``step__3(t)``), so that a ground call takes only the rules each of whose
+#: positive body literals has a predicate with an atom (``Reasoner._step_parts``).
+STEP_PARTS = frozenset({"step", "settle"})
 
 Signature = tuple[str, int]
 #: Whether an order's ground calls take only the rules that can hold for it
-#: (``Encodings.alive``); off, every rule of the order parts (the tests compare).
+#: (``Encodings.alive``), and a step's only the rules whose body predicates have
+#: atoms (``Reasoner._step_parts``); off, every rule of the order and step parts
+#: (the tests compare).
 PRUNE = True
 #: Whether a control is given a part's statements when it first grounds the part
 #: (``Encodings.parts``); off, all of them when it is opened (the tests compare).
@@ -208,6 +214,22 @@ class OrderRule:
     gives: Signature | None
 
 
+@dataclass(frozen=True)
+class StepRule:
+    """A rule of a step part (``STEP_PARTS``), grounded as a part of its own."""
+
+    #: Its own part (``step__3``) and the step part it is a rule of.
+    part: str
+    of: str
+    #: The predicates of its positive body literals: while one of them has no
+    #: atom in the control, and no rule grounded with it gives one, the rule has
+    #: no instance (a rule is instantiated only at the ground call of its part,
+    #: from the atoms there are then).
+    needs: frozenset[Signature]
+    #: Its head's predicate.
+    gives: Signature
+
+
 _NOWHERE = ast.Position("<encodings>", 1, 1)
 _BASE = ast.Program(ast.Location(_NOWHERE, _NOWHERE), "base", [])
 
@@ -223,6 +245,11 @@ class Encodings:
     #: The heads of the rules outside the order parts (any of their atoms may
     #: have the order's number first).
     elsewhere: frozenset[Signature]
+    #: The rules of the step parts grounded as parts of their own, and the heads
+    #: of the rules left in a step part (``ANY`` among them: a head not read, so
+    #: every rule of a step is grounded).
+    step_rules: tuple[StepRule, ...] = ()
+    step_heads: frozenset[Signature] = frozenset({ANY})
 
     @cached_property
     def parts(self) -> Mapping[str, tuple[ast.AST, ...]]:
@@ -349,17 +376,25 @@ def kept_encodings(texts: tuple[str, ...]) -> Encodings:
     order parts (``_split``: kept on disk for the encodings' ``texts`` as the
     grounder is given them, since reading it takes a new process about 0.15 s)."""
     if texts == tuple(_grounding_texts()[name] for name in ENCODINGS):
-        text, order_rules, elsewhere = kept("encodings", lambda: _split(texts))
+        text, order_rules, elsewhere, step_rules, step_heads = kept(
+            "encodings", lambda: _split(texts)
+        )
     else:
-        text, order_rules, elsewhere = _split(texts)
+        text, order_rules, elsewhere, step_rules, step_heads = _split(texts)
     statements: list[ast.AST] = []
     ast.parse_string(text, statements.append)
-    return Encodings(tuple(statements), order_rules, elsewhere)
+    return Encodings(tuple(statements), order_rules, elsewhere, step_rules, step_heads)
 
 
 def _split(
     texts: tuple[str, ...],
-) -> tuple[str, tuple[OrderRule, ...], frozenset[Signature]]:
+) -> tuple[
+    str,
+    tuple[OrderRule, ...],
+    frozenset[Signature],
+    tuple[StepRule, ...],
+    frozenset[Signature],
+]:
     """The text every control is given after the scenario: the encodings'
     ``texts`` (as the grounder is given them: ``grounding_text``), each rule
     of an order part preceded by a part of its own; then, for each part with
@@ -367,7 +402,9 @@ def _split(
     grounded says so: the guard the explainer puts on the part's rules
     (assistant/world/rules.py). A question form's part is guarded by the
     question part's, grounded with it. With it, the order parts' rules
-    (``OrderRule``) and the heads of the rules elsewhere."""
+    (``OrderRule``) and the heads of the rules elsewhere; and the step parts'
+    rules (``StepRule``: each preceded by a part of its own too) and the heads
+    of those left in a step part."""
     given = [*texts]
     for name, params in parameterized_parts():
         if guard_part(name) == name:
@@ -376,6 +413,8 @@ def _split(
     statements: list[ast.AST] = []
     order_rules: list[OrderRule] = []
     elsewhere: set[Signature] = set()
+    step_rules: list[StepRule] = []
+    step_heads: set[Signature] = set()
     part: ast.AST | None = None
 
     def head_of(stm: ast.AST) -> ast.AST | None:
@@ -417,11 +456,38 @@ def _split(
             statements.append(part)  # (anything else stays in the order part)
         elif head is not None:
             elsewhere.add(_atom_signature(head))
+        if part is not None and part.name in STEP_PARTS and stm.ast_type != ast.ASTType.Program:
+            if head is not None:
+                own = f"{part.name}__{len(step_rules) + 1}"
+                needs = frozenset(
+                    _atom_signature(lit.atom)
+                    for lit in stm.body
+                    if lit.ast_type == ast.ASTType.Literal
+                    and lit.sign == ast.Sign.NoSign
+                    and lit.atom.ast_type == ast.ASTType.SymbolicAtom
+                    and lit.atom.symbol.ast_type == ast.ASTType.Function
+                )
+                step_rules.append(StepRule(own, part.name, needs, _atom_signature(head)))
+                statements.append(part.update(name=own))
+                statements.append(stm)
+                return
+            if stm.ast_type == ast.ASTType.External or (
+                stm.ast_type == ast.ASTType.Rule
+                and stm.head.ast_type != ast.ASTType.BooleanConstant
+            ):
+                step_heads.add(ANY)  # atoms not read here: every rule is grounded
+            statements.append(part)  # (anything else stays in the step part)
         statements.append(stm)
 
     for text in given:
         ast.parse_string(text, add)
-    return "\n".join(map(str, statements)) + "\n", tuple(order_rules), frozenset(elsewhere)
+    return (
+        "\n".join(map(str, statements)) + "\n",
+        tuple(order_rules),
+        frozenset(elsewhere),
+        tuple(step_rules),
+        frozenset(step_heads),
+    )
 
 
 def _symbolic(lit: ast.AST) -> bool:
@@ -610,6 +676,11 @@ def _c_facts_of(
             return _api_facts_of(ctl, name, arity, most)
         at = it[0]
     return out
+
+
+def _has_atom(ctl: clingo.Control, name: str, arity: int) -> bool:
+    """Whether ``ctl`` has an atom of ``name/arity`` (a fact or not)."""
+    return next(iter(ctl.symbolic_atoms.by_signature(name, arity)), None) is not None
 
 
 def _every_fact(ctl: clingo.Control) -> list[Symbol] | None:
@@ -916,6 +987,10 @@ class Reasoner:
         self._added: weakref.WeakKeyDictionary[clingo.Control, set[str]] = (
             weakref.WeakKeyDictionary()
         )
+        #: The predicates each control was seen to have atoms of (``_step_parts``).
+        self._present: weakref.WeakKeyDictionary[clingo.Control, set[Signature]] = (
+            weakref.WeakKeyDictionary()
+        )
         #: What each control was opened with (``None``: the first, by ``reset``).
         self._seeds: list[_Seed | None] = []
         self._fresh = _Fresh()
@@ -974,7 +1049,7 @@ class Reasoner:
         self._ctls = [ctl]
         self._seeds = [None]
         self._watched = False
-        self._ground([("step", [Number(start)])], ())
+        self._ground(self._step_parts([("step", [Number(start)])]), ())
         self._opened = len(ctl.symbolic_atoms)
         self.now = self._start = start
         self.solve()  # the scenario and the session's facts are consistent
@@ -1107,7 +1182,7 @@ class Reasoner:
         self._fresh.on = False
         self._seeded(seed)
         self.now = seed.step
-        self._ground([("step", [Number(seed.step + 1)])], ())
+        self._ground(self._step_parts([("step", [Number(seed.step + 1)])]), ())
         self._advance_sends(seed.step + 1)
         self.now = seed.step + 1
         return True
@@ -1209,7 +1284,7 @@ class Reasoner:
         if self.now is None:
             raise RuntimeError("the reasoner was not reset")
         t = self.now + 1
-        self._ground([("settle", [Number(t - 1)])], ())
+        self._ground(self._step_parts([("settle", [Number(t - 1)])]), ())
         if self.window and (
             checkpoint or len(self._control().symbolic_atoms) >= self.window * self._opened
         ):
@@ -1218,7 +1293,7 @@ class Reasoner:
         self._fresh.atoms = []
         self._fresh.on = True
         try:
-            self._ground([("step", [Number(t)])], ())
+            self._ground(self._step_parts([("step", [Number(t)])]), ())
             self._advance_sends(t)
         finally:
             self._fresh.on = False
@@ -1325,6 +1400,53 @@ class Reasoner:
         ctl.ground(parts)
         self.version += 1
         self._check_limits()
+
+    def _step_parts(self, parts: list[tuple[str, list[Symbol]]]) -> list[tuple[str, list[Symbol]]]:
+        """``parts`` with the parts of the rules of the step parts among them
+        (``StepRule``) that can have an instance when they are grounded on the
+        newest control (with no facts, as a step is).
+
+        A rule is left out when a predicate of one of its positive body literals
+        has no atom in the control and is not the head of a rule kept (the
+        least fixpoint). A rule is instantiated only at the
+        ground call of its part, from the atoms there are then, so it would have
+        had no instance: the ground program is the same. A predicate once seen
+        with an atom in a control keeps it (``_present``). In a step of the
+        paper's network about half the rules are left out, and each costs the
+        grounder 20-40 us a call whether or not it has an instance."""
+        steps = {name: args for name, args in parts if name in STEP_PARTS}
+        if not steps:
+            return parts
+        enc = self._encodings
+        rules = [r for r in enc.step_rules if r.of in steps]
+        if not PRUNE or ANY in enc.step_heads:
+            return parts + [(r.part, steps[r.of]) for r in rules]
+        ctl = self._control()
+        seen = self._present.setdefault(ctl, set())
+        have = set(enc.step_heads)
+        empty: set[Signature] = set()
+
+        def present(sig: Signature) -> bool:
+            if sig in have or sig in seen:
+                return True
+            if sig in empty:
+                return False
+            if _has_atom(ctl, *sig):
+                seen.add(sig)
+                return True
+            empty.add(sig)
+            return False
+
+        kept: set[str] = set()
+        left = rules
+        while True:
+            now = [r for r in left if all(map(present, r.needs))]
+            if not now:
+                break
+            kept.update(r.part for r in now)
+            have.update(r.gives for r in now)
+            left = [r for r in left if r.part not in kept]
+        return parts + [(r.part, steps[r.of]) for r in rules if r.part in kept]
 
     def _control(self) -> clingo.Control:
         if not self._ctls:
