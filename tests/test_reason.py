@@ -89,20 +89,23 @@ def test_without_the_c_api_controls_are_opened_and_seeded_the_same(
 
 
 def test_the_atoms_read_a_signature_at_a_time_are_the_symbol_table() -> None:
-    """``Model.atoms`` (a signature at a time) is every fact of the symbol
-    table, classically negated atoms too; ``atoms_but`` leaves out exactly the
-    predicates it is given."""
+    """``Model.atoms`` (in one pass through the C API, or a signature at a time)
+    is every fact of the symbol tables, classically negated atoms too;
+    ``atoms_but`` leaves out exactly the predicates it is given."""
     ctl = clingo.Control(["--warn=none"])
     ctl.add("base", [], "p(1..3). -q(2). r(X) :- p(X), not -q(X). s(a).")
     ctl.ground([("base", [])])
     controls = [*grounded_controls(), ctl]
-    for ctls in ([c] for c in controls):
+    for ctls in [[c] for c in controls] + [controls]:
         model = reason.Model(ctls)
-        table = frozenset(a.symbol for a in ctls[0].symbolic_atoms if a.is_fact)
+        table = frozenset(a.symbol for c in ctls for a in c.symbolic_atoms if a.is_fact)
         assert model.atoms == table
         names = {a.name for a in table}
         for left_out in ({"q"}, {"r", "s"}, set(list(sorted(names))[:3])):
-            assert model.atoms_but(left_out) == {a for a in table if a.name not in left_out}
+            kept = {a for a in table if a.name not in left_out}
+            assert model.atoms_but(left_out) == kept
+            # the reading a signature at a time (without the C API) is the same
+            assert model._atoms_by_signature(left_out) == kept
     assert clingo.parse_term("-q(2)") in reason.Model([ctl]).atoms
 
 
