@@ -57,11 +57,9 @@ few = settings(
 def state(session: Session) -> tuple[object, ...]:
     """What a question must leave as it was: the orders, the step, the speaker,
     a readback waiting and the answer set but for the questions' own atoms."""
-    atoms = frozenset(
-        a
-        for a in session.state_model().atoms_but(QUESTION_ATOMS)
-        if not (a.name == "part" and str(a).startswith("part(query,"))
-    )
+    model = session.state_model()
+    asked = {a for a in model.of("part", 2) if str(a).startswith("part(query,")}
+    atoms = model.atoms_but(QUESTION_ATOMS) - asked
     pending = session.pending[0].number if session.pending is not None else None
     orders = tuple((o.number, o.text) for o in session.orders)
     return (orders, session.now, session.speaker, pending, atoms)
