@@ -339,6 +339,11 @@ def loaded_scenario(scenario: str, sentence: str, time_budget: float) -> Any:
 
     loaded = load_scenario(scenario, time_budget=time_budget)
     parse(sentence)
+    from assistant.language import parse as parsing
+
+    kept = getattr(parsing._understand, "cache_clear", None)
+    if kept is not None:  # the timed sentence is parsed, as a sentence said the first time
+        kept()
     try:  # (the package before ``load_program`` has none)
         from assistant.world.reason import ENCODINGS
         from assistant.world.rules import load_program

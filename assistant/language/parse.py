@@ -1068,8 +1068,16 @@ def _syntax_failure(text: str) -> _Failure:
     return _Failure(message, start + 1, expected, word, tokens, index, state)
 
 
+@lru_cache(maxsize=4_096)
 def _understand(text: str) -> Utterance:
-    """Parse without looking for suggestions; raises ``_Failure``."""
+    """Parse without looking for suggestions; raises ``_Failure``.
+
+    Kept for the texts understood last (an ``Utterance`` is frozen, and what a
+    text means never changes within a process): a manager says ``Next step.``,
+    ``Why?`` and ``This is the manager of vp3.`` again and again, and a parse
+    and its meaning cost about half a millisecond (the test suite parses about
+    38,000 sentences, 8,000 of them distinct). A text not understood is parsed
+    again each time (its ``_Failure`` is not kept)."""
     if len(text) > MAX_LENGTH:
         raise _Failure(
             f"the sentence is too long ({len(text)} characters; at most {MAX_LENGTH})",
