@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import contextlib
 import io
+import itertools
 import json
 import os
 import shutil
 import subprocess
 import sys
 import tempfile
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -139,10 +140,20 @@ def tiny(tmp_path: Path) -> Path:
     return path
 
 
+@pytest.fixture(scope="session")
+def _state_folders(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
+    """The folder of the tests' own state folders, one a test (``_own_state_folder``)."""
+    yield tmp_path_factory.mktemp("states")
+
+
+_STATE_FOLDERS = itertools.count()
+
+
 @pytest.fixture(autouse=True)
-def _own_state_folder(
-    tmp_path_factory: pytest.TempPathFactory, monkeypatch: pytest.MonkeyPatch
-) -> None:
+def _own_state_folder(_state_folders: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """Journals and history of in-process runs go to a folder of the test's own,
-    never to the user's state folder."""
-    monkeypatch.setenv("XDG_STATE_HOME", str(tmp_path_factory.mktemp("state")))
+    never to the user's state folder. It is named by a counter and made by what
+    writes there (``tmp_path_factory.mktemp`` reads the whole base folder to
+    number a new one: a test's state folder that way cost a few milliseconds by
+    the end of a worker's two thousand tests)."""
+    monkeypatch.setenv("XDG_STATE_HOME", str(_state_folders / str(next(_STATE_FOLDERS))))
