@@ -358,6 +358,14 @@ def _first_is(term: ast.AST, param: str) -> bool:
     )
 
 
+def _positive(rule: ast.AST) -> Iterator[ast.AST]:
+    """The atoms of a rule's positive body literals, comparisons among them (not
+    those in its aggregates or conditional literals)."""
+    for lit in rule.body:
+        if lit.ast_type == ast.ASTType.Literal and lit.sign == ast.Sign.NoSign:
+            yield lit.atom
+
+
 def _atom_signature(term: ast.AST) -> Signature:
     symbol = term.symbol
     return (str(symbol.name), len(symbol.arguments))
@@ -442,11 +450,7 @@ def _split(
                 param = part.parameters[0].name
                 own = f"{part.name}__{len(order_rules) + 1}"
                 needs = frozenset(
-                    _atom_signature(lit.atom)
-                    for lit in stm.body
-                    if lit.ast_type == ast.ASTType.Literal
-                    and lit.sign == ast.Sign.NoSign
-                    and _first_is(lit.atom, param)
+                    _atom_signature(atom) for atom in _positive(stm) if _first_is(atom, param)
                 )
                 gives = _atom_signature(head) if _first_is(head, param) else None
                 order_rules.append(OrderRule(own, part.name, needs, gives))
@@ -460,12 +464,10 @@ def _split(
             if head is not None:
                 own = f"{part.name}__{len(step_rules) + 1}"
                 needs = frozenset(
-                    _atom_signature(lit.atom)
-                    for lit in stm.body
-                    if lit.ast_type == ast.ASTType.Literal
-                    and lit.sign == ast.Sign.NoSign
-                    and lit.atom.ast_type == ast.ASTType.SymbolicAtom
-                    and lit.atom.symbol.ast_type == ast.ASTType.Function
+                    _atom_signature(atom)
+                    for atom in _positive(stm)
+                    if atom.ast_type == ast.ASTType.SymbolicAtom
+                    and atom.symbol.ast_type == ast.ASTType.Function
                 )
                 step_rules.append(StepRule(own, part.name, needs, _atom_signature(head)))
                 statements.append(part.update(name=own))
