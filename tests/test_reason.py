@@ -109,6 +109,22 @@ def test_the_atoms_read_a_signature_at_a_time_are_the_symbol_table() -> None:
     assert clingo.parse_term("-q(2)") in reason.Model([ctl]).atoms
 
 
+def test_the_predicates_with_atoms_are_those_the_api_finds(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``_with_atoms`` (which predicates a control has an atom of: what a step's
+    rules are kept by) through the C API is what the Python API finds, for the
+    predicates declared without atoms and those never declared too."""
+    for ctl in grounded_controls():
+        signatures = [(n, a) for n, a, positive in ctl.symbolic_atoms.signatures if positive]
+        asked = [*signatures, ("nothing", 3), ("pos", 4)]
+        through_c = reason._with_atoms(ctl, asked)
+        empty = set(signatures) - through_c
+        assert through_c and empty  # (both kinds are asked about)
+        monkeypatch.setattr(reason, "_C_API", False)
+        assert reason._with_atoms(ctl, asked) == through_c
+        monkeypatch.setattr(reason, "_C_API", True)
+        assert all(not reason._facts_of(ctl, *sig) for sig in empty)
+
+
 def test_each_question_form_has_its_part_and_only_its_rules() -> None:
     """A rule of questions.lp that reads a question of form F (``query(q, F...)``)
     is in the part ``query_F(q)``, and none is left in ``query(q)``: a question

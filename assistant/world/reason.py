@@ -309,6 +309,21 @@ class Encodings:
             found = self._alive_kept[key] = self._alive(*key)
         return list(found[0]), set(found[1])
 
+    def steps_of(self, parts: frozenset[str]) -> tuple[tuple[StepRule, ...], frozenset[Signature]]:
+        """The rules of the step parts ``parts``, and the predicates they read
+        (kept: a step asks with the same parts each time)."""
+        found = self._steps_kept.get(parts)
+        if found is None:
+            rules = tuple(r for r in self.step_rules if r.of in parts)
+            found = self._steps_kept[parts] = (rules, frozenset(s for r in rules for s in r.needs))
+        return found
+
+    @cached_property
+    def _steps_kept(
+        self,
+    ) -> dict[frozenset[str], tuple[tuple[StepRule, ...], frozenset[Signature]]]:
+        return {}
+
     @cached_property
     def _alive_kept(self) -> dict[Any, tuple[list[OrderRule], set[Signature]]]:
         return {}
@@ -699,9 +714,39 @@ def _c_facts_of(
     return out
 
 
-def _has_atom(ctl: clingo.Control, name: str, arity: int) -> bool:
-    """Whether ``ctl`` has an atom of ``name/arity`` (a fact or not)."""
-    return next(iter(ctl.symbolic_atoms.by_signature(name, arity)), None) is not None
+def _with_atoms(ctl: clingo.Control, signatures: Iterable[Signature]) -> set[Signature]:
+    """Those of ``signatures`` that ``ctl`` has an atom of (a fact or not): through
+    the C functions ``_c_facts_of`` calls, with the buffers made once (a fifth of
+    the Python API's cost: a step asks about some twenty predicates), else
+    through the API."""
+    global _C_API
+    asked = list(signatures)
+    if _C_API and asked:
+        try:
+            from clingo._internal import _ffi, _lib  # type: ignore[attr-defined]
+
+            rep = ctl.symbolic_atoms._rep
+            sig = _ffi.new("clingo_signature_t*")
+            it = _ffi.new("clingo_symbolic_atom_iterator_t*")
+            valid = _ffi.new("bool*")
+            found: set[Signature] = set()
+            for name, arity in asked:
+                if not (
+                    _lib.clingo_signature_create(name.encode(), arity, True, sig)
+                    and _lib.clingo_symbolic_atoms_begin(rep, sig, it)
+                    and _lib.clingo_symbolic_atoms_is_valid(rep, it[0], valid)
+                ):
+                    raise TypeError("clingo_symbolic_atoms_begin")
+                if valid[0]:
+                    found.add((name, arity))
+            return found
+        except (AttributeError, TypeError, ImportError):
+            _C_API = False
+    return {
+        (name, arity)
+        for name, arity in asked
+        if next(iter(ctl.symbolic_atoms.by_signature(name, arity)), None) is not None
+    }
 
 
 def _c_every_handle(ctl: clingo.Control) -> list[int] | None:
@@ -1479,29 +1524,17 @@ class Reasoner:
         if not steps:
             return parts
         enc = self._encodings
-        rules = [r for r in enc.step_rules if r.of in steps]
+        rules, needs = enc.steps_of(frozenset(steps))
         if not PRUNE or ANY in enc.step_heads:
             return parts + [(r.part, steps[r.of]) for r in rules]
         ctl = self._control()
         seen = self._present.setdefault(ctl, set())
-        have = set(enc.step_heads)
-        empty: set[Signature] = set()
-
-        def present(sig: Signature) -> bool:
-            if sig in have or sig in seen:
-                return True
-            if sig in empty:
-                return False
-            if _has_atom(ctl, *sig):
-                seen.add(sig)
-                return True
-            empty.add(sig)
-            return False
-
+        seen.update(_with_atoms(ctl, needs - seen - enc.step_heads))
+        have = seen | enc.step_heads
         kept: set[str] = set()
-        left = rules
+        left = list(rules)
         while True:
-            now = [r for r in left if all(map(present, r.needs))]
+            now = [r for r in left if r.needs <= have]
             if not now:
                 break
             kept.update(r.part for r in now)
