@@ -38,13 +38,13 @@ def ambiguous(sentences: Iterable[str]) -> list[str]:
     up to the tokens' text: one sentence of each sequence of types is parsed
     (about 1,100 sentences are 770 sequences)."""
     parser = earley()
-    shapes: dict[tuple[str, ...], list[str]] = {}
+    shapes: dict[tuple[str, ...], tuple[str, list[str]]] = {}
     for sentence in dict.fromkeys(sentences):
         text = normalized(sentence)
-        shapes.setdefault(tuple(t.type for t in parser.lex(text)), []).append(sentence)
+        key = tuple(t.type for t in parser.lex(text))
+        shapes.setdefault(key, (text, []))[1].append(sentence)
     found = []
-    for same in shapes.values():
-        tree = parser.parse(normalized(same[0]))
-        if any(sub.data == "_ambig" for sub in tree.iter_subtrees()):
+    for text, same in shapes.values():
+        if any(sub.data == "_ambig" for sub in parser.parse(text).iter_subtrees()):
             found += same
     return found

@@ -11,7 +11,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -141,9 +141,9 @@ def tiny(tmp_path: Path) -> Path:
 
 
 @pytest.fixture(scope="session")
-def _state_folders(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
+def _state_folders(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """The folder of the tests' own state folders, one a test (``_own_state_folder``)."""
-    yield tmp_path_factory.mktemp("states")
+    return tmp_path_factory.mktemp("states")
 
 
 _STATE_FOLDERS = itertools.count()

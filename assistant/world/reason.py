@@ -24,11 +24,11 @@ import re
 import resource
 import time
 import weakref
-from collections.abc import Collection, Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Collection, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from functools import cache, cached_property
 from itertools import chain, islice
-from typing import Any
+from typing import Any, TypeVar
 
 import clingo
 from clingo import Number, Symbol, SymbolType, ast
@@ -182,6 +182,7 @@ ORDER_PARTS = frozenset({"order", "send", "decide", "sent"})
 STEP_PARTS = frozenset({"step", "settle"})
 
 Signature = tuple[str, int]
+T = TypeVar("T")
 #: Whether an order's ground calls take only the rules that can hold for it
 #: (``Encodings.alive``), and a step's only the rules whose body predicates have
 #: atoms (``Reasoner._step_parts``); off, every rule of the order and step parts
@@ -248,8 +249,8 @@ class Encodings:
     #: The rules of the step parts grounded as parts of their own, and the heads
     #: of the rules left in a step part (``ANY`` among them: a head not read, so
     #: every rule of a step is grounded).
-    step_rules: tuple[StepRule, ...] = ()
-    step_heads: frozenset[Signature] = frozenset({ANY})
+    step_rules: tuple[StepRule, ...]
+    step_heads: frozenset[Signature]
 
     @cached_property
     def parts(self) -> Mapping[str, tuple[ast.AST, ...]]:
@@ -682,43 +683,55 @@ def _c_facts_of(
     (3.6 us each that way, 1.2 us this one; ``tests/test_reason.py`` compares
     the two). A C function that reports an error gives way to the Python API,
     which raises it."""
+    found = _c_walk(ctl, (name, arity), most, Symbol)
+    return _api_facts_of(ctl, name, arity, most) if found is None else found
+
+
+def _c_walk(
+    ctl: clingo.Control, signature: Signature | None, most: int | None, made: Callable[[int], T]
+) -> list[T] | None:
+    """The atoms of ``signature`` in ``ctl`` that are facts (of every predicate
+    when it is ``None``, in one pass over the symbol table), in the grounder's
+    order, the first ``most`` of them when given: ``made`` of each one's symbol
+    (clingo's handle of it). ``None`` when a C function reports an error."""
     from clingo._internal import _ffi, _lib  # type: ignore[attr-defined]
 
     rep = ctl.symbolic_atoms._rep
-    sig = _ffi.new("clingo_signature_t*")
     it = _ffi.new("clingo_symbolic_atom_iterator_t*")
     valid, fact, symbol = _ffi.new("bool*"), _ffi.new("bool*"), _ffi.new("clingo_symbol_t*")
-    if not (
-        _lib.clingo_signature_create(name.encode(), arity, True, sig)
-        and _lib.clingo_symbolic_atoms_begin(rep, sig, it)
-    ):
-        return _api_facts_of(ctl, name, arity, most)
+    sig = _ffi.NULL
+    if signature is not None:
+        sig = _ffi.new("clingo_signature_t*")
+        if not _lib.clingo_signature_create(signature[0].encode(), signature[1], True, sig):
+            return None
+    if not _lib.clingo_symbolic_atoms_begin(rep, sig, it):
+        return None
     is_valid, is_fact = _lib.clingo_symbolic_atoms_is_valid, _lib.clingo_symbolic_atoms_is_fact
     symbol_of, step = _lib.clingo_symbolic_atoms_symbol, _lib.clingo_symbolic_atoms_next
-    out: list[Symbol] = []
+    out: list[T] = []
     at = it[0]
     while most is None or len(out) < most:
         if not is_valid(rep, at, valid):
-            return _api_facts_of(ctl, name, arity, most)
+            return None
         if not valid[0]:
             return out
         if not is_fact(rep, at, fact):
-            return _api_facts_of(ctl, name, arity, most)
+            return None
         if fact[0]:
             if not symbol_of(rep, at, symbol):
-                return _api_facts_of(ctl, name, arity, most)
-            out.append(Symbol(symbol[0]))  # type: ignore[no-untyped-call]
+                return None
+            out.append(made(symbol[0]))
         if not step(rep, at, it):
-            return _api_facts_of(ctl, name, arity, most)
+            return None
         at = it[0]
     return out
 
 
 def _with_atoms(ctl: clingo.Control, signatures: Iterable[Signature]) -> set[Signature]:
     """Those of ``signatures`` that ``ctl`` has an atom of (a fact or not): through
-    the C functions ``_c_facts_of`` calls, with the buffers made once (a fifth of
-    the Python API's cost: a step asks about some twenty predicates), else
-    through the API."""
+    the C functions ``_c_walk`` calls, with the buffers made once, else through
+    the API (a step asks about some twenty predicates: ``Reasoner._step_parts``
+    takes 0.09 ms a call this way, 0.18 ms through the API)."""
     global _C_API
     asked = list(signatures)
     if _C_API and asked:
@@ -752,41 +765,19 @@ def _with_atoms(ctl: clingo.Control, signatures: Iterable[Signature]) -> set[Sig
 def _c_every_handle(ctl: clingo.Control) -> list[int] | None:
     """The atoms of ``ctl`` that are facts, as clingo's handles of their symbols
     (equal symbols have equal handles), in one pass over the whole symbol table
-    through the C functions ``_c_facts_of`` calls: about a quarter of the time of
-    reading it a signature at a time. ``None`` when the C API is off or reports
-    an error (then ``_C_API`` is off)."""
+    (``_c_walk``): about a quarter of the time of reading it a signature at a
+    time. ``None`` when the C API is off or reports an error (then ``_C_API``
+    is off)."""
     global _C_API
     if not _C_API:
         return None
     try:
-        from clingo._internal import _ffi, _lib  # type: ignore[attr-defined]
-
-        rep = ctl.symbolic_atoms._rep
-        it = _ffi.new("clingo_symbolic_atom_iterator_t*")
-        valid, fact, symbol = _ffi.new("bool*"), _ffi.new("bool*"), _ffi.new("clingo_symbol_t*")
-        is_valid, is_fact = _lib.clingo_symbolic_atoms_is_valid, _lib.clingo_symbolic_atoms_is_fact
-        symbol_of, step = _lib.clingo_symbolic_atoms_symbol, _lib.clingo_symbolic_atoms_next
-        if not _lib.clingo_symbolic_atoms_begin(rep, _ffi.NULL, it):
-            raise TypeError("clingo_symbolic_atoms_begin")
-        out: list[int] = []
-        at = it[0]
-        while True:
-            if not is_valid(rep, at, valid):
-                raise TypeError("clingo_symbolic_atoms_is_valid")
-            if not valid[0]:
-                return out
-            if not is_fact(rep, at, fact):
-                raise TypeError("clingo_symbolic_atoms_is_fact")
-            if fact[0]:
-                if not symbol_of(rep, at, symbol):
-                    raise TypeError("clingo_symbolic_atoms_symbol")
-                out.append(int(symbol[0]))
-            if not step(rep, at, it):
-                raise TypeError("clingo_symbolic_atoms_next")
-            at = it[0]
+        found = _c_walk(ctl, None, None, int)
     except (AttributeError, TypeError, ImportError):
+        found = None
+    if found is None:
         _C_API = False
-        return None
+    return found
 
 
 def _every_fact(ctl: clingo.Control) -> list[Symbol] | None:
@@ -1513,10 +1504,10 @@ class Reasoner:
         newest control (with no facts, as a step is).
 
         A rule is left out when a predicate of one of its positive body literals
-        has no atom in the control and is not the head of a rule kept (the
-        least fixpoint). A rule is instantiated only at the
-        ground call of its part, from the atoms there are then, so it would have
-        had no instance: the ground program is the same. A predicate once seen
+        has no atom in the control and is not the head of a rule kept (the least
+        fixpoint). A rule is instantiated only at the ground call of its part,
+        from the atoms there are then, so it would have had no instance: the
+        ground program is the same. A predicate once seen
         with an atom in a control keeps it (``_present``). In a step of the
         paper's network about half the rules are left out, and each costs the
         grounder 20-40 us a call whether or not it has an instance."""
