@@ -133,7 +133,8 @@ def test_a_dropped_session_frees_its_controls(sentences: list[str]) -> None:
 def test_a_check_deriving_many_errors_reads_only_the_first(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import assistant.world.scenario as module
+    import assistant.world.scenario.grounding as grounding
+    import assistant.world.scenario.sources as module
 
     looked: list[object] = []
     real = module._SourceIndex.lookup
@@ -155,7 +156,7 @@ def test_a_check_deriving_many_errors_reads_only_the_first(
     assert time.monotonic() - began < 20
     assert caught.value.line == 7 and "is unknown" in caught.value.message
     assert caught.value.message.endswith("... and 49999 more problems")
-    assert 0 < len(looked) <= module._LOOKED_UP
+    assert 0 < len(looked) <= grounding._LOOKED_UP
 
 
 def test_many_warnings_are_counted(tmp_path: Path) -> None:

@@ -1,4 +1,4 @@
-"""Loading and checking scenarios (assistant/world/scenario.py, encodings/check.lp)."""
+"""Loading and checking scenarios (assistant/world/scenario/, encodings/check.lp)."""
 
 from __future__ import annotations
 
@@ -197,7 +197,7 @@ def test_rows_of_are_the_models_atoms(text: str, tmp_path: Path) -> None:
 def test_model_rows_of_atoms_apart_or_not_integers() -> None:
     """Atoms of a predicate apart from each other in clingo's text, and arguments
     that are not integers (read one by one)."""
-    from assistant.world.scenario import _model_rows
+    from assistant.world.scenario.model import _model_rows
 
     texts = ["plan(1,1,1,2)", "loc(1,1,1,2,3)", "plan(2,1,1,2)", "speed(a,1)", "plan(3,-1,2,3)"]
     rows = _model_rows(
@@ -216,7 +216,7 @@ def test_model_rows_of_atoms_apart_or_not_integers() -> None:
 def test_model_rows_as_ranges() -> None:
     """Atoms that differ by consecutive integers at the argument the rules vary
     (four or more) as one row with a range there, after the others."""
-    from assistant.world.scenario import _model_rows
+    from assistant.world.scenario.model import _model_rows
 
     agents = [1, 2, 3, 4, 5, 7, 9, 10, 11, 12]
     texts = [f"plan({a},1,1,2)" for a in agents] + ["plan(1,1,2,3)", "plan(2,1,2,3)"]
@@ -828,7 +828,8 @@ def test_a_large_static_program_within_the_budget_stays_in_this_process(
 ) -> None:
     # Above _STATIC_LIMIT a program without recursion is grounded here when the
     # budget covers its estimated size; otherwise (or when it recurses) in a child.
-    import assistant.world.scenario as module
+    import assistant.world.scenario.grounding as grounding
+    import assistant.world.scenario.loading as module
 
     children: list[float] = []
     real = module._try_in_child
@@ -840,8 +841,8 @@ def test_a_large_static_program_within_the_budget_stays_in_this_process(
         return real(text, file, max(budget, 30.0), line, memory)
 
     monkeypatch.setattr(module, "_try_in_child", child)
-    monkeypatch.setattr(module, "_STATIC_LIMIT", 100)
-    monkeypatch.setattr(module, "_SECONDS_PER_ATOM", 0.001)
+    monkeypatch.setattr(grounding, "_STATIC_LIMIT", 100)
+    monkeypatch.setattr(grounding, "_SECONDS_PER_ATOM", 0.001)
     path = tmp_path / "static.lp"
     path.write_text("vp(1..2).\nedge(1, 2).\nedge_range(1, 2, 1..300).\n")
     assert load_scenario(path, time_budget=1.0).edge_length(1, 2) == 300  # limit 1,000
@@ -856,7 +857,7 @@ def test_a_large_static_program_within_the_budget_stays_in_this_process(
 def test_the_generated_xl_tier_fits_the_default_budget() -> None:
     # 100,000 agents (uatm scenario generate --vertiports 5000 --agents 100000
     # --uatms 200 --seed 1) estimate 1.13 million atoms: grounded in this process.
-    import assistant.world.scenario as module
+    import assistant.world.scenario.grounding as module
 
     assert module._in_process_limit(module.DEFAULT_BUDGET) >= 1_131_537
     assert module._in_process_limit(1.0) == module._STATIC_LIMIT
@@ -897,7 +898,7 @@ def _nodes(text: str) -> list[Any]:
 
 def _shape(node: Any) -> Any:
     """A node read into Python, as plain values: its type, its attributes, its text."""
-    from assistant.world.scenario import _Node
+    from assistant.world.scenario.statements import _Node
 
     if isinstance(node, _Node):
         attrs = tuple((k, _shape(v)) for k, v in sorted(node._attrs.items()))
@@ -916,7 +917,7 @@ def test_nodes_read_through_the_c_api_are_those_read_by_clingo_ast(
     expected it gives way to ``_Node``."""
     from generator import generate
 
-    from assistant.world import scenario as module
+    from assistant.world.scenario import statements as module
 
     texts = [default_scenario().read_text(encoding="utf-8")]
     texts += [p.read_text(encoding="utf-8") for p in encoding_path("scenarios").glob("*.lp")]

@@ -300,7 +300,7 @@ def test_a_scenario_that_is_no_file_is_refused_unread(
 def test_a_scenario_too_large_is_refused_unread(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import assistant.world.scenario as module
+    import assistant.world.scenario.loading as module
 
     path = tmp_path / "big.lp"
     path.write_text("vp(1).\n" * 1000, encoding="utf-8")
