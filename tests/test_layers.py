@@ -161,3 +161,30 @@ def test_the_reports_read_the_model_and_nothing_imports_back() -> None:
         }
     commands = imports("assistant.audit.commands", found["assistant.audit.commands"])
     assert {"assistant.audit.report_md", "assistant.audit.report_html"} <= commands
+
+
+#: The modules of ``assistant.world.scenario`` in the order its docstring gives:
+#: each imports only those before it.
+SCENARIO = (
+    "vocabulary",
+    "terms",
+    "statements",
+    "reading",
+    "grounding",
+    "sources",
+    "model",
+    "messages",
+    "loading",
+)
+
+
+def test_the_scenario_modules_import_only_those_before_them() -> None:
+    found = modules()
+    package = "assistant.world.scenario"
+    inside = {n for n in found if n.startswith(package + ".")}
+    assert inside == {f"{package}.{m}" for m in SCENARIO}, "a module not in SCENARIO"
+    for rank, module in enumerate(SCENARIO):
+        name = f"{package}.{module}"
+        for target in imports(name, found[name]) & inside:
+            before = SCENARIO.index(target.rsplit(".", 1)[1])
+            assert before < rank, f"{name} imports {target}, which comes after it"
