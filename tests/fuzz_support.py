@@ -50,7 +50,7 @@ from lark import Lark
 from lark.grammar import NonTerminal, Rule, Terminal
 from lark.lexer import PatternStr
 
-from assistant.audit import journal
+from assistant.audit import chain, journal, reading
 from assistant.core.errors import InputError, ScenarioError
 from assistant.core.resources import default_scenario, grammar_path
 from assistant.dialogue.reply import ANSWER, ERROR, EXPLANATION, ORDER, STEP, Reply
@@ -588,9 +588,9 @@ def _damage(rng: random.Random, lines: list[bytes]) -> tuple[list[bytes], str]:
         out, prev = [], None
         for k, rec in enumerate(records):
             body = {n: v for n, v in rec.items() if n not in {"seq", "prev", "sha", "mac"}}
-            line = journal.encode_line(k, prev, body)
+            line = chain.encode_line(k, prev, body)
             out.append(line)
-            prev = journal.line_sha256(line)
+            prev = chain.line_sha256(line)
     elif how == "bytes":
         i = rng.randrange(len(out))
         j = rng.randrange(len(out[i]))
@@ -620,7 +620,7 @@ def check_damaged_journal(rng: random.Random, harness: Harness) -> None:
     harness.tried += 1
     text = f"journal {how}"
     try:
-        verdict = journal.verify(target)
+        verdict = reading.verify(target)
     except Exception as error:
         raise Failure("crash", text, traceback.format_exc()) from error
     harness.errors += 1

@@ -25,7 +25,8 @@ from conftest import ROOT, Run, uatm_here
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from assistant.audit.journal import encode_line, read_journal
+from assistant.audit.chain import encode_line
+from assistant.audit.reading import read_journal
 
 REROUTED = [1, 2, 3, 4, 5, 6]
 EXAMPLE = ROOT / "docs" / "examples" / "paper-audit.md"

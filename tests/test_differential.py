@@ -719,7 +719,7 @@ class Matrix:
 
     def audit(self, journal: Path) -> None:
         from assistant.audit.commands import audit_data
-        from assistant.audit.journal import read_journal
+        from assistant.audit.reading import read_journal
 
         data = audit_data(read_journal(journal))
         orders = {int(o["order"]): o for o in data["orders"]}

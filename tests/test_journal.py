@@ -19,16 +19,11 @@ from typing import Any
 import pytest
 from conftest import ROOT, clean_env, uatm_command
 
-from assistant.audit import journal
+from assistant.audit import chain, journal
+from assistant.audit.chain import encode_line, line_sha256
 from assistant.audit.commands import explanation_of
-from assistant.audit.journal import (
-    comparable,
-    encode_line,
-    line_sha256,
-    read_journal,
-    rebuild,
-    verify,
-)
+from assistant.audit.journal import comparable, rebuild
+from assistant.audit.reading import read_journal, verify
 from assistant.core.errors import InputError
 from assistant.core.resources import default_scenario
 from assistant.dialogue.reply import Reply
@@ -124,7 +119,7 @@ def test_header_and_turns(capsys: pytest.CaptureFixture[str], tmp_path: Path) ->
     assert header["program"].startswith("uatm-assistant ")
     assert header["command"] == "ask" and header["speaker"] == 3 and header["start"] == 1
     assert Path(header["scenario"]["path"]) == default_scenario().resolve()
-    assert header["scenario"]["sha256"] == journal.file_sha256(default_scenario())
+    assert header["scenario"]["sha256"] == chain.file_sha256(default_scenario())
     net = header["network"]
     assert {"from": 1, "to": 2, "waypoints": 20, "first": 1, "last": 20} in net["corridors"]
     assert {"uatm": 1, "from": 1, "to": 2, "ranges": [[1, 15]]} in net["coverage"]
@@ -433,7 +428,7 @@ def test_resume_refuses_a_reply_that_differs(tmp_path: Path) -> None:
     with pytest.raises(InputError, match=r"cannot resume .* line 1: .* keyed hash"):
         rebuild(session(), path)
     # one with the key (SECURITY.md: not defended): the replay still sees it
-    rewrite(path, recs, journal.load_key())
+    rewrite(path, recs, chain.load_key())
     assert verify(path).code == 0
     with pytest.raises(InputError, match=r"line 2: .* different reply"):
         rebuild(session(), path)

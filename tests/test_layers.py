@@ -188,3 +188,15 @@ def test_the_scenario_modules_import_only_those_before_them() -> None:
         for target in imports(name, found[name]) & inside:
             before = SCENARIO.index(target.rsplit(".", 1)[1])
             assert before < rank, f"{name} imports {target}, which comes after it"
+
+
+def test_reading_a_journal_needs_none_of_the_session_stages() -> None:
+    """``uatm audit`` reads and checks a journal without the grammar, the
+    encodings or the reasoner: ``reading`` and ``chain`` import, anywhere in
+    their code, only ``core`` and each other."""
+    found = modules()
+    for name in ("assistant.audit.reading", "assistant.audit.chain"):
+        for target in imports(name, found[name]):
+            assert target in {"assistant", "assistant.audit.chain"} or stage(target) == 0, (
+                f"{name} imports {target}"
+            )

@@ -23,7 +23,7 @@ from hypothesis import strategies as st
 from prompt_toolkit.input import create_pipe_input
 from prompt_toolkit.output import DummyOutput
 
-from assistant.audit import journal
+from assistant.audit import chain, journal
 from assistant.core.resources import default_scenario
 from assistant.dialogue.phrasing import said_back
 from assistant.dialogue.reply import Reply
@@ -292,7 +292,7 @@ def test_a_pipe_commits_what_the_prompt_commits(
     assert run.code == 0, run.err
     assert run.out.count("Correct?") == sum("Correct?" in r.text for r in tty_replies)
     lines = [json.loads(x) for x in path.read_text(encoding="utf-8").splitlines()][1:]
-    turns = [t for t in lines if t.get("type") != journal.SEAL]  # the seal counts the lines
+    turns = [t for t in lines if t.get("type") != chain.SEAL]  # the seal counts the lines
     decisions = [t["decision"] for t in turns if t.get("decision")]
     assert [(d["order"], d["words"]) for d in decisions] == [(o.number, o.text) for o in tty.orders]
     assert turns[-1]["state"] == journal.state_of(tty)
@@ -343,7 +343,7 @@ def test_ask_confirm_reads_the_answer_from_standard_input(
     assert out[5].startswith("UATM 1: the corridor from vp2 to vp3 is closed to new routes.")
     assert out[7] == "Agent 3's route is vp1 -> vp2 -> vp7 -> vp3, since step 2."
     lines = [json.loads(x) for x in path.read_text(encoding="utf-8").splitlines()][1:]
-    turns = [t for t in lines if t.get("type") != journal.SEAL]
+    turns = [t for t in lines if t.get("type") != chain.SEAL]
     assert [bool(t.get("decision")) for t in turns] == [False, False, True, False]
 
 
@@ -381,7 +381,7 @@ def test_audit_sees_an_order_not_given(tmp_path: Path, paper: Scenario) -> None:
     """A readback answered by another sentence is journaled and reported as
     cancelled, not as still waiting; a readback said again is one readback."""
     from assistant.audit.commands import audit_data
-    from assistant.audit.journal import read_journal
+    from assistant.audit.reading import read_journal
 
     path = tmp_path / "j.jsonl"
     session = Session(paper, speaker=3)

@@ -20,7 +20,7 @@ from typing import Any
 import pytest
 from conftest import ROOT, clean_env, uatm_command, uatm_here
 
-from assistant.audit import journal
+from assistant.audit import chain, journal, reading
 from assistant.core.errors import InputError, ScenarioError
 from assistant.core.resources import default_scenario, encoding_path
 from assistant.dialogue.reply import ERROR
@@ -104,15 +104,15 @@ def _forge(path: Path, records: list[dict[str, Any]], key: bytes | None = None) 
     prev: str | None = None
     for k, rec in enumerate(records):
         body = {n: v for n, v in rec.items() if n not in {"seq", "prev", "sha", "mac"}}
-        line = journal.encode_line(k, prev, body, key)
+        line = chain.encode_line(k, prev, body, key)
         out.append(line)
-        prev = journal.line_sha256(line)
+        prev = chain.line_sha256(line)
     _write(path, out)
 
 
 def test_an_intact_journal_says_what_was_checked(tmp_path: Path) -> None:
     path = _journal(tmp_path / "j.jsonl")
-    verdict = journal.verify(path)
+    verdict = reading.verify(path)
     assert verdict.code == 0, verdict.message
     assert "keyed chain (HMAC-SHA256, key " in verdict.message
     assert "seal (4 lines)" in verdict.message and "not checked" not in verdict.message
@@ -124,7 +124,7 @@ def test_truncation_is_named(tmp_path: Path, cut: int) -> None:
     lines = _lines(path)
     _write(path, lines[:-cut])
     left = len(lines) - cut
-    verdict = journal.verify(path)
+    verdict = reading.verify(path)
     assert verdict.code == 1
     assert f"{path}:{left}: truncated after line {left}" in verdict.message
     with pytest.raises(InputError, match=f"truncated after line {left}"):
@@ -136,7 +136,7 @@ def test_truncation_with_the_seal_put_back_is_named(tmp_path: Path) -> None:
     path = _journal(tmp_path / "j.jsonl")
     lines = _lines(path)
     _write(path, lines[:-4] + lines[-1:])
-    verdict = journal.verify(path)
+    verdict = reading.verify(path)
     assert verdict.code == 1 and "chain broken" in verdict.message
 
 
@@ -145,13 +145,13 @@ def test_an_edit_with_the_plain_chain_recomputed_is_named(tmp_path: Path) -> Non
     records = [json.loads(x) for x in _lines(path)]
     records[1]["reply"]["text"] = "Agent 3 is at vp9."
     _forge(path, records)
-    verdict = journal.verify(path)
+    verdict = reading.verify(path)
     assert verdict.code == 1 and "line 1 was changed: it has no keyed hash" in verdict.message
     # nor does it help to write the header as unkeyed and unsealed
     for name in ("key", "sealed"):
         records[0].pop(name)
     _forge(path, records[:-1])
-    verdict = journal.verify(path)
+    verdict = reading.verify(path)
     assert verdict.code == 1 and "cannot be verified" in verdict.message
     assert "keyed chain: the journal has none" in verdict.message
 
@@ -161,7 +161,7 @@ def test_a_mac_from_another_key_is_named(tmp_path: Path) -> None:
     records = [json.loads(x) for x in _lines(path)]
     records[2]["input"] = "UATM 1, the corridor from vp1 to vp2 is congested."
     _forge(path, records, key=b"\x01" * 32)
-    verdict = journal.verify(path)
+    verdict = reading.verify(path)
     assert verdict.code == 1 and "its keyed hash does not match" in verdict.message
 
 
@@ -170,14 +170,14 @@ def test_reordered_lines_are_named(tmp_path: Path) -> None:
     lines = _lines(path)
     lines[1], lines[2] = lines[2], lines[1]
     _write(path, lines)
-    verdict = journal.verify(path)
+    verdict = reading.verify(path)
     assert verdict.code == 1 and ":2: chain broken: line 2 is out of order" in verdict.message
 
 
 def test_without_the_key_verify_says_so(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     path = _journal(tmp_path / "j.jsonl")
     monkeypatch.setenv("XDG_STATE_HOME", str(tmp_path / "elsewhere"))
-    verdict = journal.verify(path)
+    verdict = reading.verify(path)
     assert verdict.code == 0
     assert "not checked: keyed chain: the key " in verdict.message
     assert "is not available here" in verdict.message
@@ -185,9 +185,9 @@ def test_without_the_key_verify_says_so(tmp_path: Path, monkeypatch: pytest.Monk
 
 def test_the_key_is_the_owners_alone(tmp_path: Path) -> None:
     _journal(tmp_path / "j.jsonl")
-    key = journal.key_path()
+    key = chain.key_path()
     assert key.exists() and stat.S_IMODE(key.stat().st_mode) == 0o600
-    assert journal.key_id(key.read_bytes()) not in key.read_text()  # the id is no key
+    assert chain.key_id(key.read_bytes()) not in key.read_text()  # the id is no key
 
 
 def test_a_session_killed_between_turns_verifies_and_resumes(tmp_path: Path) -> None:
@@ -197,12 +197,12 @@ def test_a_session_killed_between_turns_verifies_and_resumes(tmp_path: Path) -> 
     journal.attach(s, argparse.Namespace(journal=path, command="chat"))
     s.handle(VP3_CLOSES)
     journal.release(s)
-    assert journal.verify(path).code == 0
+    assert reading.verify(path).code == 0
     again = Session(load_scenario(default_scenario()))
     journal.attach(again, argparse.Namespace(journal=None, resume=path, command="chat"))
     assert len(again.orders) == 1 and again.handle("Why was agent 3 rerouted?").ok
     journal.release(again)
-    assert journal.verify(path).code == 0
+    assert reading.verify(path).code == 0
 
 
 # ------------------------------------------------------------------ two writers
@@ -252,7 +252,7 @@ def test_a_second_writer_is_refused(tmp_path: Path, second: list[str]) -> None:
             first.kill()
             first.communicate()
     assert first.returncode == 0
-    assert journal.verify(path).code == 0
+    assert reading.verify(path).code == 0
     [turn] = [r for r in map(json.loads, _lines(path)) if r["type"] == "turn"]
     assert turn["input"] == "Where is agent 5?"
 
@@ -260,13 +260,13 @@ def test_a_second_writer_is_refused(tmp_path: Path, second: list[str]) -> None:
 def test_two_writers_of_a_new_file_in_one_process(tmp_path: Path) -> None:
     """The lock is taken before the file is read: the second is refused whoever wins."""
     path = tmp_path / "j.jsonl"
-    fd = journal.lock(path, create=True)
+    fd = chain.lock(path, create=True)
     try:
         s = Session(load_scenario(default_scenario()))
         with pytest.raises(InputError, match="another uatm is writing this journal"):
             journal.attach(s, argparse.Namespace(journal=None, resume=path, command="chat"))
         with pytest.raises(InputError, match="another uatm is writing this journal"):
-            journal.Writer.create(path, {"type": "header"})
+            chain.Writer.create(path, {"type": "header"})
     finally:
         os.close(fd)
 
@@ -312,11 +312,11 @@ def test_a_scenario_too_large_is_refused_unread(
 
 
 def test_a_journal_too_large_is_refused(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    import assistant.audit.journal as module
+    import assistant.audit.reading as module
 
     path = _journal(tmp_path / "j.jsonl")
     monkeypatch.setattr(module, "JOURNAL_LIMIT", path.stat().st_size - 1)
-    verdict = journal.verify(path)
+    verdict = reading.verify(path)
     assert verdict.code == 2 and "more than the" in verdict.message
 
 
@@ -371,7 +371,7 @@ def test_a_cut_inside_a_line_is_never_intact(tmp_path: Path) -> None:
     path = _journal(tmp_path / "j.jsonl")
     lines = _lines(path)
     path.write_bytes(b"".join(x + b"\n" for x in lines[:-2]) + lines[-2])  # no seal, no "\n"
-    verdict = journal.verify(path)
+    verdict = reading.verify(path)
     assert verdict.code == 2 and f"line {len(lines) - 1} is incomplete" in verdict.message
     path.write_bytes(b"".join(x + b"\n" for x in lines[:-1]) + lines[-1])  # the seal's "\n" only
-    assert journal.verify(path).code == 0
+    assert reading.verify(path).code == 0

@@ -27,7 +27,6 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from assistant.audit.journal import JournalError, JournalFile, Problem, read_journal, verify
 from assistant.audit.model import (  # noqa: F401 (explanation_of: for older callers)
     agent_justification,
     agents,
@@ -38,6 +37,7 @@ from assistant.audit.model import (  # noqa: F401 (explanation_of: for older cal
     same_as_line,
     who,
 )
+from assistant.audit.reading import JournalError, JournalFile, Problem, read_journal, verify
 from assistant.audit.report_html import html_report
 from assistant.audit.report_md import markdown_report
 from assistant.core.text import safe

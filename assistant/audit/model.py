@@ -1,6 +1,6 @@
 """The journal model: what an audit report shows, as plain data read from a journal.
 
-``audit_data`` reads a journal (checked by ``assistant.audit.journal.read_journal``)
+``audit_data`` reads a journal (checked by ``assistant.audit.reading.read_journal``)
 into one structure of dicts, lists and strings: the scenario and who spoke, the
 network, the timeline of turns, each committed order with its readback,
 decision, justification, messages and acknowledgements, an index by agent of
@@ -31,7 +31,8 @@ from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
-from assistant.audit.journal import RESUME, TURN, JournalFile, file_sha256
+from assistant.audit.chain import RESUME, TURN, file_sha256
+from assistant.audit.reading import JournalFile
 from assistant.explain.explainer import Explanation, Step, numbered, tree_lines
 from assistant.explain.shapes import placed, shape_groups
 
