@@ -163,30 +163,46 @@ def test_the_reports_read_the_model_and_nothing_imports_back() -> None:
     assert {"assistant.audit.report_md", "assistant.audit.report_html"} <= commands
 
 
-#: The modules of ``assistant.world.scenario`` in the order its docstring gives:
-#: each imports only those before it.
-SCENARIO = (
-    "vocabulary",
-    "terms",
-    "statements",
-    "reading",
-    "grounding",
-    "sources",
-    "model",
-    "messages",
-    "loading",
-)
+#: The modules of a package split by what they hold, in the order its docstring
+#: gives: each imports only those before it.
+ORDERS = {
+    "assistant.world.scenario": (
+        "vocabulary",
+        "terms",
+        "statements",
+        "reading",
+        "grounding",
+        "sources",
+        "model",
+        "messages",
+        "loading",
+    ),
+    "assistant.language": (
+        "clauses",
+        "english",
+        "grammar",
+        "build",
+        "understand",
+        "meaning",
+        "repair",
+        "parse",
+        "complete",
+    ),
+}
 
 
-def test_the_scenario_modules_import_only_those_before_them() -> None:
+@pytest.mark.parametrize("package", sorted(ORDERS))
+def test_the_modules_of_a_package_import_only_those_before_them(package: str) -> None:
     found = modules()
-    package = "assistant.world.scenario"
-    inside = {n for n in found if n.startswith(package + ".")}
-    assert inside == {f"{package}.{m}" for m in SCENARIO}, "a module not in SCENARIO"
-    for rank, module in enumerate(SCENARIO):
+    order = ORDERS[package]
+    inside = {
+        n for n in found if n.startswith(package + ".") and n.count(".") == package.count(".") + 1
+    }
+    assert inside == {f"{package}.{m}" for m in order}, "a module not in ORDERS"
+    for rank, module in enumerate(order):
         name = f"{package}.{module}"
         for target in imports(name, found[name]) & inside:
-            before = SCENARIO.index(target.rsplit(".", 1)[1])
+            before = order.index(target.rsplit(".", 1)[1])
             assert before < rank, f"{name} imports {target}, which comes after it"
 
 

@@ -29,7 +29,7 @@ from lark import Lark, Token, Tree
 from assistant.core.errors import InputError
 from assistant.core.resources import grammar_path
 from assistant.language import clauses as language
-from assistant.language import parse as parse_module
+from assistant.language import grammar, repair
 from assistant.language.clauses import (
     Acknowledge,
     Addressee,
@@ -959,7 +959,7 @@ def test_meaning_of_is_the_corpus_format() -> None:
 @given(
     st.one_of(
         st.text(alphabet="abcdefghijklmnopqrstuvwxyz-'", min_size=1, max_size=14),
-        st.sampled_from(sorted(parse_module._keywords()))
+        st.sampled_from(sorted(grammar._keywords()))
         .flatmap(
             lambda w: st.tuples(st.just(w), st.integers(0, len(w)), st.sampled_from("aeiouxz"))
         )
@@ -972,7 +972,7 @@ def test_a_word_is_close_to_some_terminal_just_when_the_cost_says_so(said: str, 
     """The quick check the repair search prunes by agrees with ``_word_cost``
     over every terminal: the bound never cuts a repair the search could find."""
     slow = any(
-        (cost := parse_module._word_cost(said, kind, terminal)) is not None and cost[1]
-        for terminal in parse_module._every_terminal()
+        (cost := repair._word_cost(said, kind, terminal)) is not None and cost[1]
+        for terminal in repair._every_terminal()
     )
-    assert parse_module._close_to_some(said, kind) == slow
+    assert repair._close_to_some(said, kind) == slow

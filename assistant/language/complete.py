@@ -33,7 +33,7 @@ from prompt_toolkit.buffer import Buffer
 from prompt_toolkit.completion import CompleteEvent, Completer, Completion
 from prompt_toolkit.document import Document
 
-from assistant.language.parse import (
+from assistant.language.grammar import (
     NUMBER_KIND,
     Names,
     State,
