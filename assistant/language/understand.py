@@ -6,7 +6,8 @@ built (``build``).  When it is not understood, the failure says where (the
 1-based column of the first word not understood: the character offset plus one,
 counting a line break as one character), what could have come there, spelled as
 a manager types it (``"agent"``, ``"UATM"``, ``"vp<number>"``, ``"a number"``,
-``"?"``), and a hint when a word is close to one expected.
+``"?"``), and a hint for a common near-miss (``_hint``: an order said to the wrong
+addressee, a word managers use for a keyword, a decimal number, ...).
 
 An ``Utterance`` is ``asked`` when it ends in ``?`` or opens with ``what if``,
 ``can`` or ``will``: the session then does nothing it says
