@@ -121,7 +121,7 @@ def save_calls(
 class BareCalls:
     """The bare baseline: the calls ``save_calls`` wrote, done again by clingo alone
     on a fresh ``Control`` (the scenario and the encodings as program text, as the
-    reasoner gives them to the grounder: ``reason.encodings()``, each rule of an
+    reasoner gives them to the grounder: ``encodings.encodings()``, each rule of an
     order part a part of its own, a part's statements given before the call that
     first grounds it; each call's facts through the backend, then its parts
     grounded), one solve, and the atoms of the predicates ``read`` counted
@@ -130,7 +130,7 @@ class BareCalls:
     def __init__(self, calls_file: str) -> None:
         import clingo
 
-        from assistant.world.reason import encodings
+        from assistant.world.encodings import encodings
 
         spec = json.loads(Path(calls_file).read_text(encoding="utf-8"))
         self.spec = spec
@@ -179,7 +179,7 @@ class BareCalls:
 
     def parts(self) -> list[str]:
         """The parts of the timed calls, as ``name(args)``; an order part's rules,
-        each a part of its own (``order__5``: ``reason.Encodings``), are not named."""
+        each a part of its own (``order__5``: ``encodings.Encodings``), are not named."""
         return [
             f"{n}({', '.join(a)})" if a else n
             for parts, _ in self.spec["calls"][self.timed_from :]
@@ -345,7 +345,10 @@ def loaded_scenario(scenario: str, sentence: str, time_budget: float) -> Any:
     if kept is not None:  # the timed sentence is parsed, as a sentence said the first time
         kept()
     try:  # (the package before ``load_program`` has none)
-        from assistant.world.reason import ENCODINGS
+        try:
+            from assistant.world.encodings import ENCODINGS
+        except ImportError:  # (before the encodings had a module of their own)
+            from assistant.world.reason import ENCODINGS  # type: ignore[attr-defined,no-redef]
         from assistant.world.rules import load_program
 
         load_program(ENCODINGS)

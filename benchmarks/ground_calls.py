@@ -1,5 +1,5 @@
 """The fixed cost of a ground call (issue 19): the encodings as written against
-the text the grounder is given (``reason.grounding_text``: anonymous variables of
+the text the grounder is given (``encodings.grounding_text``: anonymous variables of
 positive body literals named).
 
 gringo turns a body literal with an anonymous variable into a projection whose
@@ -39,12 +39,12 @@ def measure(path: Path, plan: dict[str, Any], text: str) -> dict[str, float]:
     from clingo import Function, Number
 
     from assistant.dialogue.session import Session
-    from assistant.world import reason
+    from assistant.world import encodings
     from assistant.world.scenario import load_scenario
 
-    given = reason.grounding_text
+    given = encodings.grounding_text
     if text == "written":
-        reason.grounding_text = reason.encoding_text  # type: ignore[assignment]
+        encodings.grounding_text = encodings.encoding_text  # type: ignore[assignment]
     try:
         session = Session(load_scenario(path), speaker=plan["speaker"])
         for sentence in (report_sentence(plan), "Next step.", "Next step."):
@@ -71,7 +71,7 @@ def measure(path: Path, plan: dict[str, Any], text: str) -> dict[str, float]:
             "step": median_of(lambda: session.handle("Next step."), 3),
         }
     finally:
-        reason.grounding_text = given
+        encodings.grounding_text = given
 
 
 def main() -> None:

@@ -70,10 +70,10 @@ def plain(path: Path) -> int:
 
 def plain_bulk(path: Path) -> int:
     """The plain path, the atoms read as the reasoner reads them: a signature
-    at a time through clingo's C functions (``reason._facts_of``), made plain
+    at a time through clingo's C functions (``model._facts_of``), made plain
     values in one call (``values.natives``)."""
     from assistant.core.values import natives
-    from assistant.world.reason import _facts_of
+    from assistant.world.model import _facts_of
     from assistant.world.scenario import VOCABULARY
 
     ctl = _solved(path)

@@ -43,15 +43,15 @@ def ask(cache: str) -> float:
 def in_process(folder: str) -> dict[str, tuple[float, float]]:
     """Each kept value: (seconds worked out and written, seconds read back)."""
     from assistant.language import parse
-    from assistant.world import reason, rules
+    from assistant.world import encodings, rules
 
     os.environ["UATM_CACHE_DIR"] = folder
-    texts = tuple(reason.grounding_text(n) for n in reason.ENCODINGS)
+    texts = tuple(encodings.grounding_text(n) for n in encodings.ENCODINGS)
     values: dict[str, Callable[[], object]] = {
         "parse tables": parse.kept_parser,
-        "rules": lambda: rules.kept_program(reason.ENCODINGS),
-        "grounder's text": reason.kept_grounding,
-        "order parts' rules": lambda: reason.kept_encodings(texts),
+        "rules": lambda: rules.kept_program(encodings.ENCODINGS),
+        "grounder's text": encodings.kept_grounding,
+        "order parts' rules": lambda: encodings.kept_encodings(texts),
     }
     out = {}
     for name, get in values.items():

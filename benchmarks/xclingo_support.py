@@ -76,7 +76,7 @@ def session_program(calls_file: str, show: str) -> str:
     import clingo
     import clingo.ast as cast
 
-    from assistant.world.reason import ENCODINGS, encoding_text
+    from assistant.world.encodings import ENCODINGS, encoding_text
     from assistant.world.scenario import VOCABULARY
 
     spec = json.loads(Path(calls_file).read_text(encoding="utf-8"))

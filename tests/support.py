@@ -39,7 +39,7 @@ import clingo.ast as ast
 from clingo import Function, Symbol, SymbolType, parse_term
 
 from assistant.core.resources import encoding_path
-from assistant.world.reason import ENCODINGS
+from assistant.world.encodings import ENCODINGS
 
 #: An argument a why-not leaves open (written ``_`` in a step's atom).
 OPEN = Function("any__")

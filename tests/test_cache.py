@@ -16,7 +16,7 @@ from conftest import Run
 
 from assistant.core import cache
 from assistant.language import parse
-from assistant.world import reason, rules
+from assistant.world import encodings, rules
 
 SENTENCES = (
     "UATM 1, the corridor from vp2 to vp3 is congested.",
@@ -139,18 +139,18 @@ def test_what_is_read_back_is_what_is_worked_out(folder: Path) -> None:
     """The parser, the rules, the grounder's text and the order parts' rules,
     read back from a fresh cache, equal those worked out without one (the
     process's own copies, ``parse.parser`` and the like, are left alone)."""
-    names = reason.ENCODINGS
+    names = encodings.ENCODINGS
     built = parse.build_parser()
-    texts = tuple(reason._grounding(n) for n in names)
+    texts = tuple(encodings._grounding(n) for n in names)
     for _ in range(2):  # worked out and written, then read back
         kept = parse.kept_parser()
         for sentence in SENTENCES:
             assert kept.parse(sentence) == built.parse(sentence)
         assert rules.kept_program(names) == rules.read_program(
-            reason.encoding_path(n) for n in names
+            encodings.encoding_path(n) for n in names
         )
-        assert reason.kept_grounding() == dict(zip(names, texts))
-        read, made = reason.kept_encodings(texts), reason._split(texts)
+        assert encodings.kept_grounding() == dict(zip(names, texts))
+        read, made = encodings.kept_encodings(texts), encodings._split(texts)
         again: list[object] = []
         clingo.ast.parse_string(made[0], again.append)
         assert list(map(str, read.statements)) == list(map(str, again))

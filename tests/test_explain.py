@@ -21,7 +21,8 @@ from assistant.core.values import atom_of, to_symbol
 from assistant.dialogue.session import Session
 from assistant.explain.explainer import Explanation, numbered
 from assistant.explain.match import evaluate, unify
-from assistant.world.reason import ENCODINGS, Model
+from assistant.world.encodings import ENCODINGS
+from assistant.world.model import Model
 from assistant.world.rules import Cmp, Lit, Rule, load_program
 from assistant.world.scenario import load_scenario
 

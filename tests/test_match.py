@@ -16,7 +16,7 @@ from assistant.core.values import Atom, atoms_of
 from assistant.dialogue.session import Session
 from assistant.explain import match
 from assistant.explain.match import ANY, Evaluator, Table, _Compiler, solve, unify_head
-from assistant.world.reason import ENCODINGS
+from assistant.world.encodings import ENCODINGS
 from assistant.world.rules import load_program
 from assistant.world.scenario import load_scenario
 

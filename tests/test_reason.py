@@ -15,7 +15,8 @@ from clingo import ast
 
 from assistant.core.resources import default_scenario, encoding_path
 from assistant.dialogue.session import Session
-from assistant.world import reason
+from assistant.world import encodings, reason
+from assistant.world import model as answer_set
 from assistant.world.scenario import load_scenario
 
 
@@ -34,13 +35,13 @@ def test_the_c_api_reads_what_the_python_api_reads() -> None:
         for name, arity, positive in ctl.symbolic_atoms.signatures:
             if not positive:
                 continue
-            found = reason._c_facts_of(ctl, name, arity)
-            assert found == reason._api_facts_of(ctl, name, arity), (name, arity)
+            found = answer_set._c_facts_of(ctl, name, arity)
+            assert found == answer_set._api_facts_of(ctl, name, arity), (name, arity)
             read += len(found)
             for most in (0, 1, 3):  # the first few of them
-                assert reason._c_facts_of(ctl, name, arity, most) == found[:most]
-                assert reason._api_facts_of(ctl, name, arity, most) == found[:most]
-        assert reason._c_facts_of(ctl, "no_such_predicate", 3) == []
+                assert answer_set._c_facts_of(ctl, name, arity, most) == found[:most]
+                assert answer_set._api_facts_of(ctl, name, arity, most) == found[:most]
+        assert answer_set._c_facts_of(ctl, "no_such_predicate", 3) == []
     assert read > 500  # the session's atoms (813 here), not an empty table
 
 
@@ -59,17 +60,17 @@ def test_a_binding_not_as_expected_gives_way_to_the_python_api(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     ctl = grounded_controls()[-1]
-    expected = reason._api_facts_of(ctl, "rerouted", 2)
+    expected = answer_set._api_facts_of(ctl, "rerouted", 2)
     assert expected
 
     def changed(*_: Any) -> list[clingo.Symbol]:
         raise AttributeError("_rep")
 
-    monkeypatch.setattr(reason, "_c_facts_of", changed)
-    monkeypatch.setattr(reason, "_C_API", True)
-    assert reason._facts_of(ctl, "rerouted", 2) == expected
-    assert reason._C_API is False  # and the Python API from then on
-    assert reason._facts_of(ctl, "rerouted", 2) == expected
+    monkeypatch.setattr(answer_set, "_c_facts_of", changed)
+    monkeypatch.setattr(answer_set, "_C_API", True)
+    assert answer_set._facts_of(ctl, "rerouted", 2) == expected
+    assert answer_set._C_API is False  # and the Python API from then on
+    assert answer_set._facts_of(ctl, "rerouted", 2) == expected
 
 
 def test_without_the_c_api_controls_are_opened_and_seeded_the_same(
@@ -82,9 +83,9 @@ def test_without_the_c_api_controls_are_opened_and_seeded_the_same(
     monkeypatch.setattr(reason.Reasoner, "WINDOW", 1.05)  # a window at most steps
     path = encoding_path("scenarios/trip.lp")
     through_c = _orders_session(path, 1, 3)
-    monkeypatch.setattr(reason, "_C_API", False)
-    every = reason._every_fact(grounded_controls()[0])
-    assert every and reason._symbol_array(every) is None  # so no opening is kept
+    monkeypatch.setattr(answer_set, "_C_API", False)
+    every = answer_set._every_fact(grounded_controls()[0])
+    assert every and answer_set._symbol_array(every) is None  # so no opening is kept
     assert _orders_session(path, 1, 3) == through_c
 
 
@@ -97,7 +98,7 @@ def test_the_atoms_read_a_signature_at_a_time_are_the_symbol_table() -> None:
     ctl.ground([("base", [])])
     controls = [*grounded_controls(), ctl]
     for ctls in [[c] for c in controls] + [controls]:
-        model = reason.Model(ctls)
+        model = answer_set.Model(ctls)
         table = frozenset(a.symbol for c in ctls for a in c.symbolic_atoms if a.is_fact)
         assert model.atoms == table
         names = {a.name for a in table}
@@ -106,7 +107,7 @@ def test_the_atoms_read_a_signature_at_a_time_are_the_symbol_table() -> None:
             assert model.atoms_but(left_out) == kept
             # the reading a signature at a time (without the C API) is the same
             assert model._atoms_by_signature(left_out) == kept
-    assert clingo.parse_term("-q(2)") in reason.Model([ctl]).atoms
+    assert clingo.parse_term("-q(2)") in answer_set.Model([ctl]).atoms
 
 
 def test_the_predicates_with_atoms_are_those_the_api_finds(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -116,13 +117,13 @@ def test_the_predicates_with_atoms_are_those_the_api_finds(monkeypatch: pytest.M
     for ctl in grounded_controls():
         signatures = [(n, a) for n, a, positive in ctl.symbolic_atoms.signatures if positive]
         asked = [*signatures, ("nothing", 3), ("pos", 4)]
-        through_c = reason._with_atoms(ctl, asked)
+        through_c = answer_set._with_atoms(ctl, asked)
         empty = set(signatures) - through_c
         assert through_c and empty  # (both kinds are asked about)
-        monkeypatch.setattr(reason, "_C_API", False)
-        assert reason._with_atoms(ctl, asked) == through_c
-        monkeypatch.setattr(reason, "_C_API", True)
-        assert all(not reason._facts_of(ctl, *sig) for sig in empty)
+        monkeypatch.setattr(answer_set, "_C_API", False)
+        assert answer_set._with_atoms(ctl, asked) == through_c
+        monkeypatch.setattr(answer_set, "_C_API", True)
+        assert all(not answer_set._facts_of(ctl, *sig) for sig in empty)
 
 
 def test_each_question_form_has_its_part_and_only_its_rules() -> None:
@@ -179,7 +180,7 @@ def _anonymous(text: str) -> list[str]:
             return
         for lit in stm.body:
             if lit.ast_type == clingo.ast.ASTType.Literal and any(
-                str(v) == "_" for v in reason._variables(lit)
+                str(v) == "_" for v in encodings._variables(lit)
             ):
                 found.append(str(lit))
 
@@ -197,13 +198,13 @@ def _rules(text: str) -> int:
 
 def test_the_grounder_gets_every_rule_with_no_anonymous_variable() -> None:
     made = 0
-    for name in reason.ENCODINGS:
-        written, given = reason.encoding_text(name), reason.grounding_text(name)
+    for name in encodings.ENCODINGS:
+        written, given = encodings.encoding_text(name), encodings.grounding_text(name)
         negative = [x for x in _anonymous(written) if x.startswith("not ")]
         # every rule, and one more for each negative literal with an anonymous variable
         assert _rules(given) == _rules(written) + len(negative), name
         assert _anonymous(given) == [], name
-        assert given.count(f"not {reason.PROJECTED}_") == len(negative), name
+        assert given.count(f"not {encodings.PROJECTED}_") == len(negative), name
         made += len(_anonymous(written))
     assert made > 50  # the encodings' literals with "_" (113 here)
 
@@ -220,8 +221,8 @@ def _session_atoms(scenario: str, speaker: int, sentences: tuple[str, ...]) -> f
     for ctl in session.reasoner.controls:
         atoms.update(str(a.symbol) for a in ctl.symbolic_atoms if a.is_fact)
     model = session.state_model().atoms
-    assert not any(a.name.startswith(reason.PROJECTED) for a in model)  # left out of the model
-    return frozenset(a for a in atoms if not a.startswith(reason.PROJECTED))
+    assert not any(a.name.startswith(encodings.PROJECTED) for a in model)  # left out of the model
+    return frozenset(a for a in atoms if not a.startswith(encodings.PROJECTED))
 
 
 @pytest.mark.parametrize(
@@ -234,7 +235,7 @@ def test_the_grounder_text_gives_the_same_answer_set(
     same atoms that hold (the facts of every control), over a session that grounds
     every kind of part."""
     given = _session_atoms(scenario, speaker, sentences)
-    monkeypatch.setattr(reason, "grounding_text", reason.encoding_text)
+    monkeypatch.setattr(encodings, "grounding_text", encodings.encoding_text)
     written = _session_atoms(scenario, speaker, sentences)
     assert given == written
     assert len(given) > 500
@@ -287,7 +288,7 @@ def test_an_order_grounds_fewer_rules_and_the_same_atoms(
 
     monkeypatch.setattr(reason.Reasoner, "_ground", recording)
     steps: list[int] = []  # the rules of step parts each ground call takes
-    rules = {r.part for r in reason.encodings().step_rules}
+    rules = {r.part for r in encodings.encodings().step_rules}
     step_parts = reason.Reasoner._step_parts
 
     def counting(self: Any, parts: Any) -> Any:
@@ -358,11 +359,11 @@ def test_a_control_opened_again_holds_the_same_atoms_in_the_same_order(scenario:
 
 
 def test_the_parts_hold_every_statement_once_after_their_program() -> None:
-    enc = reason.encodings()
+    enc = encodings.encodings()
     runs = enc.parts
     assert {"base", "query", "order__1"} <= set(runs)
     assert {r.part for r in enc.step_rules} <= set(runs)
-    assert {r.of for r in enc.step_rules} == reason.STEP_PARTS
+    assert {r.of for r in enc.step_rules} == encodings.STEP_PARTS
     program = ast.ASTType.Program
     for name, run in runs.items():
         assert run[0].ast_type == program and run[0].name == name
@@ -372,7 +373,7 @@ def test_the_parts_hold_every_statement_once_after_their_program() -> None:
 
 
 def test_a_rule_is_left_out_only_when_a_literal_of_it_cannot_hold() -> None:
-    enc = reason.encodings()
+    enc = encodings.encodings()
     order = {"order", "send"}
     base = {("order", 1), ("order_at", 2), ("order_by", 2)}
     every = [r for r in enc.order_rules if r.of in order]

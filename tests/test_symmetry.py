@@ -22,7 +22,7 @@ from assistant.dialogue.session import Session
 from assistant.explain import explainer as explain
 from assistant.explain.explainer import Explainer, Explanation
 from assistant.explain.symmetry import BLANK, AgentSlots, Signatures, agent_slots
-from assistant.world.reason import ENCODINGS
+from assistant.world.encodings import ENCODINGS
 from assistant.world.rules import load_program, read_program
 from assistant.world.scenario import load_scenario
 

@@ -38,7 +38,7 @@ from test_support import asked_sessions, questions
 from assistant.core.resources import default_scenario
 from assistant.dialogue.session import Session
 from assistant.explain.explainer import _FIELD
-from assistant.world.reason import ENCODINGS
+from assistant.world.encodings import ENCODINGS
 from assistant.world.rules import Doc, load_program
 from assistant.world.scenario import load_scenario
 

@@ -20,7 +20,8 @@ from test_movement import extended
 from assistant.core.resources import encoding_path
 from assistant.dialogue.session import Session
 from assistant.interfaces.transcript import read_transcript, replay
-from assistant.world.reason import Reasoner, carry_plan
+from assistant.world.encodings import carry_plan
+from assistant.world.reason import Reasoner
 from assistant.world.scenario import load_scenario
 
 TRIP = encoding_path("scenarios/trip.lp")

@@ -33,7 +33,7 @@ from assistant.language.clauses import (
     Utterance,
 )
 from assistant.world.facts import InputFact, Origin
-from assistant.world.reason import Model
+from assistant.world.model import Model
 from assistant.world.routes import plan_route
 
 if TYPE_CHECKING:

@@ -46,7 +46,7 @@ from assistant.language.clauses import (
     WhyRelayed,
     WhyRerouted,
 )
-from assistant.world.reason import Model
+from assistant.world.model import Model
 
 if TYPE_CHECKING:
     pass

@@ -47,7 +47,7 @@ from assistant.language.clauses import (
 )
 from assistant.language.parse import statement_of
 from assistant.world.facts import Origin, fn, query_form
-from assistant.world.reason import Model
+from assistant.world.model import Model
 
 if TYPE_CHECKING:
     from assistant.dialogue.session import Session

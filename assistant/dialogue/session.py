@@ -80,8 +80,10 @@ from assistant.language.clauses import (
     WhyLast,
 )
 from assistant.language.parse import help_for, parse
+from assistant.world.encodings import ENCODINGS
 from assistant.world.facts import InputFact, Origin, fn, order_facts, session_facts
-from assistant.world.reason import ENCODINGS, Model, Reasoner
+from assistant.world.model import Model
+from assistant.world.reason import Reasoner
 from assistant.world.routes import Network
 from assistant.world.rules import PART, load_program
 from assistant.world.scenario import FactRows, Scenario

@@ -27,7 +27,7 @@ from assistant.language.clauses import (
     WhyRerouted,
 )
 from assistant.world.facts import Origin, fn
-from assistant.world.reason import Model
+from assistant.world.model import Model
 
 if TYPE_CHECKING:
     from assistant.dialogue.session import Session

@@ -30,7 +30,8 @@ from assistant.dialogue.reply import Reroute, Unable
 from assistant.explain.explainer import Explainer
 from assistant.explain.match import Table
 from assistant.world.facts import InputFact, Origin
-from assistant.world.reason import Model, Reasoner
+from assistant.world.model import Model
+from assistant.world.reason import Reasoner
 from assistant.world.routes import Network
 from assistant.world.scenario import Scenario
 
