@@ -20,7 +20,7 @@ from assistant.core.resources import default_scenario
 from assistant.core.values import atom_of, to_symbol
 from assistant.dialogue.session import Session
 from assistant.explain.explainer import Explanation, numbered
-from assistant.explain.match import evaluate, unify
+from assistant.explain.unify import evaluate, unify
 from assistant.world.encodings import ENCODINGS
 from assistant.world.model import Model
 from assistant.world.rules import Cmp, Lit, Rule, load_program

@@ -1,6 +1,6 @@
 """The evaluator's parts, each against a plain reference: ``Table`` (the given
 atoms, indexed) against a scan of every atom, and the compiled rules
-(``match.plan``) against ``match.solve``, the interpreter they stand for."""
+(``plans.plan``) against ``plans.solve``, the interpreter they stand for."""
 
 from __future__ import annotations
 
@@ -14,8 +14,11 @@ import pytest
 from assistant.core.resources import default_scenario
 from assistant.core.values import Atom, atoms_of
 from assistant.dialogue.session import Session
-from assistant.explain import match
-from assistant.explain.match import ANY, Evaluator, Table, _Compiler, solve, unify_head
+from assistant.explain import plans, tables, unify
+from assistant.explain.match import ANY, Evaluator
+from assistant.explain.plans import _Compiler, solve
+from assistant.explain.tables import Table
+from assistant.explain.unify import unify_head
 from assistant.world.encodings import ENCODINGS
 from assistant.world.rules import load_program
 from assistant.world.scenario import load_scenario
@@ -125,7 +128,7 @@ def test_a_table_of_rows_in_runs_matches_what_a_scan_finds(seed: int, grouped: b
         pattern = ("p", *(rng.choice(values) for _ in range(3)))
         assert table.match(pattern) == {a for a in every if fits(pattern, a)}, pattern
     # ground look-ups: through the index first (``HAS_BY_INDEX``), then the set of rows
-    for _ in range(3 * match.HAS_BY_INDEX):
+    for _ in range(3 * tables.HAS_BY_INDEX):
         atom = ("p", *(rng.choice(values[1:]) for _ in range(3)))
         assert table.has(atom) == (atom in every), atom
     assert table._rows is not None
@@ -251,8 +254,8 @@ def test_compiled_rules_find_what_solve_finds_in_the_same_order() -> None:
                 run(pattern, ev, heads, None)
                 expected = {
                     h
-                    for h in (match.evaluate(rule.head, full) for full in want)
-                    if isinstance(h, tuple) and match._fits(pattern, h)
+                    for h in (unify.evaluate(rule.head, full) for full in want)
+                    if isinstance(h, tuple) and unify._fits(pattern, h)
                 }
                 assert heads == expected, (rule.where, pattern, source)
                 compared += 1
@@ -272,23 +275,23 @@ def test_compiled_premises_are_those_of_solve() -> None:
         atoms += [(name, *(a + 1 if isinstance(a, int) else a for a in atom[1:])) for atom in atoms]
         shape = tuple(False for _ in range(arity))
         compiled, source = _Compiler(PROGRAM, rule, shape, premises=True).compile()
-        run = cast(match.Each, compiled)  # with ``premises``, the code is an ``Each``
+        run = cast(plans.Each, compiled)  # with ``premises``, the code is an ``Each``
         for atom in atoms:
-            got: list[match.Premises] = []
+            got: list[plans.Premises] = []
             run(atom, ev, got, 50)
             b: dict[str, Any] = {}
             want = (
                 [
-                    match.premises(rule, full)
+                    plans.premises(rule, full)
                     for full in solve(list(rule.body), b, ev)
-                    if match.evaluate(rule.head, full) == atom
+                    if unify.evaluate(rule.head, full) == atom
                 ]
                 if unify_head(rule.head, atom, b)
                 else []
             )
             assert got == want, (rule.where, atom, source)
             if len(want) > 1:
-                one: list[match.Premises] = []
+                one: list[plans.Premises] = []
                 assert run(atom, ev, one, 1) and one == want[:1]
             compared += bool(want)
     assert compared > 100
@@ -311,10 +314,10 @@ def test_a_compiled_rule_stops_when_told() -> None:
 def test_plans_are_compiled_once_they_are_used() -> None:
     rule = PROGRAM.rules[0]
     shape = tuple(True for _ in rule.head.args)
-    plan = match.plan(PROGRAM, rule, shape)
-    assert plan is match.plan(PROGRAM, rule, shape)
+    plan = plans.plan(PROGRAM, rule, shape)
+    assert plan is plans.plan(PROGRAM, rule, shape)
     ev, _ = paper_evaluator()
     pattern = (rule.head.name, *(ANY for _ in rule.head.args))
-    for _ in range(match._HOT):
+    for _ in range(plans._HOT):
         plan.run(pattern, ev, set(), None)
     assert plan.source is not None and plan.source.startswith("def run(")

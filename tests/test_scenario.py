@@ -158,7 +158,7 @@ def test_source_of_a_plain_value_is_source_of_its_symbol(name: str, tmp_path: Pa
 
 def _rows_atoms(scenario: Scenario, name: str, arity: int) -> set[tuple[object, ...]]:
     """The atoms of ``Scenario.rows_of``, intervals spelt out."""
-    from assistant.explain.match import Table
+    from assistant.explain.tables import Table
 
     rows = scenario.rows_of(name, arity)
     assert rows is not None, (name, arity)

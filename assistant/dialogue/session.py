@@ -44,7 +44,7 @@ from assistant.dialogue.reply import ANSWER, EXPLANATION, ORDER, Reply, Reroute,
 from assistant.dialogue.why import WhyOf
 from assistant.dialogue.world import _PLANNER, CommittedOrder, Told, World, _atoms, _told
 from assistant.explain.explainer import Explainer, Explanation
-from assistant.explain.match import Table
+from assistant.explain.tables import Table
 from assistant.language import english as en
 from assistant.language.clauses import (
     Acknowledge,

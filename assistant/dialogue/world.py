@@ -28,7 +28,7 @@ from operator import itemgetter
 from assistant.core.values import Atom, atoms_of
 from assistant.dialogue.reply import Reroute, Unable
 from assistant.explain.explainer import Explainer
-from assistant.explain.match import Table
+from assistant.explain.tables import Table
 from assistant.world.facts import InputFact, Origin
 from assistant.world.model import Model
 from assistant.world.reason import Reasoner

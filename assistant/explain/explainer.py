@@ -32,16 +32,10 @@ from typing import Any, NamedTuple
 from clingo import Symbol
 
 from assistant.core.values import ANY, Atom, Value, native, text
-from assistant.explain.match import (
-    Evaluator,
-    Failure,
-    Instance,
-    Table,
-    call_pattern,
-    failures,
-    instances,
-)
+from assistant.explain.match import Evaluator, Failure, Instance, failures, instances
 from assistant.explain.symmetry import BLANK, AgentSlots, Signatures, agent_slots
+from assistant.explain.tables import Table
+from assistant.explain.unify import call_pattern
 from assistant.language.english import ranges
 from assistant.world.rules import Cmp, Doc, Program, Rule
 
@@ -50,7 +44,7 @@ INFINITY = 10**9
 #: explanation for the next (``Explainer._begin``).
 KEPT = 20_000
 #: How many rules (for a shape of call) one explanation may compile to Python
-#: (``match._Plan``): compiling is paid once per process, spread over the first
+#: (``plans._Plan``): compiling is paid once per process, spread over the first
 #: explanations, so that none of them pays for all (about 0.3 ms a rule).
 COMPILES = 6
 #: ... and an explainer's first explanation none: it is the one the manager waits
