@@ -301,7 +301,7 @@ def test_reading_derived_predicates_changes_no_explanation(
     on a small model, or only those with no atom, when first asked about) explains
     every atom as one that derives them top-down from the facts (never reading
     them): same steps, same text, same roots."""
-    import assistant.dialogue.session as session_module
+    import assistant.dialogue.explaining as explaining
 
     session = generated_session(seed, tmp_path)
     model = session.state_model()
@@ -314,9 +314,9 @@ def test_reading_derived_predicates_changes_no_explanation(
                 asked.append((False, atom))
 
     def explained(small: int, after: int, few: int = -1) -> tuple[list[Any], list[Any]]:
-        monkeypatch.setattr(session_module, "SMALL_MODEL", small)
-        monkeypatch.setattr(session_module, "READ_AFTER", after)
-        monkeypatch.setattr(session_module, "FEW", few)
+        monkeypatch.setattr(explaining, "SMALL_MODEL", small)
+        monkeypatch.setattr(explaining, "READ_AFTER", after)
+        monkeypatch.setattr(explaining, "FEW", few)
         session._explainer = None
         ex = session.explainer()
         out = []
