@@ -150,7 +150,7 @@ def encode_line(
     """One journal line (without the line break): ``seq``, ``prev``, the record,
     ``sha``, and with a ``key`` its ``mac``."""
     body = {"seq": seq, "prev": prev, **record}
-    text = json.dumps(body, ensure_ascii=True, separators=(",", ":"), default=_plain)
+    text = json.dumps(body, ensure_ascii=True, separators=(",", ":"), default=json_default)
     sha = line_sha256(text.encode("ascii"))
     line = (text[:-1] + f',"sha":"{sha}"' + "}").encode("ascii")
     if key is None:
@@ -163,7 +163,7 @@ def seal_record(lines: int) -> dict[str, Any]:
     return {"type": SEAL, "lines": lines, "time": now_iso()}
 
 
-def _plain(value: object) -> object:
+def json_default(value: object) -> object:
     """What ``json`` cannot write, written plainly (never an error in a journal)."""
     if isinstance(value, (set, frozenset)):
         return sorted(value, key=str)

@@ -41,9 +41,9 @@ from assistant.audit.chain import (
     TURN,
     VERSION,
     Writer,
-    _plain,
     default_path,
     file_sha256,
+    json_default,
     key_id,
     key_path,
     line_sha256,
@@ -488,7 +488,7 @@ def rebuild(
         if isinstance(stopped, dict):  # a run that stopped: it stops there again
             session.stop_after = (int(stopped["step"]), str(stopped["by"]), str(stopped["reason"]))
         reply = session.handle(text, confirm=bool(record.get("confirm")))
-        got = json.loads(json.dumps(reply.to_json(), default=_plain))
+        got = json.loads(json.dumps(reply.to_json(), default=json_default))
         if comparable(got) != comparable(record.get("reply")) or state_of(session) != record.get(
             "state"
         ):
