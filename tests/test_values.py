@@ -7,11 +7,20 @@ from __future__ import annotations
 
 from typing import Any
 
+import clingo
 from clingo import Function, Number, String
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from assistant.core.values import Value, native, natives, text, to_symbol, to_symbols
+from assistant.core.values import (
+    Value,
+    arithmetic,
+    native,
+    natives,
+    text,
+    to_symbol,
+    to_symbols,
+)
 
 NAMES = st.sampled_from(["a", "proposal", "new_route", "uatm", "f_1", "b'"])
 NUMBERS = st.integers(min_value=-50, max_value=10**6)
@@ -90,3 +99,27 @@ def test_text_writes_what_clingo_writes() -> None:
         assert text(value) == str(symbol)
         assert to_symbol(value) == symbol
         assert native(symbol) == value
+
+
+def test_arithmetic_is_clingos() -> None:
+    """``arithmetic`` against clingo's own, for every operator over small and large
+    integers of both signs (results within clingo's 32 bits): the same value, or
+    ``None`` where clingo derives nothing (a division by zero) and for a negative
+    power (left unknown)."""
+    operators = ["+", "-", "*", "/", "\\", "**", "&", "?", "^"]
+    numbers = [*range(-7, 8), 2**15 + 3, -(2**15) - 5]  # products within 32 bits, as clingo
+    cases = [(op, a, b) for op in operators for a in numbers for b in numbers]
+    cases = [(op, a, b) for op, a, b in cases if op != "**" or abs(a) < 8 and abs(b) < 8]
+    program = "".join(f"v({k}, ({a}){op}({b})).\n" for k, (op, a, b) in enumerate(cases))
+    ctl = clingo.Control(["--warn=none"])
+    ctl.add("base", [], program)
+    ctl.ground([("base", [])])
+    got = {a.symbol.arguments[0].number: a.symbol.arguments[1] for a in ctl.symbolic_atoms}
+    for k, (op, a, b) in enumerate(cases):
+        mine = arithmetic(op, a, b)
+        if op == "**" and b < 0:
+            assert mine is None
+        elif k not in got:
+            assert mine is None, (op, a, b)
+        else:
+            assert mine == got[k].number, (op, a, b, mine, str(got[k]))

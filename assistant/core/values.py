@@ -227,3 +227,31 @@ def atom_of(symbol: Symbol) -> Atom:
     if not isinstance(value, tuple):
         raise ValueError(f"not an atom: {symbol}")
     return value
+
+
+def arithmetic(op: str, left: int, right: int) -> int | None:
+    """``left op right`` on integers as clingo computes it, for ``+``, ``-``, ``*``,
+    ``/`` and ``\\`` (both truncate toward zero), ``**``, ``&``, ``?`` (or) and
+    ``^`` (xor). ``None`` for a division by zero, where clingo derives nothing,
+    and for a negative power, whose 0 in clingo is left unknown here (a caller
+    takes ``None`` for a term that is not one value)."""
+    if op == "+":
+        return left + right
+    if op == "-":
+        return left - right
+    if op == "*":
+        return left * right
+    if op in ("/", "\\"):
+        if right == 0:
+            return None
+        quotient = abs(left) // abs(right) * (1 if (left >= 0) == (right >= 0) else -1)
+        return quotient if op == "/" else left - right * quotient
+    if op == "**":
+        return left**right if right >= 0 else None
+    if op == "&":
+        return left & right
+    if op == "?":
+        return left | right
+    if op == "^":
+        return left ^ right
+    raise ValueError(f"not an arithmetic operator: {op!r}")

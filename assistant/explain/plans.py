@@ -14,10 +14,9 @@ from functools import lru_cache
 from types import CodeType
 from typing import TYPE_CHECKING, Any
 
-from assistant.core.values import ANY, Atom, Value
+from assistant.core.values import ANY, Atom, Value, arithmetic
 from assistant.explain.unify import (
     Binding,
-    _arithmetic,
     _fits,
     _ready,
     call_pattern,
@@ -212,7 +211,7 @@ def _op(op: str, left: Value | None, right: Value | None) -> int | None:
     """Arithmetic as ``evaluate`` does it (``None`` unless both are integers)."""
     if not isinstance(left, int) or not isinstance(right, int):
         return None
-    return _arithmetic(op, left, right)
+    return arithmetic(op, left, right)
 
 
 def _any(value: Value | None) -> Value:

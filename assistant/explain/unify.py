@@ -13,7 +13,7 @@ from collections.abc import Mapping
 from functools import cache
 from typing import Any
 
-from assistant.core.values import ANY, Atom, Value
+from assistant.core.values import ANY, Atom, Value, arithmetic
 from assistant.world.rules import Body, Cmp, Const, Fn, Lit, Term, Var
 
 Binding = dict[str, Value]
@@ -64,21 +64,7 @@ def evaluate(term: Term, b: Mapping[str, Value]) -> Value | None:
     left, right = evaluate(term.left, b), evaluate(term.right, b)
     if not isinstance(left, int) or not isinstance(right, int):
         return None
-    return _arithmetic(term.op, left, right)
-
-
-def _arithmetic(op: str, left: int, right: int) -> int | None:
-    """``left op right`` as clingo computes it (``None``: a division by zero)."""
-    if op == "+":
-        return left + right
-    if op == "-":
-        return left - right
-    if op == "*":
-        return left * right
-    if right == 0:
-        return None
-    quotient = abs(left) // abs(right) * (1 if (left >= 0) == (right >= 0) else -1)
-    return quotient if op == "/" else left - right * quotient
+    return arithmetic(term.op, left, right)
 
 
 @cache

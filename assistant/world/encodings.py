@@ -24,7 +24,6 @@ import clingo
 from clingo import SymbolType, ast
 
 from assistant.core.cache import kept
-from assistant.core.limits import resident_bytes as resident_bytes
 from assistant.core.resources import encoding_path
 from assistant.world.rules import PART, Const, Lit, Op, Rule, Var, guard_part, load_program
 

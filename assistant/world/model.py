@@ -18,7 +18,6 @@ from typing import Any, TypeVar
 import clingo
 from clingo import Symbol
 
-from assistant.core.limits import resident_bytes as resident_bytes
 from assistant.core.values import natives
 from assistant.world.encodings import PROJECTED, Signature
 

@@ -18,6 +18,8 @@ import clingo
 import clingo.ast as cast
 from clingo import Symbol, SymbolType
 
+from assistant.core.values import arithmetic
+
 
 @dataclass(frozen=True)
 class _Const:
@@ -130,25 +132,7 @@ def _arith(op: str, xs: Sequence[int]) -> int | None:
         return abs(a)
     if op == "~":
         return ~a
-    b = xs[1]
-    if op == "+":
-        return a + b
-    if op == "-":
-        return a - b
-    if op == "*":
-        return a * b
-    if op in ("/", "\\"):
-        if b == 0:
-            return None
-        quotient = abs(a) // abs(b) * (1 if (a >= 0) == (b >= 0) else -1)
-        return quotient if op == "/" else a - b * quotient
-    if op == "**":
-        return a**b if b >= 0 else None
-    if op == "&":
-        return a & b
-    if op == "?":
-        return a | b
-    return a ^ b
+    return arithmetic(op, a, xs[1])
 
 
 def _eval(term: _Term, binding: _Binding) -> Symbol | None:
