@@ -130,3 +130,40 @@ def test_a_session_alone_has_a_world_of_its_own(paper: Scenario) -> None:
     assert len(one.orders) == 1 and two.orders == []
     with pytest.raises(ValueError):
         Session(load_scenario(default_scenario()), world=one.world)
+
+
+def test_grounded_again_the_world_holds_exactly_the_orders_kept(paper: Scenario) -> None:
+    """``World.grounded`` after an order undone (``take_back``), a readback
+    dropped and an order that was refused: the answer set of a world given only
+    the orders kept, at the same step, grounded once (a second call grounds
+    nothing); ``keep`` and ``take_back`` count as changes (``version``)."""
+    alone = World(paper)
+    two = Session.on(alone, 3)
+    assert two.handle(CONGESTED).ok
+    assert two.handle("Next step.").ok
+    expected = alone.grounded().model().atoms
+
+    world = World(paper)
+    one = Session.on(world, 3)
+    assert one.handle(CONGESTED).ok
+    assert one.handle("Next step.").ok
+    changes = world.version
+
+    def holds_the_orders_kept() -> bool:
+        atoms = world.grounded().model().atoms
+        grounded = world.reasoner.version
+        world.grounded()
+        return world.reasoner.version == grounded and atoms == expected
+
+    assert one.handle("Agent 3, hold.").ok
+    assert world.version == changes + 1 and len(world.orders) == 2
+    assert one.handle("Undo").ok
+    assert world.version == changes + 2 and len(world.orders) == 1
+    assert holds_the_orders_kept()
+    assert one.handle("Agent 3, hold.", confirm=True).ok
+    assert one.handle("negative").ok
+    assert holds_the_orders_kept()
+    refused = one.handle("UATM 1, the corridor from vp2 to vp7 is congested.")
+    assert not refused.ok, refused.text
+    assert holds_the_orders_kept()
+    assert world.version == changes + 2 and world.now == alone.now

@@ -74,7 +74,7 @@ from assistant.language.clauses import (
     WhyLast,
 )
 from assistant.language.parse import help_for, parse
-from assistant.world.facts import InputFact, Origin, fn, order_facts, session_facts
+from assistant.world.facts import InputFact, Origin, fn, order_facts
 from assistant.world.model import Model
 from assistant.world.reason import Reasoner
 from assistant.world.routes import Network
@@ -89,12 +89,6 @@ def _order_atoms(number: int, model: Model, reroutes: Iterable[Reroute]) -> list
     atoms += [a for a in model.of("unable", 3) if a.arguments[0].number == number]
     atoms += [a for a in model.of("refused", 2) if a.arguments[0].number == number]
     return atoms
-
-
-#: A replay of at least this many steps of its window opens a new window before
-#: the step it ends at (``_replay_step``): a window costs about what grounding the
-#: opening parts and a few steps costs, so a replay shorter than that is left as it is.
-CHECKPOINT_STEPS = 4
 
 
 def _answers_readback(utterance: Utterance | None) -> bool:
@@ -606,47 +600,9 @@ class Session:
 
     # ------------------------------------------------------------- reasoning
 
-    def _facts(self) -> list[InputFact]:
-        """The session's facts and those of the orders kept."""
-        facts = session_facts(self.start)
-        for order in self.orders:
-            facts.extend(order.facts)
-        return facts
-
     def _reasoner(self) -> Reasoner:
-        """The reasoner, grounded with exactly the orders kept, up to step ``now``:
-        the session's history replayed in order (orders of a step, then the move
-        to the next one)."""
-        reasoner = self.reasoner
-        if self._dirty or not reasoner.ready:
-            # What changed (an order not kept, time taken back) is at step ``now``
-            # or later: start again from the newest window opened before it.
-            kept = self.orders
-            if reasoner.ready and reasoner.rewind(self.now):
-                kept = [o for o in self.orders if reasoner.now is not None and o.at >= reasoner.now]
-            else:
-                reasoner.reset(session_facts(self.start), self.start)
-            self._carry = None
-            for o in kept:
-                while reasoner.now is not None and reasoner.now < o.at:
-                    self._replay_step(reasoner)
-                reasoner.order(o.number, o.at, o.facts)
-                reasoner.decide(o.number, o.at, ())
-            while reasoner.now is not None and reasoner.now < self.now:
-                self._replay_step(reasoner)
-            self._dirty = False
-            self._state = None
-            self._explainer = None  # of the control before: its version may come again
-        return reasoner
-
-    def _replay_step(self, reasoner: Reasoner) -> None:
-        """One step of a replay. The step into ``now`` is a checkpoint when the
-        replay went through ``CHECKPOINT_STEPS`` steps or more of its window: an
-        order not kept, or undone, at ``now`` then takes back only that step."""
-        assert reasoner.now is not None and reasoner.window_start is not None
-        last = reasoner.now + 1 == self.now
-        replayed = reasoner.now - reasoner.window_start
-        reasoner.advance(checkpoint=last and replayed >= CHECKPOINT_STEPS)
+        """The reasoner, grounded with exactly the orders kept (``World.grounded``)."""
+        return self.world_.grounded()
 
     def _query(self, form: Symbol, origin: Origin | None, probe: bool = False) -> tuple[int, Model]:
         """Ask clingo one question; returns its number and the answer set. A
@@ -831,9 +787,7 @@ class Session:
             self._readback = (asked, why)
             return asked
         self._commit_turn()
-        self.orders.append(order)
-        self.world_.version += 1
-        self._dirty = False
+        self.world_.keep(order)
         return reply
 
     # ------------------------------------------------------------ readback
@@ -846,12 +800,7 @@ class Session:
         self._why_next = self._readback[1]
         self.pending = self._readback = None
         self._commit_turn()
-        self.orders.append(order)
-        world = self.world_
-        if world.holder is not self:  # grounded again without it meanwhile: with it now
-            self._dirty = True
-        world.holder = None
-        world.version += 1
+        self.world_.keep(order, confirmed_by=self)
         return replace(reply, input=text, extra={**reply.extra, "pending": False})
 
     def drop(self, text: str = "negative") -> Reply:
@@ -890,9 +839,7 @@ class Session:
             raise InputError(
                 f"order {last.number} was given by the manager of vp{last.by}: only they can undo it"
             )
-        order = self.orders.pop()
-        self._dirty = True
-        self.world_.version += 1
+        order = self.world_.take_back()
         self._why_next = (
             f"Order {order.number} was undone, so it decided nothing there is to explain."
         )

@@ -6,6 +6,10 @@ set: everything a reply about the network reads.  A ``Session`` is one
 manager's conversation on a world: who speaks, the readback waiting, the last
 reply; several sessions can share one world (``Session.on``).
 
+It takes what changes it: ``keep`` an order confirmed, ``take_back`` the last
+one, a step (``assistant.dialogue.steps``); ``grounded`` gives the reasoner with
+exactly the orders kept, grounding it again after an order not kept.
+
 One writer at a time: a session holds ``lock`` for the whole of a sentence, so
 the sentences of two conversations never interleave.  A readback waiting in one
 conversation is grounded in the reasoner (so that ``Why?`` can explain it):
@@ -29,7 +33,7 @@ from assistant.core.values import Atom, atoms_of
 from assistant.dialogue.reply import Reroute, Unable
 from assistant.explain.explainer import Explainer
 from assistant.explain.tables import Table
-from assistant.world.facts import InputFact, Origin
+from assistant.world.facts import InputFact, Origin, session_facts
 from assistant.world.model import Model
 from assistant.world.reason import Reasoner
 from assistant.world.routes import Network
@@ -50,6 +54,12 @@ def _atoms(facts: Sequence[InputFact]) -> list[Atom]:
 
 #: The session's facts by predicate (name and arity), each in the order given.
 Told = dict[tuple[str, int], list[Atom]]
+#: A replay of at least this many steps of its window opens a new window before
+#: the step it ends at (``World._replay_step``): a window costs about what grounding
+#: the opening parts and a few steps costs, so a replay shorter than that is left
+#: as it is.
+CHECKPOINT_STEPS = 4
+
 #: The predicates of the route planner's facts: their source is the planner.
 _PLANNER = ("proposal", "no_proposal")
 
@@ -181,3 +191,63 @@ class World:
             self.holder = None
             self.dirty = True
         return self.holder is conversation
+
+    def grounded(self) -> Reasoner:
+        """The reasoner, grounded with exactly the orders kept, up to step ``now``:
+        when what it holds is not that (``dirty``: an order not kept, a readback
+        dropped, time taken back), the history is replayed in order (the orders
+        of a step, then the move to the next one) from the newest window opened
+        before ``now``, or from the start."""
+        reasoner = self.reasoner
+        if self.dirty or not reasoner.ready:
+            # What changed is at step ``now`` or later: start again from the
+            # newest window opened before it.
+            kept = self.orders
+            if reasoner.ready and reasoner.rewind(self.now):
+                kept = [o for o in self.orders if reasoner.now is not None and o.at >= reasoner.now]
+            else:
+                reasoner.reset(session_facts(self.start), self.start)
+            self.carry = None
+            for o in kept:
+                while reasoner.now is not None and reasoner.now < o.at:
+                    self._replay_step()
+                reasoner.order(o.number, o.at, o.facts)
+                reasoner.decide(o.number, o.at, ())
+            while reasoner.now is not None and reasoner.now < self.now:
+                self._replay_step()
+            self.dirty = False
+            self.state = None
+            self.explainer = None  # of the control before: its version may come again
+        return reasoner
+
+    def _replay_step(self) -> None:
+        """One step of a replay. The step into ``now`` is a checkpoint when the
+        replay went through ``CHECKPOINT_STEPS`` steps or more of its window: an
+        order not kept, or undone, at ``now`` then takes back only that step."""
+        reasoner = self.reasoner
+        assert reasoner.now is not None and reasoner.window_start is not None
+        last = reasoner.now + 1 == self.now
+        replayed = reasoner.now - reasoner.window_start
+        reasoner.advance(checkpoint=last and replayed >= CHECKPOINT_STEPS)
+
+    def keep(self, order: CommittedOrder, confirmed_by: object | None = None) -> None:
+        """``order`` takes effect: given, and grounded just now as it stands; or
+        ``confirmed_by`` a conversation after its readback, when the reasoner
+        holds it only if no other conversation's sentence dropped it meanwhile
+        (``take_turn``): else it is grounded with it at the next sentence."""
+        self.orders.append(order)
+        self.version += 1
+        if confirmed_by is None:
+            self.dirty = False
+            return
+        if self.holder is not confirmed_by:
+            self.dirty = True
+        self.holder = None
+
+    def take_back(self) -> CommittedOrder:
+        """Undo the last order kept: the state is as before it (grounded again
+        without it at the next sentence)."""
+        order = self.orders.pop()
+        self.dirty = True
+        self.version += 1
+        return order
