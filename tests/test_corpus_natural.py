@@ -7,9 +7,9 @@ must equal, spans left out.  ``tests/corpus/natural_near.txt`` holds near-misses
 (typos and slips of the keywords): each must be refused with a suggestion that
 keeps the meaning of what was said (``features``, issue "Never do what the
 manager did not mean") and means the canonical sentence given, or is the
-``Help`` given.  The lenient grammar, parsed by an Earley parser with explicit
-ambiguity over the whole corpus, gives every sentence one tree: no sentence
-has two meanings (of another kind, polarity or entities, or any other).
+``Help`` given.  That no sentence has two trees, hence two meanings, is a
+property of the grammar, checked once for every sentence: its LALR(1) table
+has no conflict (``tests/test_parse.py``).
 """
 
 from __future__ import annotations
@@ -19,7 +19,6 @@ import re
 from pathlib import Path
 
 import pytest
-from ambiguity import ambiguous
 
 from assistant.core.errors import InputError
 from assistant.dialogue.kinds import ACTING_CLAUSES
@@ -113,12 +112,3 @@ def test_the_check_can_fail() -> None:
     assert meaning(parse("close vp3-vp2, UATM 1")) != meaning(
         parse("UATM 1, the corridor from vp2 to vp3 is congested.")
     )
-
-
-def test_no_sentence_of_the_corpus_is_ambiguous() -> None:
-    """The grammar, parsed by Earley with explicit ambiguity (the same tokens as the
-    LALR parser), gives one tree for every utterance and suggestion of the corpus:
-    no ``_ambig`` node, so no sentence has two meanings differing in kind,
-    polarity or entities."""
-    sentences = [s for _, s, _ in VALID] + [c for _, _, c in VALID + NEAR if not _HELP.fullmatch(c)]
-    assert ambiguous(sentences) == []

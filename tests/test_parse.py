@@ -2,8 +2,8 @@
 
 Besides the meaning of each form and its variants, the errors and their
 suggestions: the grammar's own examples (``//?`` comments) parse into their rule,
-an explicit-ambiguity Earley parse of the whole example corpus finds no ambiguous
-sentence, every sentence of ``transcripts/`` parses (or fails where its reply
+the grammar's LALR(1) table has no conflict (so no sentence has two trees), every
+sentence of ``transcripts/`` parses (or fails where its reply
 says), and the corpus of ``tests/corpus/`` (valid sentences and near-misses)
 gives the meaning or the error it lists.
 """
@@ -11,7 +11,6 @@ gives the meaning or the error it lists.
 from __future__ import annotations
 
 import dataclasses
-import logging
 import re
 import time
 from collections.abc import Callable, Iterator
@@ -20,11 +19,10 @@ from pathlib import Path
 from typing import Any, cast
 
 import pytest
-from ambiguity import ambiguous
-from ambiguity import earley as earley_parser
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from lark import Lark, Token, Tree
+from lark.parsers.lalr_analysis import LALR_Analyzer
 
 from assistant.core.errors import InputError
 from assistant.core.resources import grammar_path
@@ -91,7 +89,6 @@ from assistant.language.parse import (
     build_parser,
     forms,
     initial_state,
-    normalized,
     parse,
     parser,
     read_forms,
@@ -741,11 +738,39 @@ def test_the_parser_is_built_once_and_is_lalr() -> None:
     assert "AGENT" in interactive.accepts()  # type: ignore[no-untyped-call]
 
 
-def test_lalr_grammar_has_no_conflicts(caplog: pytest.LogCaptureFixture) -> None:
-    caplog.set_level(logging.DEBUG, logger="lark")
-    build_parser(debug=True)
-    conflicts = [r.getMessage() for r in caplog.records if "conflict" in r.getMessage().lower()]
-    assert conflicts == []
+def _conflicts(lark: Lark) -> list[str]:
+    """The conflicts of ``lark``'s LALR(1) table, worked out again from its
+    grammar: a state where a terminal can be shifted and a rule reduced (lark
+    shifts), or two rules reduced (lark takes the one of higher priority), each
+    as the terminal and the rules."""
+    analysis = LALR_Analyzer(lark.parser.parser_conf)
+    analysis.compute_lalr()
+    return sorted(
+        f"{la.name}: " + " | ".join(sorted(map(str, rules)))
+        for state in analysis.lr0_itemsets
+        for la, rules in state.lookaheads.items()
+        if len(rules) > 1 or la in state.transitions
+    )
+
+
+def test_the_grammar_gives_every_sentence_one_tree() -> None:
+    """The grammar's LALR(1) table has no conflict that lark resolved (a shift
+    chosen over a reduction, a rule over another by priority), and lark refuses
+    any other: so the grammar is LR(1), and an LR(1) grammar is unambiguous.
+    Every sequence of tokens the parser accepts has one derivation: no sentence
+    has two meanings, of another kind, polarity or entities, or any other."""
+    assert _conflicts(build_parser()) == []
+
+
+def test_a_conflict_would_be_seen() -> None:
+    """The check above can fail: an ambiguous grammar (a shift or a reduction),
+    and one whose reductions only a priority tells apart."""
+    assert _conflicts(Lark('start: e\ne: e "+" e | "1"\n', parser="lalr")) == [
+        "PLUS: <e : e PLUS e>"
+    ]
+    assert _conflicts(Lark('start: a | b\na.2: "x"\nb: "x"\n', parser="lalr")) == [
+        "$END: <a : X> | <b : X>"
+    ]
 
 
 def test_table_states_agree_with_lark() -> None:
@@ -764,14 +789,7 @@ def test_table_states_agree_with_lark() -> None:
         assert advance(state, "$END") is not None
 
 
-def test_a_conflict_would_be_seen(caplog: pytest.LogCaptureFixture) -> None:
-    """The check above can fail: a grammar with a shift/reduce conflict is logged."""
-    caplog.set_level(logging.DEBUG, logger="lark")
-    Lark('start: e\ne: e "+" e | "1"\n', parser="lalr", debug=True)
-    assert any("conflict" in r.getMessage().lower() for r in caplog.records)
-
-
-# --- No ambiguity, over the whole example corpus ------------------------------------------
+# --- The example corpus ------------------------------------------------------------------
 
 
 def _corpus(name: str) -> Iterator[tuple[int, str, list[str]]]:
@@ -815,23 +833,6 @@ def _valid_sentences() -> list[str]:
 
 def test_the_example_corpus_is_large() -> None:
     assert len(_valid_sentences()) >= 300
-
-
-def test_earley_finds_no_ambiguous_sentence() -> None:
-    """An Earley parser with explicit ambiguity, on the same grammar and tokens, finds
-    one tree for every sentence of the example corpus: no ``_ambig`` node."""
-    assert ambiguous(_valid_sentences()) == []
-
-
-def test_earley_would_see_an_ambiguity() -> None:
-    """The check above can fail: an ambiguous grammar gives an ``_ambig`` node, and
-    a sentence of the corpus is parsed as every sentence of its token types."""
-    earley = Lark('start: e\ne: e "+" e | "1"\n', parser="earley", ambiguity="explicit")
-    tree = earley.parse("1+1+1")
-    assert any(sub.data == "_ambig" for sub in tree.iter_subtrees())
-    shape = [t.type for t in earley_parser().lex(normalized("Why was agent 3 rerouted?"))]
-    other = [t.type for t in earley_parser().lex(normalized("Why was agent 12 rerouted?"))]
-    assert shape == other
 
 
 # --- The transcripts ------------------------------------------------------------------------

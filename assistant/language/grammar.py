@@ -18,7 +18,7 @@ Before lexing, a few look-alike characters are replaced one for one
 (``normalized``: no-break and other Unicode spaces by a space, typographic
 apostrophes by ``'``), so offsets are those of the original text.  ``wasn't``
 and the like are read as ``was`` and NOT (the terminal CONTRACTION, split after
-lexing by the post-lexer, ``postlex``).
+lexing by the post-lexer, ``_KeepWords``).
 """
 
 from __future__ import annotations
@@ -254,12 +254,6 @@ class _KeepWords(PostLex):
             line, column = token.line, token.column
             yield Token(kind, text[:-size], start, line, column, line, column, cut)
             yield Token("NOT", text[-size:], cut, line, column, line, column, cut + size)
-
-
-def postlex() -> PostLex:
-    """What the parser does after lexing (``_KeepWords``), for another parser of
-    the same grammar (the tests' Earley parser)."""
-    return _KeepWords()
 
 
 def build_parser(*, debug: bool = False) -> Lark:
