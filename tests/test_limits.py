@@ -104,27 +104,37 @@ def test_memory_limit_option(value: str, ok: bool) -> None:
         ["UATM 1, the corridor from vp2 to vp3 is congested.", "Next step.", "Undo"],
     ],
 )
-def test_a_dropped_session_frees_its_controls(sentences: list[str]) -> None:
+def test_a_dropped_session_frees_its_controls(
+    sentences: list[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
     """Nothing outlives a session that holds its clingo controls (a cache keyed
     by one of its answer sets once kept every refused order's control alive: a
-    gigabyte over the differential test, and the memory limit then tripped)."""
+    gigabyte over the differential test, and the memory limit then tripped):
+    every control made while the session speaks is gone once it is dropped.
+    (Each control is followed by a weak reference, made as it is: counting the
+    process's controls would read every object of a worker that ran thousands
+    of tests, three times.)"""
     import gc
+    import weakref
 
     import clingo
 
     scenario = load_scenario(encoding_path("scenarios/paper.lp"))
+    made: list[weakref.ref[clingo.Control]] = []
+    init = clingo.Control.__init__
 
-    def alive() -> int:
-        gc.collect()
-        return sum(1 for o in gc.get_objects() if isinstance(o, clingo.Control))
+    def followed(ctl: clingo.Control, *args: Any, **kwargs: Any) -> None:
+        init(ctl, *args, **kwargs)
+        made.append(weakref.ref(ctl))
 
-    before = alive()
+    monkeypatch.setattr(clingo.Control, "__init__", followed)
     session = Session(scenario, speaker=3)
     for sentence in sentences:
         session.handle(sentence)
-    assert alive() > before
+    assert session.reasoner.controls and all(ref() is not None for ref in made[-1:])
     del session
-    assert alive() == before
+    gc.collect()
+    assert made and [ref for ref in made if ref() is not None] == []
 
 
 # --- issue 17: limits at load, many errors, a refusal for memory that sticks, inf
