@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import gc
 import io
 import itertools
 import json
@@ -22,11 +23,24 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 
 
+#: How many collections of the middle generation the garbage collector waits for
+#: before it may collect the oldest (Python's default is 10). A worker keeps what
+#: its tests cache (sessions, answer sets, explanations: hundreds of megabytes),
+#: and each collection of the oldest generation traverses all of it: with the
+#: default, 35-40 of them took 7-9 s of each worker's run, with 100 about 10 of
+#: them 2.5-3.5 s, for 10% more memory at the peak. The tests that need garbage
+#: gone collect it themselves (``gc.collect``).
+OLDEST_AFTER = 100
+
+
 def pytest_configure(config: pytest.Config) -> None:
-    """The cache on disk (``assistant/core/cache.py``) of this run is a folder of
-    its own, shared by the workers and the ``uatm`` they start (they inherit the
+    """The garbage collector's pace (``OLDEST_AFTER``), in every worker. The cache
+    on disk (``assistant/core/cache.py``) of this run is a folder of its own,
+    shared by the workers and the ``uatm`` they start (they inherit the
     environment): a run never reads what another left in the user's cache, nor
     leaves there what a test made. ``UATM_CACHE_DIR`` set beforehand is kept."""
+    young, middle, _ = gc.get_threshold()
+    gc.set_threshold(young, middle, OLDEST_AFTER)
     if hasattr(config, "workerinput") or "UATM_CACHE_DIR" in os.environ:
         return
     folder = tempfile.mkdtemp(prefix="uatm-cache-")  # (made 0700)
