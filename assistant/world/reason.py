@@ -418,17 +418,14 @@ class Reasoner:
         before (by ``order``, for ``decide``)."""
         if not PRUNE:
             return self._whole(parts)
-        r = Number(number)
         given: set[Signature] = set()
         held: set[Signature] = set()
         if self._order is not None and self._order[0] == number:
             _, given, held = self._order
+        # Read from each fact's plain tuple: a symbol's arguments are a call into
+        # clingo each time they are asked for, and an order's facts are thousands.
         given = given | {
-            (f.symbol.name, len(f.symbol.arguments))
-            for f in facts
-            if f.symbol.type == SymbolType.Function
-            and f.symbol.arguments
-            and f.symbol.arguments[0] == r
+            (a[0], len(a) - 1) for a in (f.atom for f in facts) if len(a) > 1 and a[1] == number
         }
         names = {name for name, _ in parts}
         rules, gives = self._encodings.alive(names, given | self._scenario_given(), held)
