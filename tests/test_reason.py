@@ -45,6 +45,39 @@ def test_the_c_api_reads_what_the_python_api_reads() -> None:
     assert read > 500  # the session's atoms (813 here), not an empty table
 
 
+def test_the_c_api_finds_what_the_python_api_finds() -> None:
+    """``Model.__contains__`` through clingo's C API (``_c_holds``): every atom of
+    every control's symbol table, and atoms it does not have (of its predicates,
+    with other arguments, and of none), found as the Python API finds them."""
+    found = 0
+    for ctl in grounded_controls():
+        table = [a.symbol for a in ctl.symbolic_atoms]
+        others = [clingo.Function(s.name, [*s.arguments, clingo.Number(0)]) for s in table[:50]]
+        others += [clingo.Function("no_such_predicate", [clingo.Number(1)])]
+        for atom in table + others:
+            held = ctl.symbolic_atoms[atom]
+            assert answer_set._c_holds(ctl, atom) == (held is not None and held.is_fact), atom
+            found += answer_set._c_holds(ctl, atom) is True
+    assert found > 500
+
+
+def test_a_look_up_not_as_expected_gives_way_to_the_python_api(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    ctl = grounded_controls()[-1]
+    model = answer_set.Model(ctl)
+    atom = answer_set._api_facts_of(ctl, "rerouted", 2)[0]
+
+    def changed(*_: Any) -> bool:
+        raise AttributeError("_rep")
+
+    monkeypatch.setattr(answer_set, "_c_holds", changed)
+    monkeypatch.setattr(answer_set, "_C_API", True)
+    assert atom in model
+    assert answer_set._C_API is False
+    assert clingo.Function("rerouted", [clingo.Number(99), clingo.Number(99)]) not in model
+
+
 def test_few_atoms_are_read_and_many_are_not() -> None:
     session = Session(load_scenario(default_scenario()), speaker=3)
     assert session.handle("UATM 1, the corridor from vp2 to vp3 is congested.").ok

@@ -109,9 +109,7 @@ class Explanation:
         """The premises of a step as shown: hidden steps passed through, and a
         premise left out when another shown premise already rests on it."""
         direct = self._visible(step.premises)
-        below: set[int] = set()
-        for p in direct:
-            below |= self._ancestors(p.id)
+        below = self._ancestors([p.id for p in direct])
         return [p for p in direct if p.id not in below]
 
     def _visible(self, ids: Iterable[int]) -> list[Step]:
@@ -132,10 +130,11 @@ class Explanation:
         walk(ids)
         return out
 
-    def _ancestors(self, id: int) -> set[int]:
-        """Every step a step rests on, through any number of premises."""
+    def _ancestors(self, ids: Iterable[int]) -> set[int]:
+        """Every step one of the steps ``ids`` rests on, through any number of
+        premises (one walk for them all)."""
         out: set[int] = set()
-        todo = list(self.step(id).premises)
+        todo = [i for id in ids for i in self.step(id).premises]
         while todo:
             i = todo.pop()
             if i not in out:
@@ -969,9 +968,10 @@ def numbered(expl: Explanation) -> list[str]:
     a number of its own and is cited as "see step N".
     """
     shown = [s for s in expl.steps if not s.hidden]
+    premises = {s.id: expl.shown_premises(s) for s in shown}
     uses: dict[int, int] = {}
     for s in shown:
-        for p in expl.shown_premises(s):
+        for p in premises[s.id]:
             uses[p.id] = uses.get(p.id, 0) + 1
     roots = set(expl.roots)
 
@@ -986,7 +986,7 @@ def numbered(expl: Explanation) -> list[str]:
     def said(s: Step, depth: int = 0) -> str:
         text = s.text
         if s.leaf and s.holds:
-            cited = [number[p.id] for p in expl.shown_premises(s) if p.id in number]
+            cited = [number[p.id] for p in premises[s.id] if p.id in number]
             where = [s.source] if s.source else []
             if cited:
                 where.append(
@@ -996,7 +996,7 @@ def numbered(expl: Explanation) -> list[str]:
             if where:
                 text += " (" + ", ".join(where) + ")"
         if not s.holds and not s.leaf and depth < 4:
-            reasons = _unique(said(p, depth + 1) for p in expl.shown_premises(s) if inline(p))
+            reasons = _unique(said(p, depth + 1) for p in premises[s.id] if inline(p))
             reasons = [r for r in reasons if r != text]
             if reasons:
                 text += ", as " + " and ".join(reasons)
@@ -1006,9 +1006,9 @@ def numbered(expl: Explanation) -> list[str]:
     for s in shown:
         if s.id not in number:
             continue
-        premises = expl.shown_premises(s)
-        cited = [number[p.id] for p in premises if p.id in number]
-        parts = _unique(said(p) for p in premises if p.id not in number)
+        below = premises[s.id]
+        cited = [number[p.id] for p in below if p.id in number]
+        parts = _unique(said(p) for p in below if p.id not in number)
         failed = not s.holds and not s.leaf
         line = f"{number[s.id]}. {_capital(said(s) if s.leaf or failed else s.text)}"
         if cited:

@@ -11,6 +11,7 @@ atoms, in the same order (``tests/test_reason.py`` compares them).
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable, Collection, Iterable, Iterator, Sequence
 from itertools import chain, islice
 from typing import Any, TypeVar
@@ -42,9 +43,8 @@ class Model:
     def __contains__(self, atom: object) -> bool:
         if not isinstance(atom, Symbol):
             return False
-        for ctl in reversed(self._ctls):
-            found = ctl.symbolic_atoms[atom]
-            if found is not None and found.is_fact:
+        for ctl in reversed(self._ctls):  # noqa: SIM110 (a loop: no generator a look-up)
+            if _holds(ctl, atom):
                 return True
         return False
 
@@ -204,6 +204,58 @@ def _c_walk(
             return None
         at = it[0]
     return out
+
+
+def _holds(ctl: clingo.Control, atom: Symbol) -> bool:
+    """Whether ``atom`` is a fact of ``ctl``: through clingo's C API (``_c_holds``)
+    where its binding is as expected, else through the Python API."""
+    global _C_API
+    if _C_API:
+        try:
+            held = _c_holds(ctl, atom)
+        except (AttributeError, TypeError, ImportError):  # the binding changed: use the API
+            _C_API = False
+        else:
+            if held is not None:
+                return held
+    found = ctl.symbolic_atoms[atom]
+    return found is not None and found.is_fact
+
+
+def _c_holds(ctl: clingo.Control, atom: Symbol) -> bool | None:
+    """``_holds`` with the C functions the Python API wraps: the API makes a
+    symbol table object, an iterator and an atom object a look-up, 12 us against
+    2 us here with the buffers made once a thread (an explanation looks up each of
+    its premises). ``None`` when a C function reports an error (the API then
+    raises it)."""
+    try:
+        table, it, flag, control_atoms, find, is_valid, is_fact = _LOCAL.holds
+    except AttributeError:
+        from clingo._internal import _ffi, _lib  # type: ignore[attr-defined]
+
+        _LOCAL.holds = table, it, flag, control_atoms, find, is_valid, is_fact = (
+            _ffi.new("clingo_symbolic_atoms_t**"),
+            _ffi.new("clingo_symbolic_atom_iterator_t*"),
+            _ffi.new("bool*"),
+            _lib.clingo_control_symbolic_atoms,
+            _lib.clingo_symbolic_atoms_find,
+            _lib.clingo_symbolic_atoms_is_valid,
+            _lib.clingo_symbolic_atoms_is_fact,
+        )
+    if not control_atoms(ctl._rep, table):
+        return None
+    rep = table[0]
+    if not (find(rep, atom._rep, it) and is_valid(rep, it[0], flag)):
+        return None
+    if not flag[0]:
+        return False
+    if not is_fact(rep, it[0], flag):
+        return None
+    return bool(flag[0])
+
+
+#: Buffers of ``_c_holds``, one set a thread.
+_LOCAL = threading.local()
 
 
 def _with_atoms(ctl: clingo.Control, signatures: Iterable[Signature]) -> set[Signature]:
