@@ -17,11 +17,11 @@ $(STAMP): $(BIN)/python pyproject.toml
 demo: $(STAMP)
 	$(BIN)/uatm replay transcripts/paper.txt
 
-# The package's byte code is written first: with PYTHONDONTWRITEBYTECODE set, every
-# `uatm` the tests start would compile it again (a quarter of a second each).
+# Byte code is written even where PYTHONDONTWRITEBYTECODE is set (empty, it is not):
+# else every `uatm` the tests start compiles the package again (a quarter of a second
+# each), and every worker rewrites and compiles every test module again (3-4 s each).
 test: $(STAMP)
-	$(BIN)/python -m compileall -q assistant
-	$(BIN)/python -m pytest -n auto --dist loadgroup
+	PYTHONDONTWRITEBYTECODE= $(BIN)/python -m pytest -n auto --dist loadgroup
 
 lint: $(STAMP)
 	$(BIN)/ruff check assistant tests
