@@ -17,7 +17,7 @@ $(STAMP): $(BIN)/python pyproject.toml
 demo: $(STAMP)
 	$(BIN)/uatm replay transcripts/paper.txt
 
-# Byte code is written even where PYTHONDONTWRITEBYTECODE is set (empty, it is not):
+# Byte code is written even where PYTHONDONTWRITEBYTECODE is set (set empty, it is off):
 # else every `uatm` the tests start compiles the package again (a quarter of a second
 # each), and every worker rewrites and compiles every test module again (3-4 s each).
 test: $(STAMP)

@@ -56,8 +56,9 @@ def test_the_c_api_finds_what_the_python_api_finds() -> None:
         others += [clingo.Function("no_such_predicate", [clingo.Number(1)])]
         for atom in table + others:
             held = ctl.symbolic_atoms[atom]
-            assert answer_set._c_holds(ctl, atom) == (held is not None and held.is_fact), atom
-            found += answer_set._c_holds(ctl, atom) is True
+            looked_up = answer_set._c_holds(ctl, atom)
+            assert looked_up == (held is not None and held.is_fact), atom
+            found += looked_up is True
     assert found > 500
 
 

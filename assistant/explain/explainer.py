@@ -968,10 +968,10 @@ def numbered(expl: Explanation) -> list[str]:
     a number of its own and is cited as "see step N".
     """
     shown = [s for s in expl.steps if not s.hidden]
-    premises = {s.id: expl.shown_premises(s) for s in shown}
+    premises_of = {s.id: expl.shown_premises(s) for s in shown}
     uses: dict[int, int] = {}
     for s in shown:
-        for p in premises[s.id]:
+        for p in premises_of[s.id]:
             uses[p.id] = uses.get(p.id, 0) + 1
     roots = set(expl.roots)
 
@@ -986,7 +986,7 @@ def numbered(expl: Explanation) -> list[str]:
     def said(s: Step, depth: int = 0) -> str:
         text = s.text
         if s.leaf and s.holds:
-            cited = [number[p.id] for p in premises[s.id] if p.id in number]
+            cited = [number[p.id] for p in premises_of[s.id] if p.id in number]
             where = [s.source] if s.source else []
             if cited:
                 where.append(
@@ -996,7 +996,7 @@ def numbered(expl: Explanation) -> list[str]:
             if where:
                 text += " (" + ", ".join(where) + ")"
         if not s.holds and not s.leaf and depth < 4:
-            reasons = _unique(said(p, depth + 1) for p in premises[s.id] if inline(p))
+            reasons = _unique(said(p, depth + 1) for p in premises_of[s.id] if inline(p))
             reasons = [r for r in reasons if r != text]
             if reasons:
                 text += ", as " + " and ".join(reasons)
@@ -1006,9 +1006,9 @@ def numbered(expl: Explanation) -> list[str]:
     for s in shown:
         if s.id not in number:
             continue
-        below = premises[s.id]
-        cited = [number[p.id] for p in below if p.id in number]
-        parts = _unique(said(p) for p in below if p.id not in number)
+        premises = premises_of[s.id]
+        cited = [number[p.id] for p in premises if p.id in number]
+        parts = _unique(said(p) for p in premises if p.id not in number)
         failed = not s.holds and not s.leaf
         line = f"{number[s.id]}. {_capital(said(s) if s.leaf or failed else s.text)}"
         if cited:

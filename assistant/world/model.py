@@ -224,8 +224,8 @@ def _holds(ctl: clingo.Control, atom: Symbol) -> bool:
 
 def _c_holds(ctl: clingo.Control, atom: Symbol) -> bool | None:
     """``_holds`` with the C functions the Python API wraps: the API makes a
-    symbol table object, an iterator and an atom object a look-up, 12 us against
-    2 us here with the buffers made once a thread (an explanation looks up each of
+    symbol table object, an iterator and an atom object a look-up, 11.5 us against
+    3 us here with the buffers made once a thread (an explanation looks up each of
     its premises). ``None`` when a C function reports an error (the API then
     raises it)."""
     try:
